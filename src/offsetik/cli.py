@@ -1,0 +1,92 @@
+"""The ``offsetik`` command line.
+
+Each sub-command lives in its own module under :mod:`offsetik.commands` and provides
+``register(subparsers)`` (adds its parser) and ``run(args) -> int``.  Modules are
+imported only when their command runs, so ``offsetik --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+
+from . import __version__
+from .errors import OffsetIKError
+
+__all__ = ["main"]
+
+#: command name -> module under offsetik.commands
+COMMANDS = {
+    "info": "info",
+    "solve": "solve",
+    "demo": "demo",
+    "track": "track",
+    "view": "view",
+    "batch": "batch",
+    "reach": "reach",
+}
+
+_HELP = {
+    "info": "show a robot's joints, limits, axes and wrist type",
+    "solve": "solve the IK of one pose",
+    "demo": "solve the paper's Pose A -> Pose B trajectory on the HSR-BR606",
+    "track": "solve a Cartesian path point by point",
+    "view": "show an arm, a pose or a solved trajectory in the browser (meshcat)",
+    "batch": "solve a file of poses in chunks",
+    "reach": "sample the workspace and count solutions per cell",
+}
+
+
+def _available():
+    """Commands whose module is present in this install."""
+    import importlib.util
+
+    return {
+        name: mod
+        for name, mod in COMMANDS.items()
+        if importlib.util.find_spec(f"offsetik.commands.{mod}") is not None
+    }
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every available sub-command registered."""
+    parser = argparse.ArgumentParser(
+        prog="offsetik",
+        description="Inverse kinematics for 6-DOF arms with offset wrists.",
+    )
+    parser.add_argument("--version", action="version", version=f"offsetik {__version__}")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, mod in _available().items():
+        module = importlib.import_module(f"offsetik.commands.{mod}")
+        p = sub.add_parser(name, help=_HELP.get(name), description=_HELP.get(name))
+        module.register(p)
+        p.set_defaults(_module=module)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit code (0 success, 1 failure, 2 usage)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(
+        level=logging.WARNING - 10 * min(args.verbose, 2),
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(args._module.run(args) or 0)
+    except OffsetIKError as exc:
+        print(f"offsetik {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

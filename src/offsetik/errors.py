@@ -1,0 +1,75 @@
+"""The exception hierarchy of offsetik.
+
+Every error the library raises on purpose derives from :class:`OffsetIKError`, so
+``except offsetik.OffsetIKError`` catches them all.  Errors about bad arguments also
+derive from :class:`ValueError`, errors about files from :class:`OSError` where that
+fits, so code written against the standard exceptions keeps working.
+
+Each message says what is wrong and, where there is one, what to do about it.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ChainError",
+    "DescriptionError",
+    "InvalidInputError",
+    "LinkNotFoundError",
+    "OffsetIKError",
+    "RobotNotFoundError",
+    "URDFParseError",
+    "UnsupportedGeometryError",
+    "UnsupportedJointError",
+]
+
+
+class OffsetIKError(Exception):
+    """Root of every exception raised by offsetik."""
+
+
+class DescriptionError(OffsetIKError, ValueError):
+    """A robot description (a DH/MDH table file) is malformed."""
+
+
+class URDFParseError(OffsetIKError, ValueError):
+    """A URDF file or string could not be read or parsed."""
+
+
+class RobotNotFoundError(OffsetIKError, LookupError):
+    """A bundled robot name is unknown, or its files are not where they should be."""
+
+
+class LinkNotFoundError(OffsetIKError, LookupError):
+    """A link named as ``tip`` or ``base`` does not exist in the URDF.
+
+    Attributes
+    ----------
+    link : str
+        The name that was asked for.
+    available : tuple of str
+        The link names the URDF does have.
+    """
+
+    def __init__(self, message: str, link: str = "", available: tuple[str, ...] = ()):
+        super().__init__(message)
+        self.link = link
+        self.available = tuple(available)
+
+
+class ChainError(OffsetIKError, ValueError):
+    """The chain from ``base`` to ``tip`` is not a 6-revolute-joint serial chain."""
+
+
+class UnsupportedJointError(ChainError):
+    """The chain contains a joint type the solver cannot use (e.g. prismatic)."""
+
+
+class InvalidInputError(OffsetIKError, ValueError):
+    """An argument (a joint vector, a pose, an option) has the wrong shape, type or value."""
+
+
+class UnsupportedGeometryError(OffsetIKError, ValueError):
+    """The arm's kinematic structure is outside what an analytic step can solve.
+
+    The message names the structure that was found and the one that is needed.
+    """

@@ -1,0 +1,84 @@
+"""Result values returned by the solvers.
+
+Results are frozen dataclasses: a solve never raises for an unreachable pose, it returns a
+result with ``success=False`` and a :class:`Reason` whose text says what happened and what
+to do.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["IKResult", "Reason"]
+
+
+class Reason(str, enum.Enum):
+    """Why a solve ended the way it did.  The value is a message for the user."""
+
+    CONVERGED = "converged"
+    ANALYTIC = "solved in closed form (spherical wrist)"
+    MAX_ITER = "did not converge within max_iter iterations: increase max_iter or give a q_ref"
+    OUT_OF_REACH = "pose out of reach"
+    OUTSIDE_LIMITS = "solutions exist but violate the joint limits"
+    NO_SOLUTION = "no solution found from any seed"
+    BEST_EFFORT = "no exact solution: returning the least-squares nearest configuration"
+
+    def __str__(self) -> str:  # pragma: no cover - trivial
+        return self.value
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """One inverse-kinematics solution (or the best failed attempt).
+
+    Attributes
+    ----------
+    q : ndarray, shape (6,)
+        Joint angles in radians (within the joint limits when ``success``).
+    success : bool
+        True when ``position_error`` and ``orientation_error`` are below the tolerance and
+        ``q`` is within limits.
+    iterations : int
+        Newton iterations spent after the seed (0 when the seed was already exact).
+    position_error : float
+        ‖p_target − p(q)‖ in metres, measured by forward kinematics.
+    orientation_error : float
+        Angle of R(q)ᵀ R_target in radians.
+    branch : str
+        Which seed or branch the solution came from (e.g. ``"virtual:3"``, ``"scan:5"``).
+    reason : Reason
+        Why the solve ended this way.
+    detail : str
+        Facts behind ``reason`` (``"out of reach by 0.12 m"``, ``"q3 violates its limit by
+        0.05 rad"``), empty when there is nothing to add.
+    singular : bool
+        True when the solution sits on a singularity (e.g. the wrist axes 4 and 6 aligned):
+        it is one representative of a family of solutions.
+    complete : bool
+        For results of ``ik_all``: whether the solver guarantees that no solution was
+        missed (False for ``general`` wrists, where only seeded Newton is available).
+    """
+
+    q: np.ndarray
+    success: bool
+    iterations: int
+    position_error: float
+    orientation_error: float
+    branch: str = ""
+    reason: Reason = Reason.CONVERGED
+    detail: str = ""
+    singular: bool = False
+    complete: bool = True
+    extra: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def error(self) -> float:
+        """The paper's synthetical error e = ‖dP‖ + ‖dAng‖ (metres + radians)."""
+        return self.position_error + self.orientation_error
+
+    def message(self) -> str:
+        """A one-line description: the reason and its detail."""
+        return f"{self.reason.value}: {self.detail}" if self.detail else self.reason.value
