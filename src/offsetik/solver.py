@@ -1,0 +1,466 @@
+"""The IK solver: virtual-wrist analytic seeds polished by Newton on the real arm.
+
+:class:`Solver` is built once per arm (``arm.ik`` and ``arm.ik_all`` create it on first
+use) and holds everything the per-pose path needs: the virtual arm, the Newton workspace
+and the constant transforms.
+
+Seeds
+-----
+``"paper"``
+    Eq. (10) of the paper, generalised: the target is shifted by the wrist offset as it is
+    at θ6 = 0 (for the HSR-BR606, −d5 along the tool's Y), then the virtual arm is solved.
+``"exact"`` (default)
+    The wrist centre is exact once θ6 is known: O4 = p − R·R_Mᵀ·R6(θ6)ᵀ·(O5 − O4)
+    (``ERRATA.md`` item 3).  Starting from the paper seed, each branch is re-solved with the
+    offset rotated by its own θ6, :data:`EXACT_REFINE` times.
+
+Default branch of :meth:`Solver.ik` without ``q_ref``: the seeds are tried in branch order
+0–7 (bit 2: shoulder, bit 1: elbow, bit 0: wrist flip, as numbered by
+:class:`~offsetik.analytic.VirtualArm`) and the first Newton result that converges within
+the joint limits is returned.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+from .analytic import VirtualArm
+from .errors import InvalidInputError
+from .newton import Newton
+from .results import IKResult, Reason
+from .subproblems import matmul, matTmul, matvec, rot
+
+__all__ = [
+    "DEDUP_TOL",
+    "EXACT_REFINE",
+    "ORTHO_REPAIR_TOL",
+    "ORTHO_TOL",
+    "SEEDS",
+    "Solver",
+    "WARM_RADIUS",
+    "OrthonormalizationWarning",
+]
+
+#: A rotation whose ‖RᵀR − I‖ (max entry) is below this is accepted as it is.
+ORTHO_TOL = 1e-9
+#: Between ORTHO_TOL and this, the rotation is re-orthonormalised with a warning; above, rejected.
+ORTHO_REPAIR_TOL = 1e-4
+#: Two solutions closer than this (max joint difference, radians, modulo 2π) are one.
+DEDUP_TOL = 1e-6
+#: Refinement passes of the ``"exact"`` seed.
+EXACT_REFINE = 2
+#: ``ik(T, q_ref)`` accepts the Newton result started at q_ref if it moved less than this
+#: (max joint change, radians); otherwise it searches all solutions for the nearest.
+WARM_RADIUS = 0.5
+SEEDS = ("exact", "paper")
+_TWO_PI = 2.0 * math.pi
+
+
+class OrthonormalizationWarning(UserWarning):
+    """A target rotation was slightly off orthonormal and has been re-orthonormalised."""
+
+
+def parse_pose(T) -> tuple[np.ndarray, np.ndarray]:
+    """Validate a target pose and return its rotation (3, 3) and position (3,).
+
+    Parameters
+    ----------
+    T : ndarray, shape (4, 4), or pinocchio.SE3
+        Homogeneous transform, metres.
+
+    Raises
+    ------
+    InvalidInputError
+        Wrong type or shape, NaN/inf, a last row other than (0, 0, 0, 1), a rotation that is
+        not orthonormal within :data:`ORTHO_REPAIR_TOL` or not right-handed (det < 0).
+
+    Warns
+    -----
+    OrthonormalizationWarning
+        When the rotation was off by more than :data:`ORTHO_TOL` and has been repaired.
+    """
+    if hasattr(T, "homogeneous") and hasattr(T, "rotation"):
+        T = T.homogeneous
+    try:
+        A = np.asarray(T, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"pose must be a (4, 4) array or pinocchio.SE3, got {type(T).__name__}") from exc
+    if A.shape != (4, 4):
+        raise InvalidInputError(f"pose must have shape (4, 4), got {A.shape}")
+    if not np.isfinite(A).all():
+        raise InvalidInputError("pose contains NaN or inf")
+    if np.abs(A[3] - (0.0, 0.0, 0.0, 1.0)).max() > 1e-9:
+        raise InvalidInputError(f"pose's last row must be (0, 0, 0, 1), got {A[3].tolist()}")
+    R = A[:3, :3]
+    dev = float(np.abs(R.T @ R - np.eye(3)).max())
+    det = float(np.linalg.det(R))
+    if det < 0:
+        raise InvalidInputError(
+            f"pose rotation is not right-handed (det = {det:.6g}): it contains a reflection"
+        )
+    if dev > ORTHO_TOL:
+        if dev > ORTHO_REPAIR_TOL:
+            raise InvalidInputError(
+                f"pose rotation is not orthonormal: max |RᵀR − I| = {dev:.3g} exceeds "
+                f"{ORTHO_REPAIR_TOL:g}; pass a proper rotation matrix"
+            )
+        U, _, Vt = np.linalg.svd(R)
+        R = U @ Vt
+        warnings.warn(
+            f"pose rotation was off orthonormal by {dev:.3g} (tolerance {ORTHO_TOL:g}); "
+            "re-orthonormalised",
+            OrthonormalizationWarning,
+            stacklevel=3,
+        )
+    return np.ascontiguousarray(R), A[:3, 3].copy()
+
+
+def angle_of(R: np.ndarray) -> float:
+    """Rotation angle (radians) of a rotation matrix."""
+    c = (R[0, 0] + R[1, 1] + R[2, 2] - 1.0) * 0.5
+    s = 0.5 * math.sqrt(
+        (R[2, 1] - R[1, 2]) ** 2 + (R[0, 2] - R[2, 0]) ** 2 + (R[1, 0] - R[0, 1]) ** 2
+    )
+    return math.atan2(s, c)
+
+
+class Solver:
+    """IK for one arm: analytic virtual-wrist seeds, Newton, limits and deduplication.
+
+    Parameters
+    ----------
+    arm : Arm
+        The arm; its wrist is classified on construction.
+    """
+
+    def __init__(self, arm):
+        self.arm = arm
+        self.wrist = arm.wrist
+        S = arm.screw_axes
+        self._home = arm.fk(np.zeros(6))
+        W = self.wrist
+        if W.kind == "general":
+            shifts = [_shift_to(S, i, W.center) for i in (3, 4, 5)]
+        else:
+            shifts = [np.zeros(3), -W.offset, -W.offset]
+        self._shift6 = shifts[2]
+        self.virtual = VirtualArm(S, self._home, W.center, shifts)
+        self.newton = Newton(arm)
+        RM = self._home[:3, :3]
+        # the offset, in the tool frame at θ6 = 0: RMᵀ·(O5 − O4)
+        self._off_tool = tuple(float(x) for x in RM.T @ (-self._shift6))
+        self._w6 = self.virtual.w[5]
+        self._lower = np.asarray(arm.lower)
+        self._upper = np.asarray(arm.upper)
+        self._world = arm._world_is_base
+        if not self._world:
+            Tb = arm._base_inv.inverse()
+            self._Rwb = Tb.rotation.copy()
+            self._pwb = Tb.translation.copy()
+
+    # ----------------------------------------------------------------- seeds
+    def seeds(self, R: np.ndarray, p: np.ndarray, seed: str = "exact", hint=None):
+        """The 8 analytic seeds for a base-frame target (list of AnalyticSolution)."""
+        if seed not in SEEDS:
+            raise InvalidInputError(f"seed must be one of {SEEDS}, got {seed!r}")
+        Rt = tuple(R.ravel().tolist())
+        pt = tuple(p.tolist())
+        va = self.virtual
+        off = self._off_tool
+        if not any(off):
+            return va.solve(Rt, pt, hint)
+        sh = matvec(Rt, off)
+        sols = va.solve(Rt, (pt[0] - sh[0], pt[1] - sh[1], pt[2] - sh[2]), hint)
+        if seed == "paper" or self.wrist.kind != "offset":
+            return sols
+        w6 = self._w6
+        for _ in range(EXACT_REFINE):
+            new = []
+            for s in sols:
+                # offset in the tool frame at this branch's θ6: R6(θ6)ᵀ (RMᵀ off0) in tool coordinates
+                o = matvec(_rot_T_tool(self._home_RM(), w6, s.q[5]), off)
+                sh = matvec(Rt, o)
+                cand = va.solve(Rt, (pt[0] - sh[0], pt[1] - sh[1], pt[2] - sh[2]), s.q)
+                new.append(cand[s.branch])
+            sols = new
+        return sols
+
+    def _home_RM(self) -> tuple:
+        return self.virtual.RM
+
+    # ----------------------------------------------------------------- helpers
+    def _to_world(self, R, p):
+        if self._world:
+            return R, p
+        return self._Rwb @ R, self._Rwb @ p + self._pwb
+
+    def _wrap_into_limits(self, q: np.ndarray, ref=None) -> tuple[np.ndarray, float]:
+        """Shift angles by multiples of 2π into the limits (near ``ref`` when given).
+
+        Returns the shifted q and the largest violation left (0 when within limits).
+        """
+        out = q.copy()
+        worst = 0.0
+        lo, hi = self._lower, self._upper
+        for i in range(6):
+            x = out[i]
+            centre = ref[i] if ref is not None else 0.5 * (lo[i] + hi[i])
+            k = round((centre - x) / _TWO_PI)
+            x = x + k * _TWO_PI
+            if x < lo[i] - 1e-12:
+                x2 = x + _TWO_PI
+                x = x2 if x2 <= hi[i] + 1e-12 else x
+            elif x > hi[i] + 1e-12:
+                x2 = x - _TWO_PI
+                x = x2 if x2 >= lo[i] - 1e-12 else x
+            out[i] = x
+            v = max(lo[i] - x, x - hi[i], 0.0)
+            worst = max(worst, v)
+        return out, worst
+
+    def _violation(self, q: np.ndarray) -> tuple[int, float]:
+        lo, hi = self._lower, self._upper
+        v = np.maximum(lo - q, q - hi)
+        i = int(np.argmax(v))
+        return i, float(max(v[i], 0.0))
+
+    def _result(self, q, it, perr, oerr, tol, branch, reason=Reason.CONVERGED, **kw) -> IKResult:
+        q = np.array(q, dtype=float)
+        q.setflags(write=False)
+        ok = perr + oerr < tol
+        return IKResult(q=q, success=bool(ok and reason in (Reason.CONVERGED, Reason.ANALYTIC)),
+                        iterations=int(it), position_error=float(perr),
+                        orientation_error=float(oerr), branch=branch, reason=reason, **kw)
+
+    # ----------------------------------------------------------------- API
+    def ik(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
+           seed: str = "exact", best_effort: bool = False) -> IKResult:
+        """Solve one pose.
+
+        Parameters
+        ----------
+        T : ndarray (4, 4) or pinocchio.SE3
+            Target pose of the tip in the base frame (metres).
+        q_ref : array_like (6,), optional
+            Reference configuration: the in-limit solution nearest to it is returned.
+            Without it, the default branch (see the module docstring).
+        tol : float
+            Convergence tolerance on ‖dP‖ + ‖dAng‖ (metres + radians).
+        max_iter : int
+            Newton iterations allowed per start.
+        seed : {"exact", "paper"}
+            Which analytic seed to start from.
+        best_effort : bool
+            When no exact solution exists, return the least-squares nearest configuration
+            (``success=False``, reason BEST_EFFORT) instead of the best failed attempt.
+
+        Returns
+        -------
+        IKResult
+            Never contains NaN; ``success`` tells whether the pose was reached within limits.
+        """
+        R, p = parse_pose(T)
+        if tol <= 0 or not math.isfinite(tol):
+            raise InvalidInputError(f"tol must be a positive number (metres + radians), got {tol}")
+        if int(max_iter) < 0:
+            raise InvalidInputError(f"max_iter must be >= 0, got {max_iter}")
+        Rw, pw = self._to_world(R, p)
+        newton = self.newton
+        best = None
+        if q_ref is not None:
+            qr = self.arm.check_q(q_ref, "q_ref")
+            q, it, pe, oe = newton.solve(qr, Rw, pw, tol, max_iter)
+            if pe + oe < tol:
+                qw, viol = self._wrap_into_limits(q, qr)
+                if viol == 0.0 and float(np.max(np.abs(qw - qr))) <= WARM_RADIUS:
+                    return self._result(qw, it, pe, oe, tol, "q_ref")
+            best = (pe + oe, q, it, pe, oe, "q_ref")
+            sols = self.ik_all(T, qr, tol=tol, max_iter=max_iter, seed=seed)
+            if sols:
+                return sols[0]
+        else:
+            for s in self.seeds(R, p, seed):
+                q, it, pe, oe = newton.solve(np.array(s.q), Rw, pw, tol, max_iter)
+                if pe + oe < tol:
+                    qw, viol = self._wrap_into_limits(q)
+                    if viol == 0.0:
+                        reason = Reason.ANALYTIC if it == 0 and self.wrist.kind == "spherical" else Reason.CONVERGED
+                        return self._result(qw, it, pe, oe, tol, f"virtual:{s.branch}", reason,
+                                            singular=s.singular)
+                if best is None or pe + oe < best[0]:
+                    best = (pe + oe, q, it, pe, oe, f"virtual:{s.branch}")
+            sols = self.ik_all(T, None, tol=tol, max_iter=max_iter, seed=seed)
+            if sols:
+                return sols[0]
+        return self._failure(R, p, Rw, pw, best, tol, max_iter, seed, best_effort)
+
+    def _failure(self, R, p, Rw, pw, best, tol, max_iter, seed, best_effort) -> IKResult:
+        """Result for a pose with no in-limit solution: say why, never NaN."""
+        # converged solutions outside the limits?
+        outside = []
+        for s in self.seeds(R, p, seed):
+            q, it, pe, oe = self.newton.solve(np.array(s.q), Rw, pw, tol, max_iter)
+            if pe + oe < tol:
+                qw, viol = self._wrap_into_limits(q)
+                outside.append((viol, qw, it, pe, oe, s.branch))
+        if outside:
+            viol, qw, it, pe, oe, br = min(outside, key=lambda t: t[0])
+            j, v = self._violation(qw)
+            detail = (f"outside joint limits: nearest solution violates q{j + 1} "
+                      f"({self.arm.joint_names[j]}) by {v:.6g} rad")
+            return IKResult(q=_ro(qw), success=False, iterations=it, position_error=pe,
+                            orientation_error=oe, branch=f"virtual:{br}",
+                            reason=Reason.OUTSIDE_LIMITS, detail=detail)
+        excess = min(s.excess for s in self.seeds(R, p, seed))
+        if best_effort or best is None:
+            q, it, pe, oe = self._least_squares(best[1] if best is not None else np.zeros(6), Rw, pw)
+            qw, _ = self._wrap_into_limits(q)
+            return IKResult(q=_ro(np.clip(qw, self._lower, self._upper)), success=False,
+                            iterations=it, position_error=pe, orientation_error=oe,
+                            branch="least-squares", reason=Reason.BEST_EFFORT,
+                            detail=_reach_detail(excess, pe, oe))
+        _, q, it, pe, oe, br = best
+        qw, _ = self._wrap_into_limits(q)
+        reason = Reason.OUT_OF_REACH if excess > 0 else Reason.NO_SOLUTION
+        return IKResult(q=_ro(qw), success=False, iterations=it, position_error=pe,
+                        orientation_error=oe, branch=br, reason=reason,
+                        detail=_reach_detail(excess, pe, oe))
+
+    def _least_squares(self, q0, Rw, pw, iters: int = 200):
+        """Damped least squares within limits: the nearest configuration to an unreachable pose."""
+        import pinocchio as pin
+
+        arm = self.arm
+        q = np.clip(np.array(q0, float), self._lower, self._upper)
+        lam = 1e-2
+        err_prev = math.inf
+        it = 0
+        for it in range(iters):
+            J = _world_jac(arm, q)
+            M = arm.data.oMf[arm._tip_id]
+            dx = np.concatenate([pw - M.translation, M.rotation @ pin.log3(M.rotation.T @ Rw)])
+            err = float(dx @ dx)
+            if abs(err_prev - err) < 1e-16:
+                break
+            err_prev = err
+            dq = J.T @ np.linalg.solve(J @ J.T + lam * np.eye(6), dx)
+            q = np.clip(q + dq, self._lower, self._upper)
+        _world_jac(arm, q)
+        M = arm.data.oMf[arm._tip_id]
+        pe = float(np.linalg.norm(pw - M.translation))
+        oe = angle_of(M.rotation.T @ Rw)
+        return q, it, pe, oe
+
+    def ik_all(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
+               seed: str = "exact", expand_turns: bool = False) -> list[IKResult]:
+        """Every distinct in-limit solution found for one pose.
+
+        Parameters
+        ----------
+        T : ndarray (4, 4) or pinocchio.SE3
+            Target pose of the tip in the base frame.
+        q_ref : array_like (6,), optional
+            Sort the solutions by distance to it (Euclidean in joint space).
+        tol, max_iter, seed :
+            As for :meth:`ik`.
+        expand_turns : bool
+            For joints whose range exceeds 2π, also return the equivalent angles ±2π that
+            lie within limits (each as its own result).
+
+        Returns
+        -------
+        list of IKResult
+            Deduplicated (one per arm configuration), within limits, each verified by
+            forward kinematics to ``tol``.  Empty when the pose cannot be reached.
+        """
+        R, p = parse_pose(T)
+        qr = self.arm.check_q(q_ref, "q_ref") if q_ref is not None else None
+        Rw, pw = self._to_world(R, p)
+        found: list[IKResult] = []
+        for s in self.seeds(R, p, seed, hint=qr):
+            q, it, pe, oe = self.newton.solve(np.array(s.q), Rw, pw, tol, max_iter)
+            if pe + oe >= tol:
+                continue
+            qw, viol = self._wrap_into_limits(q, qr)
+            if viol > 0.0:
+                continue
+            if any(_same(qw, r.q) for r in found):
+                continue
+            found.append(self._result(qw, it, pe, oe, tol, f"virtual:{s.branch}",
+                                      singular=s.singular, complete=False))
+        if expand_turns:
+            found = self._expand(found)
+        if qr is not None:
+            found.sort(key=lambda r: float(np.sum((r.q - qr) ** 2)))
+        return found
+
+    def _expand(self, results: list[IKResult]) -> list[IKResult]:
+        out = []
+        for r in results:
+            variants = [r.q.copy()]
+            for i in range(6):
+                if self._upper[i] - self._lower[i] <= _TWO_PI:
+                    continue
+                more = []
+                for v in variants:
+                    for k in (-2, -1, 1, 2):
+                        x = v[i] + k * _TWO_PI
+                        if self._lower[i] <= x <= self._upper[i]:
+                            w = v.copy()
+                            w[i] = x
+                            more.append(w)
+                variants += more
+            for v in variants:
+                v.setflags(write=False)
+                out.append(IKResult(q=v, success=r.success, iterations=r.iterations,
+                                    position_error=r.position_error,
+                                    orientation_error=r.orientation_error, branch=r.branch,
+                                    reason=r.reason, detail=r.detail, singular=r.singular,
+                                    complete=r.complete))
+        return out
+
+
+# --------------------------------------------------------------------- helpers
+def _ro(q: np.ndarray) -> np.ndarray:
+    q = np.array(q, dtype=float)
+    q.setflags(write=False)
+    return q
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    d = np.abs(a - b) % _TWO_PI
+    return bool(np.all(np.minimum(d, _TWO_PI - d) < DEDUP_TOL))
+
+
+def _reach_detail(excess: float, pe: float, oe: float) -> str:
+    if excess > 0:
+        return f"out of reach by {excess:.6g} m (best residual {pe:.3g} m, {oe:.3g} rad)"
+    return f"best residual {pe:.3g} m, {oe:.3g} rad"
+
+
+def _world_jac(arm, q):
+    import pinocchio as pin
+
+    J = pin.computeFrameJacobian(arm.model, arm.data, arm._to_pin(q), arm._tip_id,
+                                 pin.LOCAL_WORLD_ALIGNED)
+    return J[:, arm._idx_v] if not arm._plain else J
+
+
+def _shift_to(S: np.ndarray, i: int, c: np.ndarray) -> np.ndarray:
+    """Translation that moves axis i (screw column) to pass through point c."""
+    w = S[3:, i]
+    p = np.cross(w, S[:3, i])
+    r = c - p
+    return r - np.dot(r, w) * w
+
+
+def _rot_T_tool(RM: tuple, w6: tuple, t6: float) -> tuple:
+    """RMᵀ·R6(θ6)ᵀ·RM: rotates the tool-frame offset at θ6 = 0 to its value at θ6."""
+    return matTmul(RM, matmul(_transpose(rot(w6, t6)), RM))
+
+
+def _transpose(A: tuple) -> tuple:
+    return (A[0], A[3], A[6], A[1], A[4], A[7], A[2], A[5], A[8])

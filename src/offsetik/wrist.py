@@ -1,0 +1,176 @@
+"""Wrist geometry read from the joint axes of any arm.
+
+The last three joint axes, as lines in space at the zero configuration, decide which
+solver applies:
+
+``spherical``
+    axes 4, 5 and 6 meet in one point (Pieper): closed form.
+``offset``
+    axis 4 meets axis 5 at O4, axis 5 meets axis 6 at O5 ≠ O4: the offset wrist of the
+    HSR-BR606 (|O5 − O4| = d5 = 91 mm), of the UR arms and of most cobots.
+``general``
+    anything else; the distances between the axes are reported.
+
+Distances are compared with :data:`LINE_TOL` (metres) and directions with
+:data:`PARALLEL_TOL` (sine of the angle).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["LINE_TOL", "PARALLEL_TOL", "WristGeometry", "classify_wrist", "line_distance"]
+
+#: Two axis lines closer than this (metres) are taken to intersect.
+LINE_TOL = 1e-7
+#: Two axis directions whose cross product is below this are taken to be parallel.
+PARALLEL_TOL = 1e-9
+
+
+def line_distance(p1, w1, p2, w2) -> tuple[float, np.ndarray | None]:
+    """Distance between two lines and, if they are not parallel, their closest-point midpoint.
+
+    Parameters
+    ----------
+    p1, w1, p2, w2 : array_like, shape (3,)
+        A point and a unit direction of each line.
+
+    Returns
+    -------
+    distance : float
+        Shortest distance between the lines (metres).
+    midpoint : ndarray or None
+        Midpoint of the common perpendicular; None for parallel lines.
+    """
+    p1, w1, p2, w2 = (np.asarray(x, float) for x in (p1, w1, p2, w2))
+    n = np.cross(w1, w2)
+    nn = float(np.linalg.norm(n))
+    d = p2 - p1
+    if nn < PARALLEL_TOL:
+        return float(np.linalg.norm(d - np.dot(d, w1) * w1)), None
+    dist = abs(float(np.dot(d, n))) / nn
+    # closest points p1 + s w1 and p2 + t w2
+    b = float(np.dot(w1, w2))
+    e, f = float(np.dot(w1, d)), float(np.dot(w2, d))
+    den = 1.0 - b * b
+    s = (e - b * f) / den
+    t = (b * e - f) / den
+    return dist, 0.5 * ((p1 + s * w1) + (p2 + t * w2))
+
+
+@dataclass(frozen=True)
+class WristGeometry:
+    """Geometry of axes 4, 5, 6 at the zero configuration (base frame, metres).
+
+    Attributes
+    ----------
+    kind : {"spherical", "offset", "general"}
+        The wrist family (see the module docstring).
+    distances : tuple of float
+        Distances between axes (4,5), (5,6) and (4,6), metres.
+    center : ndarray, shape (3,)
+        The wrist centre the virtual wrist uses: O4 = axis 4 ∩ axis 5 for ``offset`` and
+        ``spherical``; the point nearest to the three axes for ``general``.
+    o5 : ndarray or None
+        Axis 5 ∩ axis 6 (``offset`` and ``spherical``).
+    offset : ndarray, shape (3,)
+        O5 − O4 for ``offset`` (zero for ``spherical``); for ``general`` the shift applied to
+        axis 6 by the virtual wrist.
+    offset_length : float
+        ``|offset|`` in metres (0.091 for the HSR-BR606).
+    moved : tuple of float
+        For ``general``: how far the virtual wrist moved axes 4, 5, 6 (metres).
+    tolerance : float
+        The line-intersection tolerance used (metres).
+    """
+
+    kind: str
+    distances: tuple[float, float, float]
+    center: np.ndarray
+    o5: np.ndarray | None
+    offset: np.ndarray
+    offset_length: float
+    moved: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    tolerance: float = LINE_TOL
+
+    @property
+    def summary(self) -> str:
+        """One line for people: the kind and its numbers."""
+        d45, d56, d46 = self.distances
+        if self.kind == "spherical":
+            return f"axes 4, 5, 6 meet at {np.round(self.center, 6).tolist()} m"
+        if self.kind == "offset":
+            return (
+                f"axis 4 meets 5 at O4={np.round(self.center, 6).tolist()} m, axis 5 meets 6 "
+                f"at O5={np.round(self.o5, 6).tolist()} m; offset {self.offset_length * 1e3:.3f} mm "
+                f"along axis 5"
+            )
+        return (
+            f"axes do not meet: distances 4-5 {d45 * 1e3:.3f} mm, 5-6 {d56 * 1e3:.3f} mm, "
+            f"4-6 {d46 * 1e3:.3f} mm; virtual wrist moves them by "
+            f"{', '.join(f'{m * 1e3:.3f}' for m in self.moved)} mm"
+        )
+
+    def as_dict(self) -> dict:
+        """A JSON-friendly description."""
+        return {
+            "kind": self.kind,
+            "summary": self.summary,
+            "distances_m": [float(x) for x in self.distances],
+            "center_m": [float(x) for x in self.center],
+            "o5_m": None if self.o5 is None else [float(x) for x in self.o5],
+            "offset_m": [float(x) for x in self.offset],
+            "offset_length_m": float(self.offset_length),
+            "moved_m": [float(x) for x in self.moved],
+            "tolerance_m": self.tolerance,
+        }
+
+
+def classify_wrist(arm, tol: float = LINE_TOL) -> WristGeometry:
+    """Classify the wrist of ``arm`` from its joint axes at the zero configuration.
+
+    Parameters
+    ----------
+    arm : Arm
+        The arm.
+    tol : float
+        Distance (metres) below which two axes are taken to intersect.
+
+    Returns
+    -------
+    WristGeometry
+    """
+    joints = arm.joints
+    (p4, w4), (p5, w5), (p6, w6) = ((j.point, j.axis) for j in joints[3:6])
+    d45, m45 = line_distance(p4, w4, p5, w5)
+    d56, m56 = line_distance(p5, w5, p6, w6)
+    d46, _ = line_distance(p4, w4, p6, w6)
+    scale = max(1.0, float(np.linalg.norm(arm.fk(np.zeros(6))[:3, 3])))
+    tol = tol * scale
+    if d45 < tol and d56 < tol and m45 is not None and m56 is not None:
+        offset = m56 - m45
+        length = float(np.linalg.norm(offset))
+        if length < tol:
+            return WristGeometry("spherical", (d45, d56, d46), m45, m56, np.zeros(3), 0.0,
+                                 tolerance=tol)
+        return WristGeometry("offset", (d45, d56, d46), m45, m56, offset, length, tolerance=tol)
+    # general: the point nearest (least squares) to the three lines
+    A = np.zeros((3, 3))
+    b = np.zeros(3)
+    for p, w in ((p4, w4), (p5, w5), (p6, w6)):
+        P = np.eye(3) - np.outer(w, w)
+        A += P
+        b += P @ p
+    c = np.linalg.lstsq(A, b, rcond=None)[0]
+    moved = []
+    for p, w in ((p4, w4), (p5, w5), (p6, w6)):
+        r = c - p
+        moved.append(float(np.linalg.norm(r - np.dot(r, w) * w)))
+    r6 = c - p6
+    shift6 = r6 - np.dot(r6, w6) * w6
+    return WristGeometry(
+        "general", (d45, d56, d46), c, None, -shift6, float(np.linalg.norm(shift6)),
+        moved=tuple(moved), tolerance=tol,
+    )
