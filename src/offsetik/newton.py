@@ -53,6 +53,18 @@ class Newton:
         self._dx = np.zeros(6)
         self._eye6 = np.eye(6)
 
+    def rcond(self, q) -> float:
+        """Reciprocal condition number (LU estimate) of the Jacobian at ``q``."""
+        pin = self._pin
+        arm = self.arm
+        if self._plain:
+            J = pin.computeFrameJacobian(self._model, self._data, q, self._fid, self._lwa)
+        else:
+            J = pin.computeFrameJacobian(self._model, self._data, arm._to_pin(q), self._fid,
+                                         self._lwa)[:, arm._idx_v]
+        self._lu.compute(J)
+        return float(self._lu.rcond())
+
     def solve(self, q0, Rt: np.ndarray, pt: np.ndarray, tol: float = 1e-10,
               max_iter: int = 30):
         """Iterate from ``q0`` towards the world-frame target (``Rt``, ``pt``).

@@ -36,11 +36,13 @@ from .subproblems import matmul, matTmul, matvec, rot
 __all__ = [
     "DEDUP_TOL",
     "EXACT_REFINE",
+    "LIMIT_TOL",
     "ORTHO_REPAIR_TOL",
     "ORTHO_TOL",
     "SEEDS",
     "Solver",
     "WARM_RADIUS",
+    "WARM_RCOND",
     "OrthonormalizationWarning",
 ]
 
@@ -50,11 +52,16 @@ ORTHO_TOL = 1e-9
 ORTHO_REPAIR_TOL = 1e-4
 #: Two solutions closer than this (max joint difference, radians, modulo 2π) are one.
 DEDUP_TOL = 1e-6
+#: Solutions may exceed a joint limit by this much (radians) and still count as within it.
+LIMIT_TOL = 1e-9
 #: Refinement passes of the ``"exact"`` seed.
 EXACT_REFINE = 2
 #: ``ik(T, q_ref)`` accepts the Newton result started at q_ref if it moved less than this
-#: (max joint change, radians); otherwise it searches all solutions for the nearest.
+#: (max joint change, radians) and the Jacobian there is well conditioned (reciprocal
+#: condition number above WARM_RCOND, so no second solution can hide nearby); otherwise it
+#: searches all solutions for the nearest.
 WARM_RADIUS = 0.5
+WARM_RCOND = 1e-3
 SEEDS = ("exact", "paper")
 _TWO_PI = 2.0 * math.pi
 
@@ -149,6 +156,11 @@ class Solver:
         self._shift6 = shifts[2]
         self.virtual = VirtualArm(S, self._home, W.center, shifts)
         self.newton = Newton(arm)
+        self.scan = None
+        if W.kind == "offset":
+            from .exhaustive import OffsetScan
+
+            self.scan = OffsetScan(S, self._home, W.center)
         RM = self._home[:3, :3]
         # the offset, in the tool frame at θ6 = 0: RMᵀ·(O5 − O4)
         self._off_tool = tuple(float(x) for x in RM.T @ (-self._shift6))
@@ -210,14 +222,16 @@ class Solver:
             centre = ref[i] if ref is not None else 0.5 * (lo[i] + hi[i])
             k = round((centre - x) / _TWO_PI)
             x = x + k * _TWO_PI
-            if x < lo[i] - 1e-12:
+            if x < lo[i] - LIMIT_TOL:
                 x2 = x + _TWO_PI
-                x = x2 if x2 <= hi[i] + 1e-12 else x
-            elif x > hi[i] + 1e-12:
+                x = x2 if x2 <= hi[i] + LIMIT_TOL else x
+            elif x > hi[i] + LIMIT_TOL:
                 x2 = x - _TWO_PI
-                x = x2 if x2 >= lo[i] - 1e-12 else x
+                x = x2 if x2 >= lo[i] - LIMIT_TOL else x
             out[i] = x
             v = max(lo[i] - x, x - hi[i], 0.0)
+            if v <= LIMIT_TOL:
+                v = 0.0
             worst = max(worst, v)
         return out, worst
 
@@ -275,7 +289,8 @@ class Solver:
             q, it, pe, oe = newton.solve(qr, Rw, pw, tol, max_iter)
             if pe + oe < tol:
                 qw, viol = self._wrap_into_limits(q, qr)
-                if viol == 0.0 and float(np.max(np.abs(qw - qr))) <= WARM_RADIUS:
+                if (viol == 0.0 and float(np.max(np.abs(qw - qr))) <= WARM_RADIUS
+                        and newton.rcond(q) > WARM_RCOND):
                     return self._result(qw, it, pe, oe, tol, "q_ref")
             best = (pe + oe, q, it, pe, oe, "q_ref")
             sols = self.ik_all(T, qr, tol=tol, max_iter=max_iter, seed=seed)
@@ -314,11 +329,13 @@ class Solver:
             return IKResult(q=_ro(qw), success=False, iterations=it, position_error=pe,
                             orientation_error=oe, branch=f"virtual:{br}",
                             reason=Reason.OUTSIDE_LIMITS, detail=detail)
-        excess = min(s.excess for s in self.seeds(R, p, seed))
+        excess = self.reach_excess(R, p, seed)
         if best_effort or best is None:
-            q, it, pe, oe = self._least_squares(best[1] if best is not None else np.zeros(6), Rw, pw)
-            qw, _ = self._wrap_into_limits(q)
-            return IKResult(q=_ro(np.clip(qw, self._lower, self._upper)), success=False,
+            starts = [s.q for s in self.seeds(R, p, seed)]
+            if best is not None:
+                starts.insert(0, self._wrap_into_limits(best[1])[0])
+            qw, it, pe, oe = self._least_squares(starts, Rw, pw)
+            return IKResult(q=_ro(qw), success=False,
                             iterations=it, position_error=pe, orientation_error=oe,
                             branch="least-squares", reason=Reason.BEST_EFFORT,
                             detail=_reach_detail(excess, pe, oe))
@@ -329,25 +346,57 @@ class Solver:
                         orientation_error=oe, branch=br, reason=reason,
                         detail=_reach_detail(excess, pe, oe))
 
-    def _least_squares(self, q0, Rw, pw, iters: int = 200):
-        """Damped least squares within limits: the nearest configuration to an unreachable pose."""
+    def reach_excess(self, R, p, seed: str = "exact") -> float:
+        """How far (metres) joints 1–3 fall short of placing the wrist centre (0 if they can).
+
+        For offset wrists this is the minimum over the wrist-centre circle (exact up to the
+        θ6 sampling); otherwise it is read from the virtual-wrist seeds.
+        """
+        if self.scan is not None:
+            self.scan.candidates(R, p)
+            return max(self.scan.min_excess, 0.0)
+        return min(s.excess for s in self.seeds(R, p, seed))
+
+    def _least_squares(self, starts, Rw, pw, iters: int = 100):
+        """Box-constrained Levenberg–Marquardt from several starts: the in-limit
+        configuration nearest (least squares on [dP; dAng], metres and radians) to a pose
+        that cannot be reached exactly."""
         import pinocchio as pin
 
         arm = self.arm
-        q = np.clip(np.array(q0, float), self._lower, self._upper)
-        lam = 1e-2
-        err_prev = math.inf
-        it = 0
-        for it in range(iters):
+        lo, hi = self._lower, self._upper
+
+        def residual(q):
             J = _world_jac(arm, q)
             M = arm.data.oMf[arm._tip_id]
             dx = np.concatenate([pw - M.translation, M.rotation @ pin.log3(M.rotation.T @ Rw)])
-            err = float(dx @ dx)
-            if abs(err_prev - err) < 1e-16:
-                break
-            err_prev = err
-            dq = J.T @ np.linalg.solve(J @ J.T + lam * np.eye(6), dx)
-            q = np.clip(q + dq, self._lower, self._upper)
+            return J, dx, float(dx @ dx)
+
+        best = None
+        for q0 in starts:
+            q = np.clip(np.array(q0, float), lo, hi)
+            J, dx, err = residual(q)
+            lam = 1e-3
+            it = 0
+            for it in range(iters):
+                H = J.T @ J
+                g = J.T @ dx
+                dq = np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-9), g)
+                qn = np.clip(q + dq, lo, hi)
+                Jn, dxn, errn = residual(qn)
+                if errn < err:
+                    done = err - errn < 1e-15 * max(1.0, err)
+                    q, J, dx, err = qn, Jn, dxn, errn
+                    lam = max(lam / 3.0, 1e-12)
+                    if done:
+                        break
+                else:
+                    lam *= 4.0
+                    if lam > 1e8:
+                        break
+            if best is None or err < best[0]:
+                best = (err, q, it)
+        _, q, it = best
         _world_jac(arm, q)
         M = arm.data.oMf[arm._tip_id]
         pe = float(np.linalg.norm(pw - M.translation))
@@ -380,8 +429,18 @@ class Solver:
         qr = self.arm.check_q(q_ref, "q_ref") if q_ref is not None else None
         Rw, pw = self._to_world(R, p)
         found: list[IKResult] = []
+        complete = self.wrist.kind != "general"
+        starts = []
+        if self.scan is not None:
+            for t6, b, family in self.scan.candidates(R, p, None if qr is None else float(qr[5])):
+                starts.append((self.scan.joint_angles(R, p, t6, b), f"scan:{b}", family))
+        families = self.scan.families if self.scan is not None else 0
         for s in self.seeds(R, p, seed, hint=qr):
-            q, it, pe, oe = self.newton.solve(np.array(s.q), Rw, pw, tol, max_iter)
+            if s.singular and families:
+                continue  # a member of a family the scan already represents
+            starts.append((np.array(s.q), f"virtual:{s.branch}", s.singular))
+        for q0, label, singular in starts:
+            q, it, pe, oe = self.newton.solve(q0, Rw, pw, tol, max_iter)
             if pe + oe >= tol:
                 continue
             qw, viol = self._wrap_into_limits(q, qr)
@@ -389,8 +448,8 @@ class Solver:
                 continue
             if any(_same(qw, r.q) for r in found):
                 continue
-            found.append(self._result(qw, it, pe, oe, tol, f"virtual:{s.branch}",
-                                      singular=s.singular, complete=False))
+            found.append(self._result(qw, it, pe, oe, tol, label, singular=singular,
+                                      complete=complete))
         if expand_turns:
             found = self._expand(found)
         if qr is not None:
