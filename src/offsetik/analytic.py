@@ -200,6 +200,13 @@ class VirtualArm:
         return out
 
     # ---------------------------------------------------------------- full
+    def wrist_centre(self, Rt: tuple, pt: tuple) -> tuple[tuple, tuple]:
+        """R_G = Rt·RMᵀ and the wrist-centre target c_t = R_G·c0 + pt − R_G·pM."""
+        RG = matmul(Rt, _transpose(self.RM))
+        pM = matvec(RG, self.pM)
+        c = matvec(RG, self.c0)
+        return RG, (c[0] + pt[0] - pM[0], c[1] + pt[1] - pM[1], c[2] + pt[2] - pM[2])
+
     def solve(self, Rt: tuple, pt: tuple, hint=None) -> list[AnalyticSolution]:
         """All 8 branches for a tool pose of the virtual arm.
 
@@ -215,22 +222,68 @@ class VirtualArm:
         Returns
         -------
         list of AnalyticSolution
-            Always 8 entries; out-of-reach branches carry ``excess > 0``.
+            Always 8 entries, in branch order; out-of-reach branches carry ``excess > 0``.
         """
         h1 = hint[0] if hint is not None else 0.0
         h4 = hint[3] if hint is not None else 0.0
-        RG = matmul(Rt, _transpose(self.RM))
-        pM = matvec(RG, self.pM)
-        c = matvec(RG, self.c0)
-        ct = (c[0] + pt[0] - pM[0], c[1] + pt[1] - pM[1], c[2] + pt[2] - pM[2])
-        w1, w2, w3 = self.w[:3]
+        RG, ct = self.wrist_centre(Rt, pt)
         out = []
         for k, (t1, t2, t3, exc) in enumerate(self.position(ct, h1)):
-            R123 = matmul(matmul(rot(w1, t1), rot(w2, t2)), rot(w3, t3))
-            Rw = matTmul(R123, RG)
-            for j, (t4, t5, t6, sing) in enumerate(self.orientation(Rw, h4)):
-                q = (wrap(t1), wrap(t2), wrap(t3), wrap(t4), wrap(t5), wrap(t6))
-                out.append(AnalyticSolution(q, 2 * k + j, exc, sing))
+            out.extend(self._wrist(RG, t1, t2, t3, exc, h4, 2 * k, (0, 1)))
+        return out
+
+    def solve_branch(self, Rt: tuple, pt: tuple, branch: int, hint=None) -> AnalyticSolution:
+        """One branch (0–7) of :meth:`solve`, computing only what that branch needs."""
+        h1 = hint[0] if hint is not None else 0.0
+        h4 = hint[3] if hint is not None else 0.0
+        RG, ct = self.wrist_centre(Rt, pt)
+        t1, t2, t3, exc = self.position_branch(ct, branch >> 2, (branch >> 1) & 1, h1)
+        return self._wrist(RG, t1, t2, t3, exc, h4, branch & 6, (branch & 1,))[0]
+
+    def position_branch(self, ct: tuple, i1: int, i3: int, hint1: float = 0.0):
+        """Joints 1–3 of one (shoulder ``i1``, elbow ``i3``) branch: (θ1, θ2, θ3, excess)."""
+        w1, w2, w3 = self.w[:3]
+        p1, p2 = self.p[0], self.p[1]
+        v = sub(ct, p1)
+        t1a, t1b, e1 = angles_for_dot(w1, w2, v, self._delta1)
+        vp = perp(v, w1)
+        if dot(vp, vp) < 1e-24:
+            t1a = t1b = hint1
+        t1 = t1b if i1 else t1a
+        q = matTvec(rot(w1, t1), v)
+        q = (q[0] + p1[0] - p2[0], q[1] + p1[1] - p2[1], q[2] + p1[2] - p2[2])
+        qp = perp(q, w2)
+        D = math.sqrt(dot(qp, qp))
+        e3 = max(0.0, D - (self._nx3 + self._ny3), abs(self._nx3 - self._ny3) - D)
+        t3a, t3b, _ = angles_for_dot(
+            w3, self._x3, self._y3,
+            0.5 * (D * D - self._nx3 * self._nx3 - self._ny3 * self._ny3),
+        )
+        t3 = t3b if i3 else t3a
+        a = matvec(rot(w3, t3), self._c0_p3)
+        a = (a[0] + self._p3_p2[0], a[1] + self._p3_p2[1], a[2] + self._p3_p2[2])
+        t2, _ = rotate_onto(w2, a, q)
+        return t1, t2, t3, e1 + e3
+
+    def _wrist(self, RG, t1, t2, t3, exc, h4, base_branch, flips):
+        w1, w2, w3 = self.w[:3]
+        w4, w5, w6 = self.w[3:]
+        R123 = matmul(matmul(rot(w1, t1), rot(w2, t2)), rot(w3, t3))
+        Rw = matTmul(R123, RG)
+        target6 = matvec(Rw, w6)
+        t5a, t5b, _ = angles_for_dot(w5, w6, w4, dot(w4, target6))
+        out = []
+        for j in flips:
+            t5 = t5b if j else t5a
+            R5 = rot(w5, t5)
+            t4, size = rotate_onto(w4, matvec(R5, w6), target6)
+            singular = size < WRIST_SINGULAR
+            if singular:
+                t4 = h4
+            R6 = matTmul(matmul(rot(w4, t4), R5), Rw)
+            t6, _ = rotate_onto(w6, self._x6, matvec(R6, self._x6))
+            q = (wrap(t1), wrap(t2), wrap(t3), wrap(t4), wrap(t5), wrap(t6))
+            out.append(AnalyticSolution(q, base_branch + j, exc, singular))
         return out
 
 

@@ -32,16 +32,20 @@ import math
 
 import numpy as np
 
-from .subproblems import matmul, matTmul, matvec, rot, rotate_onto
 
 __all__ = ["GRID", "OffsetScan"]
 
 #: Samples of θ6 over one turn.
 GRID = 256
-#: Bracket refinement iterations (Illinois) for sign changes.
-REFINE_ITERS = 40
-#: Golden-section iterations for minima of |f|.
-MIN_ITERS = 40
+#: Bracket refinement iterations (Illinois) for sign changes, at most.
+REFINE_ITERS = 30
+#: Golden-section iterations for minima of |f|, at most.
+MIN_ITERS = 30
+#: Refinement stops once |f| < ROOT_TOL at every bracket (Newton polishes the rest).
+ROOT_TOL = 1e-12
+#: A local minimum of |f| is searched when the parabola through its samples comes within
+#: this fraction of its sampled value from zero.
+MIN_MARGIN = 0.5
 #: |f| below this at a refined minimum is a touching root.
 TOUCH_TOL = 1e-7
 #: At least FAMILY_MIN samples with |f| below FAMILY_TOL make a branch a one-parameter
@@ -109,60 +113,98 @@ class OffsetScan:
         x5 = np.cross(w5, helper)
         self.x5 = x5 / np.linalg.norm(x5)
         self._wt = [tuple(float(v) for v in x) for x in self.w]
-        self._pt = [tuple(float(v) for v in x) for x in self.p]
+        self._w2p = tuple(float(v) for v in self.w2p)
+        self._w1xw2 = tuple(float(v) for v in self.w1xw2)
+        self._p1p2 = tuple(float(v) for v in self.p1p2)
+        # R3·k for a constant k is (k − w3 (w3·k)) cos + (w3 × k) sin + w3 (w3·k): the
+        # coefficients of cos, of sin and the constant, for k = c0 − p3 (plus p3 − p2) and k = w4
+        self._a_consts = _rot_coeffs(w3, self.c0p3, self.p3p2)
+        self._u_consts = _rot_coeffs(w3, w4, np.zeros(3))
 
     # ------------------------------------------------------------------ f(θ6)
     def _pose_constants(self, R: np.ndarray, p: np.ndarray):
+        """Per-pose constants: v(θ6) = K0 + cos·K1 + sin·K2 (wrist centre − p1) and
+        R_G(θ6)·w5 = B0 + cos·B1 + sin·B2, as tuples of floats."""
         L = R @ self.RM.T
-        K0 = L @ (self.u0_par + self.p[5] - self.pM) + p - self.p[0]  # minus p1: v = c_t − p1
+        K0 = L @ (self.u0_par + self.p[5] - self.pM) + p - self.p[0]
         K1 = L @ self.u0_perp
         K2 = -(L @ self.w6xu0)
         B0 = L @ self.w5_par
         B1 = L @ self.w5_perp
         B2 = -(L @ self.w6xw5)
-        return K0, K1, K2, B0, B1, B2
+        return tuple(tuple(float(x) for x in v) for v in (K0, K1, K2, B0, B1, B2))
 
-    def evaluate(self, consts, c: np.ndarray, s: np.ndarray, s1: np.ndarray, s3: np.ndarray,
-                 full: bool = False):
+    def evaluate(self, consts, c: np.ndarray, s: np.ndarray, s1, s3, full: bool = False):
         """f at θ6 values given by their cos ``c`` and sin ``s`` on branches (s1, s3).
 
-        All array arguments share one shape (K,).  Returns f (K,), the reach excess (K,)
-        and, with ``full``, the angles θ1, θ2, θ3 (each (K,)).
+        ``c`` and ``s`` have one shape (K,); ``s1`` and ``s3`` (±1) are scalars or (K,).
+        Vectors are handled component by component (no (K, 3) temporaries, no np.cross).
+
+        Returns
+        -------
+        f : ndarray (K,)
+        excess : ndarray (K,)
+            Reach excess of joints 1–3 (metres, 0 where the branch exists).
+        t1, t2, t3 : ndarray (K,)
+            Only with ``full``.
         """
-        K0, K1, K2, B0, B1, B2 = consts
-        w1, w2, w3, w4 = self.w[0], self.w[1], self.w[2], self.w[3]
-        v = K0 + np.multiply.outer(c, K1) + np.multiply.outer(s, K2)  # c_t − p1
-        vw1 = v @ w1
-        A1 = v @ self.w2p
-        B1_ = v @ self.w1xw2
-        r1 = np.hypot(A1, B1_)
-        phi1 = np.arctan2(B1_, A1)
+        (k0x, k0y, k0z), (k1x, k1y, k1z), (k2x, k2y, k2z), B0, B1, B2 = consts
+        vx = k0x + c * k1x + s * k2x
+        vy = k0y + c * k1y + s * k2y
+        vz = k0z + c * k1z + s * k2z
+        (w1x, w1y, w1z), (w2x, w2y, w2z), (w3x, w3y, w3z) = self._wt[:3]
+        ax, ay, az = self._w2p
+        bx, by, bz = self._w1xw2
+        A1 = vx * ax + vy * ay + vz * az
+        Bb = vx * bx + vy * by + vz * bz
+        r1 = np.hypot(A1, Bb)
+        phi1 = np.arctan2(Bb, A1)
+        vw1 = vx * w1x + vy * w1y + vz * w1z
         rhs1 = self.delta1 - self.w12 * vw1
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x1 = np.where(r1 > 1e-15, rhs1 / r1, 0.0)
+        safe = np.where(r1 > 1e-15, r1, 1.0)
         exc = np.maximum(np.abs(rhs1) - r1, 0.0)
-        g1 = np.arccos(np.clip(x1, -1.0, 1.0))
-        t1 = phi1 + s1 * g1
+        t1 = phi1 + s1 * np.arccos(np.clip(rhs1 / safe, -1.0, 1.0))
         c1, n1 = np.cos(t1), np.sin(t1)
-        # q = R1ᵀ v + (p1 − p2)
-        q = _rod_many(w1, c1, -n1, v) + self.p1p2
-        qp = q - np.multiply.outer(q @ w2, w2)
-        D = np.sqrt(np.einsum("ij,ij->i", qp, qp))
-        exc = exc + np.maximum(np.maximum(D - (self.nx3 + self.ny3), abs(self.nx3 - self.ny3) - D), 0.0)
-        x3 = 0.5 * (D * D - self.nx3 * self.nx3 - self.ny3 * self.ny3) / self.r3
-        g3 = np.arccos(np.clip(x3, -1.0, 1.0))
-        t3 = self.phi3 + s3 * g3
+        # q = R1ᵀ v + (p1 − p2) = v c1 − (w1 × v) n1 + w1 (w1·v)(1 − c1) + (p1 − p2)
+        h = vw1 * (1.0 - c1)
+        ox, oy, oz = self._p1p2
+        qx = vx * c1 - (w1y * vz - w1z * vy) * n1 + w1x * h + ox
+        qy = vy * c1 - (w1z * vx - w1x * vz) * n1 + w1y * h + oy
+        qz = vz * c1 - (w1x * vy - w1y * vx) * n1 + w1z * h + oz
+        qw2 = qx * w2x + qy * w2y + qz * w2z
+        qx = qx - qw2 * w2x
+        qy = qy - qw2 * w2y
+        qz = qz - qw2 * w2z
+        D2 = qx * qx + qy * qy + qz * qz
+        D = np.sqrt(D2)
+        nx, ny = self.nx3, self.ny3
+        exc = exc + np.maximum(np.maximum(D - (nx + ny), abs(nx - ny) - D), 0.0)
+        t3 = self.phi3 + s3 * np.arccos(np.clip(0.5 * (D2 - nx * nx - ny * ny) / self.r3, -1.0, 1.0))
         c3, n3 = np.cos(t3), np.sin(t3)
-        a = _rod_one(w3, c3, n3, self.c0p3) + self.p3p2
-        ap = a - np.multiply.outer(a @ w2, w2)
-        t2 = np.arctan2(np.einsum("ij,ij->i", np.cross(ap, qp), np.broadcast_to(w2, ap.shape)),
-                        np.einsum("ij,ij->i", ap, qp))
+        # a = R3 (c0 − p3) + (p3 − p2), then its component ⊥ w2
+        (ka, kb, kc), (ja, jb, jc), (ha, hb, hc) = self._a_consts
+        ax_ = ka * c3 + ja * n3 + ha
+        ay_ = kb * c3 + jb * n3 + hb
+        az_ = kc * c3 + jc * n3 + hc
+        aw2 = ax_ * w2x + ay_ * w2y + az_ * w2z
+        ax_ = ax_ - aw2 * w2x
+        ay_ = ay_ - aw2 * w2y
+        az_ = az_ - aw2 * w2z
+        trip = (w2x * (ay_ * qz - az_ * qy) + w2y * (az_ * qx - ax_ * qz)
+                + w2z * (ax_ * qy - ay_ * qx))
+        t2 = np.arctan2(trip, ax_ * qx + ay_ * qy + az_ * qz)
         c2, n2 = np.cos(t2), np.sin(t2)
-        u = _rod_one(w3, c3, n3, w4)
-        u = _rod_many(w2, c2, n2, u)
-        u = _rod_many(w1, c1, n1, u)
-        g = B0 + np.multiply.outer(c, B1) + np.multiply.outer(s, B2)
-        f = np.einsum("ij,ij->i", u, g) - self.w45
+        # u = R1 R2 R3 w4
+        (ka, kb, kc), (ja, jb, jc), (ha, hb, hc) = self._u_consts
+        ux = ka * c3 + ja * n3 + ha
+        uy = kb * c3 + jb * n3 + hb
+        uz = kc * c3 + jc * n3 + hc
+        ux, uy, uz = _rodrigues(w2x, w2y, w2z, c2, n2, ux, uy, uz)
+        ux, uy, uz = _rodrigues(w1x, w1y, w1z, c1, n1, ux, uy, uz)
+        gx = B0[0] + c * B1[0] + s * B2[0]
+        gy = B0[1] + c * B1[1] + s * B2[1]
+        gz = B0[2] + c * B1[2] + s * B2[2]
+        f = ux * gx + uy * gy + uz * gz - self.w45
         if full:
             return f, exc, t1, t2, t3
         return f, exc
@@ -228,11 +270,17 @@ class OffsetScan:
             hi_f.append(Fn[b, i])
             br.append(b)
         self.min_excess = float(exc.min())
-        # local minima of |f| with no sign change around them
+        # local minima of |f| with no sign change around them: a root where f only touches
+        # zero, or two roots closer than the grid step.  A parabola through the three
+        # samples estimates the extremum; only those that may reach zero are searched.
         Fp = np.roll(F, 1, axis=1)
         absP, absN = np.abs(Fp), np.abs(Fn)
         is_min = (absF <= absP) & (absF <= absN) & (F * Fp > 0) & (F * Fn > 0)
-        mins = [(b, i) for b, i in zip(*np.nonzero(is_min)) if b not in family_branches]
+        curv = Fp - 2.0 * F + Fn
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            f_est = F - (Fn - Fp) ** 2 / (8.0 * curv)
+            promising = is_min & (np.sign(F) * f_est < MIN_MARGIN * absF)
+        mins = [(b, i) for b, i in zip(*np.nonzero(promising)) if b not in family_branches]
         if mins:
             mb = np.array([m[0] for m in mins])
             mi = np.array([m[1] for m in mins])
@@ -243,12 +291,10 @@ class OffsetScan:
             for k in range(len(mins)):
                 if sgn[k] * f_star[k] <= 0.0:
                     # the extremum crosses zero: two roots, bracket both sides
-                    fa = self._f(consts, np.array([a_t[k]]), np.array([mb[k]]))[0]
-                    fb = self._f(consts, np.array([b_t[k]]), np.array([mb[k]]))[0]
                     lo_t += [a_t[k], t_star[k]]
                     hi_t += [t_star[k], b_t[k]]
-                    lo_f += [fa, f_star[k]]
-                    hi_f += [f_star[k], fb]
+                    lo_f += [Fp[mb[k], mi[k]], f_star[k]]
+                    hi_f += [f_star[k], Fn[mb[k], mi[k]]]
                     br += [mb[k], mb[k]]
                 elif abs(f_star[k]) < TOUCH_TOL:
                     out.append((float(t_star[k]), int(mb[k]), False))
@@ -280,7 +326,7 @@ class OffsetScan:
             fb_new = np.where(~left & (side == 1), 0.5 * fb_new, fb_new)
             side = np.where(left, -1, 1)
             a, b, fa, fb = a_new, b_new, fa_new, fb_new
-            if float(np.max(b - a)) < 1e-13 or float(np.max(np.abs(ft))) < 1e-15:
+            if float(np.max(np.abs(ft))) < ROOT_TOL:
                 break
         return np.where(np.abs(fa) < np.abs(fb), a, b)
 
@@ -309,42 +355,72 @@ class OffsetScan:
         return t, sgn * np.minimum(f1, f2)
 
     # ------------------------------------------------------------------ angles
-    def joint_angles(self, R: np.ndarray, p: np.ndarray, t6: float, branch: int) -> np.ndarray:
-        """The six angles of a root θ6 on a branch (θ4, θ5 from the rotation that remains)."""
+    def joint_angles(self, R: np.ndarray, p: np.ndarray, t6, branch):
+        """The six angles of roots θ6 on their branches.
+
+        θ1–θ3 come from the position subproblems; θ4 turns w5 onto X·w5 and θ5 takes up
+        the rest, with X = (R1 R2 R3)ᵀ R_G(θ6).
+
+        Returns
+        -------
+        q : ndarray, shape (K, 6)
+        excess : ndarray, shape (K,)
+            Reach excess (metres) at each root: > 0 marks a root of the clamped
+            continuation of a branch, not a configuration of the arm.
+        """
+        t6 = np.atleast_1d(np.asarray(t6, float))
+        b = np.atleast_1d(np.asarray(branch, int))
         consts = self._pose_constants(R, p)
-        _, _, t1, t2, t3 = self.evaluate(
-            consts, np.array([math.cos(t6)]), np.array([math.sin(t6)]),
-            _SIGNS1[[branch]], _SIGNS3[[branch]], full=True,
-        )
-        t1, t2, t3 = float(t1[0]), float(t2[0]), float(t3[0])
-        w1, w2, w3, w4, w5, w6 = self._wt
-        Rt = tuple(R.ravel().tolist())
-        RMt = tuple(self.RM.ravel().tolist())
-        # R_G = R · RMᵀ · R6ᵀ
-        RG = matmul(matmul(Rt, _tr(RMt)), _tr(rot(w6, t6)))
-        R123 = matmul(matmul(rot(w1, t1), rot(w2, t2)), rot(w3, t3))
-        X = matTmul(R123, RG)
-        t4, _ = rotate_onto(w4, w5, matvec(X, w5))
-        R5 = matTmul(rot(w4, t4), X)
-        x5 = tuple(self.x5.tolist())
-        t5, _ = rotate_onto(w5, x5, matvec(R5, x5))
-        return np.array([t1, t2, t3, t4, t5, t6])
+        c6, s6 = np.cos(t6), np.sin(t6)
+        _, exc, t1, t2, t3 = self.evaluate(consts, c6, s6, _SIGNS1[b], _SIGNS3[b], full=True)
+        (w1, w2, w3, w4, w5, w6) = self._wt
+        B0, B1, B2 = consts[3:]
+        undo = [(w, np.cos(t), -np.sin(t)) for w, t in ((w1, t1), (w2, t2), (w3, t3))]
+
+        def undo123(x, y, z):
+            for w, c, sn in undo:
+                x, y, z = _rodrigues(*w, c, sn, x, y, z)
+            return x, y, z
+
+        g = tuple(B0[i] + c6 * B1[i] + s6 * B2[i] for i in range(3))  # R_G w5
+        Xw5 = undo123(*g)
+        t4 = _angle_about(w4, w5, Xw5)
+        L = R @ self.RM.T
+        x5 = tuple(float(v) for v in self.x5)
+        y = _rodrigues(*w6, c6, -s6, *(np.full_like(c6, v) for v in x5))  # R6ᵀ x5
+        y = tuple(L[i, 0] * y[0] + L[i, 1] * y[1] + L[i, 2] * y[2] for i in range(3))
+        y = undo123(*y)
+        y = _rodrigues(*w4, np.cos(t4), -np.sin(t4), *y)
+        t5 = _angle_about(w5, x5, y)
+        return np.column_stack([t1, t2, t3, t4, t5, t6]), exc
 
 
-def _tr(A: tuple) -> tuple:
-    return (A[0], A[3], A[6], A[1], A[4], A[7], A[2], A[5], A[8])
+def _rot_coeffs(w: np.ndarray, k: np.ndarray, extra: np.ndarray):
+    par = float(w @ k) * w
+    cos_c = k - par
+    sin_c = np.cross(w, k)
+    const = par + extra
+    return tuple(tuple(float(x) for x in col) for col in (cos_c, sin_c, const))
 
 
-def _rod_many(w, c, s, x):
-    """Rotate each row of x (K, 3) about w by its own angle (cos c, sin s)."""
-    wx = np.cross(w, x)
-    wd = x @ w
-    return x * c[:, None] + wx * s[:, None] + np.multiply.outer((1.0 - c) * wd, w)
+def _rodrigues(wx, wy, wz, c, s, x, y, z):
+    """Rotate the vector field (x, y, z) about the unit axis (wx, wy, wz) by angles (cos c, sin s)."""
+    h = (wx * x + wy * y + wz * z) * (1.0 - c)
+    return (
+        x * c + (wy * z - wz * y) * s + wx * h,
+        y * c + (wz * x - wx * z) * s + wy * h,
+        z * c + (wx * y - wy * x) * s + wz * h,
+    )
 
 
-def _rod_one(w, c, s, x):
-    """Rotate one vector x (3,) about w by each angle (cos c, sin s): shape (K, 3)."""
-    wx = np.cross(w, x)
-    wd = float(x @ w)
-    return np.multiply.outer(c, x) + np.multiply.outer(s, wx) + np.multiply.outer((1.0 - c) * wd, w)
-
+def _angle_about(w, u, v):
+    """Angles about unit ``w`` turning the constant vector ``u`` towards the field ``v``
+    (components ⊥ w; ``v`` given as (x, y, z) arrays)."""
+    wx, wy, wz = w
+    ku = u[0] * wx + u[1] * wy + u[2] * wz
+    ux, uy, uz = u[0] - ku * wx, u[1] - ku * wy, u[2] - ku * wz
+    vx, vy, vz = v
+    kv = vx * wx + vy * wy + vz * wz
+    vx, vy, vz = vx - kv * wx, vy - kv * wy, vz - kv * wz
+    trip = wx * (uy * vz - uz * vy) + wy * (uz * vx - ux * vz) + wz * (ux * vy - uy * vx)
+    return np.arctan2(trip, ux * vx + uy * vy + uz * vz)

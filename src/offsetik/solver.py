@@ -39,6 +39,7 @@ __all__ = [
     "LIMIT_TOL",
     "ORTHO_REPAIR_TOL",
     "ORTHO_TOL",
+    "SCAN_EXCESS_TOL",
     "SEEDS",
     "Solver",
     "WARM_RADIUS",
@@ -54,6 +55,9 @@ ORTHO_REPAIR_TOL = 1e-4
 DEDUP_TOL = 1e-6
 #: Solutions may exceed a joint limit by this much (radians) and still count as within it.
 LIMIT_TOL = 1e-9
+#: A root of the θ6 scan whose joints 1–3 miss the wrist centre by more than this (metres)
+#: lies on the clamped continuation of a branch and is not polished.
+SCAN_EXCESS_TOL = 1e-7
 #: Refinement passes of the ``"exact"`` seed.
 EXACT_REFINE = 2
 #: ``ik(T, q_ref)`` accepts the Newton result started at q_ref if it moved less than this
@@ -167,6 +171,7 @@ class Solver:
         self._w6 = self.virtual.w[5]
         self._lower = np.asarray(arm.lower)
         self._upper = np.asarray(arm.upper)
+        self._mid = 0.5 * (self._lower + self._upper)
         self._world = arm._world_is_base
         if not self._world:
             Tb = arm._base_inv.inverse()
@@ -180,28 +185,36 @@ class Solver:
             raise InvalidInputError(f"seed must be one of {SEEDS}, got {seed!r}")
         Rt = tuple(R.ravel().tolist())
         pt = tuple(p.tolist())
-        va = self.virtual
-        off = self._off_tool
-        if not any(off):
-            return va.solve(Rt, pt, hint)
-        sh = matvec(Rt, off)
-        sols = va.solve(Rt, (pt[0] - sh[0], pt[1] - sh[1], pt[2] - sh[2]), hint)
+        if not any(self._off_tool):
+            return self.virtual.solve(Rt, pt, hint)
+        sols = self.virtual.solve(Rt, self._paper_target(Rt, pt), hint)
         if seed == "paper" or self.wrist.kind != "offset":
             return sols
-        w6 = self._w6
-        for _ in range(EXACT_REFINE):
-            new = []
-            for s in sols:
-                # offset in the tool frame at this branch's θ6: R6(θ6)ᵀ (RMᵀ off0) in tool coordinates
-                o = matvec(_rot_T_tool(self._home_RM(), w6, s.q[5]), off)
-                sh = matvec(Rt, o)
-                cand = va.solve(Rt, (pt[0] - sh[0], pt[1] - sh[1], pt[2] - sh[2]), s.q)
-                new.append(cand[s.branch])
-            sols = new
-        return sols
+        return [self._refine(Rt, pt, s, hint) for s in sols]
 
-    def _home_RM(self) -> tuple:
-        return self.virtual.RM
+    def seed_branch(self, Rt: tuple, pt: tuple, branch: int, seed: str = "exact", hint=None):
+        """One analytic seed (branch 0–7) for a target given as tuples."""
+        va = self.virtual
+        if not any(self._off_tool):
+            return va.solve_branch(Rt, pt, branch, hint)
+        s = va.solve_branch(Rt, self._paper_target(Rt, pt), branch, hint)
+        if seed == "paper" or self.wrist.kind != "offset":
+            return s
+        return self._refine(Rt, pt, s, hint)
+
+    def _paper_target(self, Rt: tuple, pt: tuple) -> tuple:
+        sh = matvec(Rt, self._off_tool)
+        return (pt[0] - sh[0], pt[1] - sh[1], pt[2] - sh[2])
+
+    def _refine(self, Rt: tuple, pt: tuple, s, hint):
+        """Re-solve one branch with the offset rotated by that branch's own θ6."""
+        va = self.virtual
+        for _ in range(EXACT_REFINE):
+            o = matvec(_rot_T_tool(va.RM, self._w6, s.q[5]), self._off_tool)
+            sh = matvec(Rt, o)
+            s = va.solve_branch(Rt, (pt[0] - sh[0], pt[1] - sh[1], pt[2] - sh[2]), s.branch,
+                                s.q if hint is None else hint)
+        return s
 
     # ----------------------------------------------------------------- helpers
     def _to_world(self, R, p):
@@ -212,28 +225,25 @@ class Solver:
     def _wrap_into_limits(self, q: np.ndarray, ref=None) -> tuple[np.ndarray, float]:
         """Shift angles by multiples of 2π into the limits (near ``ref`` when given).
 
-        Returns the shifted q and the largest violation left (0 when within limits).
+        Each angle is first moved to the turn nearest ``ref`` (or the middle of its range);
+        if that is outside the limits, one turn up or down is tried.
+
+        Returns the shifted q and the largest violation left (0 when within limits, up to
+        :data:`LIMIT_TOL`).
         """
-        out = q.copy()
-        worst = 0.0
         lo, hi = self._lower, self._upper
-        for i in range(6):
-            x = out[i]
-            centre = ref[i] if ref is not None else 0.5 * (lo[i] + hi[i])
-            k = round((centre - x) / _TWO_PI)
-            x = x + k * _TWO_PI
-            if x < lo[i] - LIMIT_TOL:
-                x2 = x + _TWO_PI
-                x = x2 if x2 <= hi[i] + LIMIT_TOL else x
-            elif x > hi[i] + LIMIT_TOL:
-                x2 = x - _TWO_PI
-                x = x2 if x2 >= lo[i] - LIMIT_TOL else x
-            out[i] = x
-            v = max(lo[i] - x, x - hi[i], 0.0)
-            if v <= LIMIT_TOL:
-                v = 0.0
-            worst = max(worst, v)
-        return out, worst
+        centre = self._mid if ref is None else ref
+        x = q + np.round((centre - q) / _TWO_PI) * _TWO_PI
+        below = x < lo - LIMIT_TOL
+        above = x > hi + LIMIT_TOL
+        if below.any() or above.any():
+            up = x + _TWO_PI
+            down = x - _TWO_PI
+            x = np.where(below & (up <= hi + LIMIT_TOL), up, x)
+            x = np.where(above & (down >= lo - LIMIT_TOL), down, x)
+            worst = float(np.max(np.maximum(lo - x, x - hi)))
+            return x, (worst if worst > LIMIT_TOL else 0.0)
+        return x, 0.0
 
     def _violation(self, q: np.ndarray) -> tuple[int, float]:
         lo, hi = self._lower, self._upper
@@ -297,7 +307,12 @@ class Solver:
             if sols:
                 return sols[0]
         else:
-            for s in self.seeds(R, p, seed):
+            if seed not in SEEDS:
+                raise InvalidInputError(f"seed must be one of {SEEDS}, got {seed!r}")
+            Rt = tuple(R.ravel().tolist())
+            pt = tuple(p.tolist())
+            for b in range(8):
+                s = self.seed_branch(Rt, pt, b, seed)
                 q, it, pe, oe = newton.solve(np.array(s.q), Rw, pw, tol, max_iter)
                 if pe + oe < tol:
                     qw, viol = self._wrap_into_limits(q)
@@ -404,7 +419,8 @@ class Solver:
         return q, it, pe, oe
 
     def ik_all(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
-               seed: str = "exact", expand_turns: bool = False) -> list[IKResult]:
+               seed: str = "exact", expand_turns: bool = False,
+               extra_seeds: bool = False) -> list[IKResult]:
         """Every distinct in-limit solution found for one pose.
 
         Parameters
@@ -418,6 +434,9 @@ class Solver:
         expand_turns : bool
             For joints whose range exceeds 2π, also return the equivalent angles ±2π that
             lie within limits (each as its own result).
+        extra_seeds : bool
+            Offset wrists: also start Newton from the 8 virtual-wrist seeds (the θ6 scan
+            alone is complete; the seeds are always used when it finds no root).
 
         Returns
         -------
@@ -432,13 +451,22 @@ class Solver:
         complete = self.wrist.kind != "general"
         starts = []
         if self.scan is not None:
-            for t6, b, family in self.scan.candidates(R, p, None if qr is None else float(qr[5])):
-                starts.append((self.scan.joint_angles(R, p, t6, b), f"scan:{b}", family))
+            cands = self.scan.candidates(R, p, None if qr is None else float(qr[5]))
+            if cands:
+                Q, exc = self.scan.joint_angles(R, p, [c[0] for c in cands],
+                                                [c[1] for c in cands])
+                for (t6, b, family), q0, e in zip(cands, Q, exc):
+                    if e <= SCAN_EXCESS_TOL:
+                        starts.append((q0, f"scan:{b}", family))
         families = self.scan.families if self.scan is not None else 0
-        for s in self.seeds(R, p, seed, hint=qr):
-            if s.singular and families:
-                continue  # a member of a family the scan already represents
-            starts.append((np.array(s.q), f"virtual:{s.branch}", s.singular))
+        # The scan is complete for offset wrists; there the virtual-wrist seeds are extra
+        # starts only when asked (extra_seeds=True) or when the scan found no root at all.
+        # For the other kinds they are the only starts.
+        if self.scan is None or extra_seeds or not starts:
+            for s in self.seeds(R, p, seed, hint=qr):
+                if s.singular and families:
+                    continue  # a member of a family the scan already represents
+                starts.append((np.array(s.q), f"virtual:{s.branch}", s.singular))
         for q0, label, singular in starts:
             q, it, pe, oe = self.newton.solve(q0, Rw, pw, tol, max_iter)
             if pe + oe >= tol:

@@ -1,0 +1,109 @@
+"""``offsetik solve ROBOT --xyz X Y Z (--rpy R P Y | --quat W X Y Z)``: IK of one pose."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from . import add_robot_argument, load_robot
+
+
+def register(parser) -> None:
+    """Add the arguments of ``offsetik solve``."""
+    add_robot_argument(parser)
+    parser.add_argument("--xyz", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
+                        help="target position of the tip in the base frame (metres)")
+    rot = parser.add_mutually_exclusive_group()
+    rot.add_argument("--rpy", nargs=3, type=float, metavar=("R", "P", "Y"),
+                     help="target orientation as roll, pitch, yaw (radians; R = Rz(Y) Ry(P) Rx(R))")
+    rot.add_argument("--quat", nargs=4, type=float, metavar=("W", "X", "Y", "Z"),
+                     help="target orientation as a unit quaternion")
+    parser.add_argument("--deg", action="store_true", help="--rpy and --ref are in degrees")
+    parser.add_argument("--all", action="store_true", help="print every solution (ik_all)")
+    parser.add_argument("--ref", nargs=6, type=float, metavar="Q",
+                        help="reference configuration: the solution nearest to it comes first")
+    parser.add_argument("--tol", type=float, default=1e-10,
+                        help="tolerance on |dP| + |dAng| (metres + radians), default 1e-10")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+
+
+def rpy_matrix(r: float, p: float, y: float) -> np.ndarray:
+    """Rotation Rz(y)·Ry(p)·Rx(r) (URDF's rpy convention)."""
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
+
+
+def quat_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (w, x, y, z)."""
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if not math.isfinite(n) or abs(n - 1.0) > 1e-6:
+        raise InvalidInputError(f"--quat must be a unit quaternion, its norm is {n:.6g}")
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def _row(r) -> dict:
+    return {
+        "q_rad": [float(x) for x in r.q],
+        "q_deg": [math.degrees(float(x)) for x in r.q],
+        "success": bool(r.success),
+        "iterations": int(r.iterations),
+        "position_error_m": float(r.position_error),
+        "orientation_error_rad": float(r.orientation_error),
+        "branch": r.branch,
+        "singular": bool(r.singular),
+        "reason": r.reason.value,
+        "detail": r.detail,
+    }
+
+
+def run(args) -> int:
+    """Solve and print; exit 1 when the pose has no solution."""
+    arm = load_robot(args)
+    T = np.eye(4)
+    T[:3, 3] = args.xyz
+    if args.quat is not None:
+        T[:3, :3] = quat_matrix(*args.quat)
+    elif args.rpy is not None:
+        rpy = np.radians(args.rpy) if args.deg else np.array(args.rpy)
+        T[:3, :3] = rpy_matrix(*rpy)
+    ref = None
+    if args.ref is not None:
+        ref = np.radians(args.ref) if args.deg else np.array(args.ref)
+    if args.all:
+        results = arm.ik_all(T, ref, tol=args.tol)
+        ok = bool(results)
+        if not results:
+            results = [arm.ik(T, ref, tol=args.tol)]
+    else:
+        results = [arm.ik(T, ref, tol=args.tol)]
+        ok = results[0].success
+    if args.json:
+        print(json.dumps({"robot": arm.name, "joint_names": list(arm.joint_names),
+                          "target": T.tolist(), "solved": ok,
+                          "solutions": [_row(r) for r in results]}, indent=2))
+        return 0 if ok else 1
+    if not ok:
+        r = results[0]
+        print(f"no solution: {r.message()}")
+        print("best attempt (rad): " + " ".join(f"{x:+.6f}" for x in r.q))
+        return 1
+    print(f"{len(results)} solution(s) for {arm.name}; joints: {', '.join(arm.joint_names)}")
+    for k, r in enumerate(results, start=1):
+        flag = "  (singular: one of a family)" if r.singular else ""
+        print(f"[{k}] rad  " + " ".join(f"{x:+9.5f}" for x in r.q))
+        print(f"    deg  " + " ".join(f"{math.degrees(x):+9.3f}" for x in r.q))
+        print(f"    error {r.position_error:.2e} m, {r.orientation_error:.2e} rad; "
+              f"{r.iterations} Newton iterations; from {r.branch}{flag}")
+    return 0
