@@ -325,11 +325,11 @@ def load_dh_table(path: str | Path) -> DHTable:
         raise DescriptionError(f"{path}: expected a mapping with dh_table and limits")
     where = str(path.name)
     try:
-        table = doc["dh_table"]
-        units = table["units"]
-        rows_in = table["rows"]
-        limits = doc["limits"]
-    except (KeyError, TypeError) as exc:
+        table = _expect(doc["dh_table"], dict, f"{where}: dh_table")
+        units = _expect(table["units"], dict, f"{where}: dh_table units")
+        rows_in = _expect(table["rows"], list, f"{where}: dh_table rows")
+        limits = _expect(doc["limits"], dict, f"{where}: limits")
+    except KeyError as exc:
         raise DescriptionError(f"{where}: missing field {exc}; see offsetik.description") from exc
     length = _unit(units, "length", _LENGTH, f"{where} dh_table")
     angle = _unit(units, "angle", _ANGLE, f"{where} dh_table")
@@ -356,18 +356,28 @@ def load_dh_table(path: str | Path) -> DHTable:
             )
         except KeyError as exc:
             raise DescriptionError(f"{where}: row {i} is missing {exc}") from exc
-    lower = tuple(_number(v, f"{where} lower limit") * lim for v in limits.get("lower", []))
-    upper = tuple(_number(v, f"{where} upper limit") * lim for v in limits.get("upper", []))
+    lower_in = _expect(limits.get("lower", []), list, f"{where}: limits lower")
+    upper_in = _expect(limits.get("upper", []), list, f"{where}: limits upper")
+    lower = tuple(_number(v, f"{where} lower limit") * lim for v in lower_in)
+    upper = tuple(_number(v, f"{where} upper limit") * lim for v in upper_in)
     return DHTable(
         name=str(doc.get("name", path.stem)),
         convention=str(doc.get("convention", "")),
         rows=tuple(rows),
         lower=lower,
         upper=upper,
-        effort=float(doc.get("effort", 100.0)),
-        velocity=float(doc.get("velocity", 3.14)),
+        effort=_number(doc.get("effort", 100.0), f"{where} effort"),
+        velocity=_number(doc.get("velocity", 3.14), f"{where} velocity"),
         source=path.name,
     )
+
+
+def _expect(value, kind: type, what: str):
+    """``value`` if it is a ``kind`` (dict or list), else a DescriptionError naming ``what``."""
+    if not isinstance(value, kind):
+        expected = "a mapping" if kind is dict else "a list"
+        raise DescriptionError(f"{what} must be {expected}, got {value!r}")
+    return value
 
 
 # --- small geometry helpers ------------------------------------------------------------

@@ -58,6 +58,14 @@ def _parse_urdf(path: Path):
 
     if not path.exists():
         raise URDFParseError(f"URDF file not found: {path}")
+    # yourdfpy silently "recovers" from malformed XML (dropping what it cannot read), so
+    # check that the file is well-formed first.
+    from lxml import etree
+
+    try:
+        etree.parse(str(path))
+    except (etree.XMLSyntaxError, OSError) as exc:
+        raise URDFParseError(f"cannot parse URDF {path}: malformed XML: {exc}") from exc
     try:
         urdf = yourdfpy.URDF.load(
             str(path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False

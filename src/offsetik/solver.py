@@ -16,8 +16,10 @@ Seeds
 
 Default branch of :meth:`Solver.ik` without ``q_ref``: the seeds are tried in branch order
 0–7 (bit 2: shoulder, bit 1: elbow, bit 0: wrist flip, as numbered by
-:class:`~offsetik.analytic.VirtualArm`) and the first Newton result that converges within
-the joint limits is returned.
+:class:`~offsetik.analytic.VirtualArm`), those whose angles fit the joint limits first, and
+the first Newton result that converges within the limits is returned.  On offset wrists,
+after :data:`COLD_TRIES` seeds the complete search of :meth:`Solver.ik_all` takes over and
+its first solution (scan order) is returned.
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ from .results import IKResult, Reason
 from .subproblems import matmul, matTmul, matvec, rot
 
 __all__ = [
+    "COLD_ITER",
+    "COLD_TRIES",
     "DEDUP_TOL",
     "EXACT_REFINE",
     "LIMIT_TOL",
@@ -55,6 +59,11 @@ ORTHO_REPAIR_TOL = 1e-4
 DEDUP_TOL = 1e-6
 #: Solutions may exceed a joint limit by this much (radians) and still count as within it.
 LIMIT_TOL = 1e-9
+#: ``ik`` without q_ref on an offset wrist tries this many seeds (those within limits
+#: first) before handing over to the complete search of ``ik_all``.
+COLD_TRIES = 3
+#: Newton iterations allowed per seed in that first pass (a good seed needs about 4).
+COLD_ITER = 12
 #: A root of the θ6 scan whose joints 1–3 miss the wrist centre by more than this (metres)
 #: lies on the clamped continuation of a branch and is not polished.
 SCAN_EXCESS_TOL = 1e-7
@@ -172,6 +181,8 @@ class Solver:
         self._lower = np.asarray(arm.lower)
         self._upper = np.asarray(arm.upper)
         self._mid = 0.5 * (self._lower + self._upper)
+        self._lo_list = self._lower.tolist()
+        self._hi_list = self._upper.tolist()
         self._world = arm._world_is_base
         if not self._world:
             Tb = arm._base_inv.inverse()
@@ -245,6 +256,13 @@ class Solver:
             return x, (worst if worst > LIMIT_TOL else 0.0)
         return x, 0.0
 
+    def _seed_fits(self, q) -> bool:
+        """Whether every angle of a seed can be put within its limits by a turn (cheap)."""
+        for x, lo, hi in zip(q, self._lo_list, self._hi_list):
+            if not (lo <= x <= hi or lo <= x + _TWO_PI <= hi or lo <= x - _TWO_PI <= hi):
+                return False
+        return True
+
     def _violation(self, q: np.ndarray) -> tuple[int, float]:
         lo, hi = self._lower, self._upper
         v = np.maximum(lo - q, q - hi)
@@ -311,13 +329,21 @@ class Solver:
                 raise InvalidInputError(f"seed must be one of {SEEDS}, got {seed!r}")
             Rt = tuple(R.ravel().tolist())
             pt = tuple(p.tolist())
-            for b in range(8):
-                s = self.seed_branch(Rt, pt, b, seed)
-                q, it, pe, oe = newton.solve(np.array(s.q), Rw, pw, tol, max_iter)
+            va = self.virtual
+            offset = any(self._off_tool)
+            paper = va.solve(Rt, self._paper_target(Rt, pt) if offset else pt)
+            order = sorted(range(8), key=lambda b: (not self._seed_fits(paper[b].q), b))
+            tries = COLD_TRIES if self.scan is not None else 8
+            for b in order[:tries]:
+                s = paper[b]
+                if offset and seed == "exact" and self.wrist.kind == "offset":
+                    s = self._refine(Rt, pt, s, None)
+                q, it, pe, oe = newton.solve(np.array(s.q), Rw, pw, tol, min(max_iter, COLD_ITER))
                 if pe + oe < tol:
                     qw, viol = self._wrap_into_limits(q)
                     if viol == 0.0:
-                        reason = Reason.ANALYTIC if it == 0 and self.wrist.kind == "spherical" else Reason.CONVERGED
+                        reason = (Reason.ANALYTIC if it == 0 and self.wrist.kind == "spherical"
+                                  else Reason.CONVERGED)
                         return self._result(qw, it, pe, oe, tol, f"virtual:{s.branch}", reason,
                                             singular=s.singular)
                 if best is None or pe + oe < best[0]:

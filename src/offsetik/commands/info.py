@@ -35,7 +35,12 @@ def _describe(arm) -> dict:
             for j in arm.joints
         ],
     }
-    wrist = getattr(arm, "wrist", None)
+    try:
+        wrist = arm.wrist
+    except ModuleNotFoundError as exc:  # the wrist analysis is not part of this build
+        if exc.name != "offsetik.wrist":
+            raise
+        wrist = None
     if wrist is not None:
         info["wrist"] = wrist.as_dict()
     return info
