@@ -26,11 +26,8 @@ from .subproblems import (
     angles_for_dot,
     dot,
     matmul,
-    matTmul,
-    matTvec,
     matvec,
     perp,
-    rot,
     rotate_onto,
     sub,
     wrap,
@@ -156,8 +153,7 @@ class VirtualArm:
             t1a = t1b = hint1  # wrist centre on axis 1: shoulder singular, θ1 is free
         out = []
         for t1 in (t1a, t1b):
-            R1 = rot(w1, t1)
-            q = matTvec(R1, v)
+            q = _rv(w1, math.cos(t1), -math.sin(t1), v)
             q = (q[0] + p1[0] - p2[0], q[1] + p1[1] - p2[1], q[2] + p1[2] - p2[2])  # q − p2
             qp = perp(q, w2)
             D = math.sqrt(dot(qp, qp))
@@ -167,7 +163,7 @@ class VirtualArm:
                 0.5 * (D * D - self._nx3 * self._nx3 - self._ny3 * self._ny3),
             )
             for t3 in (t3a, t3b):
-                a = matvec(rot(w3, t3), self._c0_p3)
+                a = _rv(w3, math.cos(t3), math.sin(t3), self._c0_p3)
                 a = (a[0] + self._p3_p2[0], a[1] + self._p3_p2[1], a[2] + self._p3_p2[2])
                 t2, _ = rotate_onto(w2, a, q)
                 out.append((t1, t2, t3, e1 + e3))
@@ -175,28 +171,33 @@ class VirtualArm:
 
     # ---------------------------------------------------------------- orientation
     def orientation(self, Rw: tuple, hint4: float = 0.0):
-        """Wrist angles with R(w4, θ4) R(w5, θ5) R(w6, θ6) = ``Rw``.
+        """Wrist angles with R(w4, θ4) R(w5, θ5) R(w6, θ6) = ``Rw`` (row-major 9-tuple).
 
         Returns
         -------
         list of (θ4, θ5, θ6, singular)
             Two branches (wrist flip).
         """
+        t6v = matvec(Rw, self.w[5])
+        z = matvec(Rw, self._x6)
+        return [r[:4] for r in self._wrist_angles(t6v, z, hint4, (0, 1))]
+
+    def _wrist_angles(self, t6v: tuple, z: tuple, hint4: float, flips):
+        """θ4, θ5, θ6 from the images of w6 (``t6v``) and x6 (``z``) under R4 R5 R6."""
         w4, w5, w6 = self.w[3:]
-        t5a, t5b, _ = angles_for_dot(w5, w6, w4, dot(w4, matvec(Rw, w6)))
-        target6 = matvec(Rw, w6)
+        t5a, t5b, _ = angles_for_dot(w5, w6, w4, dot(w4, t6v))
         out = []
-        for t5 in (t5a, t5b):
-            R5 = rot(w5, t5)
-            u = matvec(R5, w6)
-            t4, size = rotate_onto(w4, u, target6)
+        for j in flips:
+            t5 = t5b if j else t5a
+            c5, s5 = math.cos(t5), math.sin(t5)
+            t4, size = rotate_onto(w4, _rv(w5, c5, s5, w6), t6v)
             singular = size < WRIST_SINGULAR
             if singular:
                 t4 = hint4
-            R45 = matmul(rot(w4, t4), R5)
-            R6 = matTmul(R45, Rw)
-            t6, _ = rotate_onto(w6, self._x6, matvec(R6, self._x6))
-            out.append((t4, t5, t6, singular))
+            y = _rv(w4, math.cos(t4), -math.sin(t4), z)
+            y = _rv(w5, c5, -s5, y)
+            t6, _ = rotate_onto(w6, self._x6, y)
+            out.append((t4, t5, t6, singular, j))
         return out
 
     # ---------------------------------------------------------------- full
@@ -250,7 +251,7 @@ class VirtualArm:
         if dot(vp, vp) < 1e-24:
             t1a = t1b = hint1
         t1 = t1b if i1 else t1a
-        q = matTvec(rot(w1, t1), v)
+        q = _rv(w1, math.cos(t1), -math.sin(t1), v)
         q = (q[0] + p1[0] - p2[0], q[1] + p1[1] - p2[1], q[2] + p1[2] - p2[2])
         qp = perp(q, w2)
         D = math.sqrt(dot(qp, qp))
@@ -260,31 +261,38 @@ class VirtualArm:
             0.5 * (D * D - self._nx3 * self._nx3 - self._ny3 * self._ny3),
         )
         t3 = t3b if i3 else t3a
-        a = matvec(rot(w3, t3), self._c0_p3)
+        a = _rv(w3, math.cos(t3), math.sin(t3), self._c0_p3)
         a = (a[0] + self._p3_p2[0], a[1] + self._p3_p2[1], a[2] + self._p3_p2[2])
         t2, _ = rotate_onto(w2, a, q)
         return t1, t2, t3, e1 + e3
 
     def _wrist(self, RG, t1, t2, t3, exc, h4, base_branch, flips):
         w1, w2, w3 = self.w[:3]
-        w4, w5, w6 = self.w[3:]
-        R123 = matmul(matmul(rot(w1, t1), rot(w2, t2)), rot(w3, t3))
-        Rw = matTmul(R123, RG)
-        target6 = matvec(Rw, w6)
-        t5a, t5b, _ = angles_for_dot(w5, w6, w4, dot(w4, target6))
+        g6 = matvec(RG, self.w[5])
+        g6 = _rv(w1, math.cos(t1), -math.sin(t1), g6)
+        g6 = _rv(w2, math.cos(t2), -math.sin(t2), g6)
+        g6 = _rv(w3, math.cos(t3), -math.sin(t3), g6)
+        z = matvec(RG, self._x6)
+        z = _rv(w1, math.cos(t1), -math.sin(t1), z)
+        z = _rv(w2, math.cos(t2), -math.sin(t2), z)
+        z = _rv(w3, math.cos(t3), -math.sin(t3), z)
         out = []
-        for j in flips:
-            t5 = t5b if j else t5a
-            R5 = rot(w5, t5)
-            t4, size = rotate_onto(w4, matvec(R5, w6), target6)
-            singular = size < WRIST_SINGULAR
-            if singular:
-                t4 = h4
-            R6 = matTmul(matmul(rot(w4, t4), R5), Rw)
-            t6, _ = rotate_onto(w6, self._x6, matvec(R6, self._x6))
+        for t4, t5, t6, singular, j in self._wrist_angles(g6, z, h4, flips):
             q = (wrap(t1), wrap(t2), wrap(t3), wrap(t4), wrap(t5), wrap(t6))
             out.append(AnalyticSolution(q, base_branch + j, exc, singular))
         return out
+
+
+def _rv(w: tuple, c: float, s: float, v: tuple) -> tuple:
+    """Rotate vector ``v`` about unit axis ``w`` by the angle with cosine ``c``, sine ``s``."""
+    wx, wy, wz = w
+    x, y, z = v
+    h = (wx * x + wy * y + wz * z) * (1.0 - c)
+    return (
+        x * c + (wy * z - wz * y) * s + wx * h,
+        y * c + (wz * x - wx * z) * s + wy * h,
+        z * c + (wx * y - wy * x) * s + wz * h,
+    )
 
 
 def _transpose(A: tuple) -> tuple:

@@ -25,6 +25,8 @@ __all__ = ["MAX_STEP", "Newton", "RCOND_MIN"]
 MAX_STEP = 0.5
 #: Below this reciprocal condition number the Jacobian is treated as singular.
 RCOND_MIN = 1e-9
+#: Above this error (metres + radians) each step is checked against MAX_STEP.
+_CHECK_STEP = 0.05
 #: Damping of the least-squares step near singularities (metres/radians).
 DAMPING = 1e-4
 
@@ -123,10 +125,14 @@ class Newton:
                 JJt = J @ J.T
                 JJt += (DAMPING * DAMPING) * self._eye6
                 dq = J.T @ np.linalg.solve(JJt, dx)
-            m = float(np.max(np.abs(dq)))
-            if not math.isfinite(m):
+            if perr + oerr > _CHECK_STEP:
+                # far from the target: cap the step (near it, steps are tiny)
+                m = float(np.abs(dq).max())
+                if not math.isfinite(m):
+                    return q, it, perr, oerr
+                if m > MAX_STEP:
+                    dq *= MAX_STEP / m
+            elif not math.isfinite(dq[0] + dq[1] + dq[2] + dq[3] + dq[4] + dq[5]):
                 return q, it, perr, oerr
-            if m > MAX_STEP:
-                dq *= MAX_STEP / m
             q += dq
             it += 1

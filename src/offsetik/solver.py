@@ -102,6 +102,10 @@ def parse_pose(T) -> tuple[np.ndarray, np.ndarray]:
     OrthonormalizationWarning
         When the rotation was off by more than :data:`ORTHO_TOL` and has been repaired.
     """
+    if type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4):
+        fast = _parse_fast(T)
+        if fast is not None:
+            return fast
     if hasattr(T, "homogeneous") and hasattr(T, "rotation"):
         T = T.homogeneous
     try:
@@ -136,6 +140,29 @@ def parse_pose(T) -> tuple[np.ndarray, np.ndarray]:
             stacklevel=3,
         )
     return np.ascontiguousarray(R), A[:3, 3].copy()
+
+
+def _parse_fast(T: np.ndarray):
+    """The common case in plain floats: finite, last row exact, rotation orthonormal to
+    ORTHO_TOL and right-handed.  Returns None to let the full checks speak."""
+    a = T.ravel().tolist()
+    if a[12] != 0.0 or a[13] != 0.0 or a[14] != 0.0 or a[15] != 1.0:
+        return None
+    for x in a:
+        if not math.isfinite(x):
+            return None
+    r0, r1, r2 = a[0:3], a[4:7], a[8:11]
+    # columns c_j = (r0[j], r1[j], r2[j]); check cᵢ·cⱼ = δᵢⱼ
+    for i in range(3):
+        for j in range(i, 3):
+            d = r0[i] * r0[j] + r1[i] * r1[j] + r2[i] * r2[j] - (1.0 if i == j else 0.0)
+            if abs(d) > ORTHO_TOL:
+                return None
+    det = (r0[0] * (r1[1] * r2[2] - r1[2] * r2[1]) - r0[1] * (r1[0] * r2[2] - r1[2] * r2[0])
+           + r0[2] * (r1[0] * r2[1] - r1[1] * r2[0]))
+    if det < 0:
+        return None
+    return T[:3, :3].copy(), T[:3, 3].copy()
 
 
 def angle_of(R: np.ndarray) -> float:
@@ -256,6 +283,31 @@ class Solver:
             return x, (worst if worst > LIMIT_TOL else 0.0)
         return x, 0.0
 
+    def _ordered_seeds(self, Rt: tuple, pt: tuple):
+        """Virtual-wrist seeds for a (shifted) target, lazily: those whose angles fit the
+        limits first, each group in branch order.  Only the wrist branches that are needed
+        are computed."""
+        va = self.virtual
+        RG, ct = va.wrist_centre(Rt, pt)
+        pos = va.position(ct)
+        later = []
+        rank = sorted(range(4), key=lambda k: (not self._fits3(pos[k]), k))
+        for k in rank:
+            t1, t2, t3, exc = pos[k]
+            for sol in va._wrist(RG, t1, t2, t3, exc, 0.0, 2 * k, (0, 1)):
+                if self._seed_fits(sol.q):
+                    yield sol
+                else:
+                    later.append(sol)
+        later.sort(key=lambda sol: sol.branch)
+        yield from later
+
+    def _fits3(self, pos) -> bool:
+        for x, lo, hi in zip(pos[:3], self._lo_list, self._hi_list):
+            if not (lo <= x <= hi or lo <= x + _TWO_PI <= hi or lo <= x - _TWO_PI <= hi):
+                return False
+        return True
+
     def _seed_fits(self, q) -> bool:
         """Whether every angle of a seed can be put within its limits by a turn (cheap)."""
         for x, lo, hi in zip(q, self._lo_list, self._hi_list):
@@ -329,13 +381,12 @@ class Solver:
                 raise InvalidInputError(f"seed must be one of {SEEDS}, got {seed!r}")
             Rt = tuple(R.ravel().tolist())
             pt = tuple(p.tolist())
-            va = self.virtual
             offset = any(self._off_tool)
-            paper = va.solve(Rt, self._paper_target(Rt, pt) if offset else pt)
-            order = sorted(range(8), key=lambda b: (not self._seed_fits(paper[b].q), b))
             tries = COLD_TRIES if self.scan is not None else 8
-            for b in order[:tries]:
-                s = paper[b]
+            order = self._ordered_seeds(Rt, self._paper_target(Rt, pt) if offset else pt)
+            for k, s in enumerate(order):
+                if k >= tries:
+                    break
                 if offset and seed == "exact" and self.wrist.kind == "offset":
                     s = self._refine(Rt, pt, s, None)
                 q, it, pe, oe = newton.solve(np.array(s.q), Rw, pw, tol, min(max_iter, COLD_ITER))
