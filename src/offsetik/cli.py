@@ -1,8 +1,11 @@
 """The ``offsetik`` command line.
 
 Each sub-command lives in its own module under :mod:`offsetik.commands` and provides
-``register(subparsers)`` (adds its parser) and ``run(args) -> int``.  Modules are
-imported only when their command runs, so ``offsetik --help`` stays fast.
+``register(parser)`` (adds its arguments) and ``run(args) -> int``.  The command modules
+import only the standard library and NumPy at module level; the heavy parts (Pinocchio,
+meshcat) are imported when a command runs, so ``offsetik --help`` stays fast.  A command
+whose module cannot be imported (a missing optional dependency) is left out with a
+warning instead of breaking the others.
 """
 
 from __future__ import annotations
@@ -60,7 +63,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, mod in _available().items():
-        module = importlib.import_module(f"offsetik.commands.{mod}")
+        try:
+            module = importlib.import_module(f"offsetik.commands.{mod}")
+        except ImportError as exc:  # an optional dependency of one command is missing
+            logging.getLogger(__name__).warning("command %r unavailable: %s", name, exc)
+            continue
         p = sub.add_parser(name, help=_HELP.get(name), description=_HELP.get(name))
         module.register(p)
         p.set_defaults(_module=module)

@@ -53,34 +53,92 @@ class JointInfo:
     point: np.ndarray
 
 
-def _parse_urdf(path: Path):
-    import yourdfpy
+@dataclass(frozen=True)
+class _Limit:
+    lower: float | None
+    upper: float | None
+
+
+@dataclass(frozen=True)
+class _Joint:
+    name: str
+    type: str
+    parent: str
+    child: str
+    limit: _Limit | None
+    mimic: str | None
+
+
+@dataclass(frozen=True)
+class _Robot:
+    name: str
+    links: tuple
+    joints: tuple
+
+
+def _float_attr(el, key: str, where: str) -> float | None:
+    if el is None or el.get(key) is None:
+        return None
+    try:
+        return float(el.get(key))
+    except ValueError as exc:
+        raise URDFParseError(f"{where}: {key}={el.get(key)!r} is not a number") from exc
+
+
+def _parse_urdf(path: Path) -> _Robot:
+    """Read the kinematic skeleton of a URDF (links, joints, limits, mimic tags).
+
+    Uses the standard library's XML parser: strict (malformed XML is an error, not
+    silently "recovered") and light (no mesh library is imported to load an arm).
+    Pinocchio then builds the model from the same file.
+    """
+    import xml.etree.ElementTree as ET
 
     if not path.exists():
         raise URDFParseError(f"URDF file not found: {path}")
-    # yourdfpy silently "recovers" from malformed XML (dropping what it cannot read), so
-    # check that the file is well-formed first.
-    from lxml import etree
-
     try:
-        etree.parse(str(path))
-    except (etree.XMLSyntaxError, OSError) as exc:
+        root = ET.parse(str(path)).getroot()
+    except ET.ParseError as exc:
         raise URDFParseError(f"cannot parse URDF {path}: malformed XML: {exc}") from exc
-    try:
-        urdf = yourdfpy.URDF.load(
-            str(path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
-        )
-    except Exception as exc:  # lxml, yourdfpy and KeyError all show up here
-        raise URDFParseError(f"cannot parse URDF {path}: {type(exc).__name__}: {exc}") from exc
-    robot = urdf.robot
-    if not robot.links:
+    except OSError as exc:
+        raise URDFParseError(f"cannot read URDF {path}: {exc}") from exc
+    if root.tag != "robot":
+        raise URDFParseError(f"{path} is not a URDF: its root element is <{root.tag}>, not <robot>")
+    links = tuple(el.get("name") for el in root.findall("link"))
+    if not links:
         raise URDFParseError(f"URDF {path} defines no links")
-    return robot
+    if any(n is None for n in links):
+        raise URDFParseError(f"URDF {path}: a <link> has no name")
+    joints = []
+    for el in root.findall("joint"):
+        name = el.get("name")
+        kind = el.get("type")
+        parent = el.find("parent")
+        child = el.find("child")
+        where = f"URDF {path}, joint {name!r}"
+        if name is None or kind is None or parent is None or child is None:
+            raise URDFParseError(f"{where}: a joint needs a name, a type, <parent> and <child>")
+        lim = el.find("limit")
+        mimic = el.find("mimic")
+        joints.append(_Joint(
+            name=name, type=kind, parent=parent.get("link"), child=child.get("link"),
+            limit=None if lim is None else _Limit(_float_attr(lim, "lower", where),
+                                                  _float_attr(lim, "upper", where)),
+            mimic=None if mimic is None else mimic.get("joint"),
+        ))
+    known = set(links)
+    for j in joints:
+        for end in (j.parent, j.child):
+            if end not in known:
+                raise URDFParseError(
+                    f"URDF {path}: joint {j.name!r} refers to link {end!r}, which is not defined"
+                )
+    return _Robot(name=root.get("name", path.stem), links=links, joints=tuple(joints))
 
 
 def _chain(robot, base: str | None, tip: str):
     """The URDF joints from ``base`` to ``tip`` (base first) and the base link's name."""
-    links = [link.name for link in robot.links]
+    links = list(robot.links)
     children = {j.child for j in robot.joints}
     roots = [name for name in links if name not in children]
     if len(roots) != 1:
