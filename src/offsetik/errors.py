@@ -15,11 +15,14 @@ __all__ = [
     "DescriptionError",
     "InvalidInputError",
     "LinkNotFoundError",
+    "MissingDependencyError",
     "OffsetIKError",
+    "PoseFileError",
     "RobotNotFoundError",
     "URDFParseError",
     "UnsupportedGeometryError",
     "UnsupportedJointError",
+    "ViewerError",
 ]
 
 
@@ -73,3 +76,18 @@ class UnsupportedGeometryError(OffsetIKError, ValueError):
 
     The message names the structure that was found and the one that is needed.
     """
+
+
+class PoseFileError(OffsetIKError, ValueError):
+    """A pose file (CSV, ``.npy`` or JSON) is missing, malformed or holds invalid poses.
+
+    The message names the file, the line or entry at fault and what was expected.
+    """
+
+
+class MissingDependencyError(OffsetIKError, ImportError):
+    """An optional dependency (meshcat, for the viewer) is not installed; the message says what to install."""
+
+
+class ViewerError(OffsetIKError, RuntimeError):
+    """The meshcat viewer's server did not start, or does not answer."""

@@ -1,0 +1,164 @@
+"""``offsetik view ROBOT``: show an arm, a pose or a solved trajectory in the browser.
+
+Starts a meshcat server (or uses the one at ``--zmq-url``), prints the page's URL on its own
+line as soon as it serves, draws the scene and keeps serving until Ctrl-C.  ``--once`` (or
+the environment variable ``OFFSETIK_VIEW_ONCE=1``) draws and exits, stopping the server; with
+``--zmq-url`` the command always returns after drawing, the scene staying on that server.
+
+* ``--trajectory result.npz``: a :class:`~offsetik.trajectory.TrajectoryResult` saved by
+  ``offsetik track --out``: target path, tool points reached and the animated arm.
+* ``--pose X Y Z R P Y``: a target pose (metres; roll, pitch, yaw about fixed x, y, z,
+  ``R = Rz(Y)·Ry(P)·Rx(R)`` as in URDF); the arm is shown at its IK solution, or with
+  ``--all`` at every solution side by side.
+* ``--q Q1 .. Q6``: the arm at these joint angles.
+
+Angles are radians unless ``--deg``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import sys
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from . import add_robot_argument, load_robot
+
+#: Set to 1 to make ``offsetik view`` draw and exit (as ``--once``), e.g. in tests.
+ONCE_ENV = "OFFSETIK_VIEW_ONCE"
+
+
+def register(parser) -> None:
+    """Add the arguments of ``offsetik view``."""
+    add_robot_argument(parser)
+    what = parser.add_mutually_exclusive_group()
+    what.add_argument("--trajectory", metavar="RESULT.npz", default=None,
+                      help="a solved trajectory saved by `offsetik track --out`")
+    what.add_argument("--pose", nargs=6, type=float, metavar=("X", "Y", "Z", "R", "P", "Y"),
+                      default=None, help="a target pose: metres, then roll pitch yaw")
+    what.add_argument("--q", nargs=6, type=float, metavar="Q", default=None,
+                      help="show the arm at these joint angles")
+    parser.add_argument("--deg", action="store_true", help="angles of --pose/--q are in degrees")
+    parser.add_argument("--all", action="store_true",
+                        help="with --pose: every IK solution, side by side")
+    parser.add_argument("--fps", type=float, default=30.0,
+                        help="trajectory animation: samples per second (default 30)")
+    parser.add_argument("--skeleton", action="store_true",
+                        help="also draw the kinematic skeleton (always drawn when meshes are missing)")
+    srv = parser.add_argument_group("server")
+    srv.add_argument("--zmq-url", default=None,
+                     help="use the meshcat server at this ZMQ URL instead of starting one")
+    srv.add_argument("--port", type=int, default=None,
+                     help="web port of the server started here (default: first free from 7000)")
+    srv.add_argument("--open", action="store_true", help="open the page in the web browser")
+    srv.add_argument("--once", action="store_true",
+                     help=f"draw and exit instead of serving until Ctrl-C (also: {ONCE_ENV}=1)")
+
+
+def pose_from_xyzrpy(values, degrees: bool = False) -> np.ndarray:
+    """4x4 pose from ``x y z roll pitch yaw`` (metres, radians): ``Rz(yaw)·Ry(pitch)·Rx(roll)``."""
+    from .solve import rpy_matrix  # the convention of `offsetik solve --rpy`
+
+    x, y, z, *rpy = (float(v) for v in values)
+    T = np.eye(4)
+    T[:3, :3] = rpy_matrix(*(np.radians(rpy) if degrees else rpy))
+    T[:3, 3] = (x, y, z)
+    return T
+
+
+def _draw(viewer, arm, args, out) -> None:
+    """Put the requested content into ``viewer``."""
+    from ..viewer import load_trajectory
+
+    if args.trajectory is not None:
+        q, poses, success = load_trajectory(args.trajectory)
+        viewer.show_trajectory(q, poses, success, fps=args.fps)
+        solved = f", {int(success.sum())} solved" if success is not None else ""
+        print(f"trajectory: {len(q)} points{solved}", file=out)
+        return
+    if args.q is not None:
+        q = np.radians(args.q) if args.deg else np.array(args.q, dtype=float)
+        viewer.show(arm.check_q(q, "--q"))
+        viewer.show_target(arm.fk(q), name="tool")
+        return
+    if args.pose is None:
+        if args.all:
+            raise InvalidInputError("--all needs --pose X Y Z R P Y")
+        return  # the arm at its default configuration, drawn by the Viewer
+    T = pose_from_xyzrpy(args.pose, degrees=args.deg)
+    viewer.show_target(T)
+    if args.all:
+        if not hasattr(arm, "ik_all"):
+            print("this offsetik has no solver (arm.ik_all): showing the target only", file=out)
+            return
+        sols = arm.ik_all(T)
+        print(f"{len(sols)} IK solution(s) within the joint limits", file=out)
+        if sols:
+            viewer.show_solutions([s.q for s in sols], T)
+        return
+    if not hasattr(arm, "ik"):
+        print("this offsetik has no solver (arm.ik): showing the target only", file=out)
+        return
+    res = arm.ik(T)
+    if res.success:
+        viewer.show(res.q)
+    else:
+        print(f"pose not solved: {res.reason}; showing the target only", file=out)
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """Treat SIGTERM like Ctrl-C while serving, so the server is stopped cleanly."""
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, interrupt)
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def run(args) -> int:
+    """Serve the scene until Ctrl-C (or draw and exit with ``--once``)."""
+    from ..viewer import Viewer, _request_web_url, start_server
+
+    once = args.once or os.environ.get(ONCE_ENV, "") not in ("", "0")
+    if args.zmq_url is not None and args.port is not None:
+        raise InvalidInputError("--port sets the server started here; it cannot be used with --zmq-url")
+    arm = load_robot(args)
+    out = sys.stderr
+    server = None
+    viewer = None
+    try:
+        if args.zmq_url is None:
+            server = start_server(web_port=args.port)
+            print(server.web_url, flush=True)
+        else:
+            print(_request_web_url(args.zmq_url, timeout=10.0), flush=True)
+        viewer = Viewer(arm, zmq_url=args.zmq_url, server=server,
+                        skeleton=True if args.skeleton else None)
+        _draw(viewer, arm, args, out)
+        if args.open:
+            viewer.open()
+        if once or server is None:
+            return 0
+        print("serving the scene; press Ctrl-C to stop", file=out, flush=True)
+        with _sigterm_as_interrupt():
+            viewer.serve_forever()
+        if not server.running:
+            print("the meshcat server stopped", file=out)
+            return 1
+        return 0
+    finally:
+        if viewer is not None:
+            viewer.close()
+        if server is not None:
+            server.stop()

@@ -1,0 +1,114 @@
+"""End to end in a real browser: the HSR-BR606 tracking a rectangle, rendered by headless Chromium.
+
+A meshcat server is started on free loopback ports, the solved rectangle is saved to ``.npz``
+and shown through :func:`offsetik.viewer.view_trajectory` (the file path the CLI and the demo
+use), and Chromium takes screenshots of the page.  The screenshots are kept in
+``test-artifacts/`` at the repository root.
+
+Chromium runs with a fresh profile, a virtual-time budget (WebGL falls back to software
+rendering without a GPU) and a hard timeout; its whole process group is killed if it
+overruns.  Do not add ``--use-gl=swiftshader``: it renders a blank page here.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import REPO
+
+pytestmark = pytest.mark.browser
+
+CHROMIUM = shutil.which("chromium")
+if CHROMIUM is None:
+    pytest.skip("headless Chromium not installed (apt-get install chromium)",
+                allow_module_level=True)
+
+viewer_mod = pytest.importorskip("offsetik.viewer")
+Image = pytest.importorskip("PIL.Image")
+
+ARTIFACTS = REPO / "test-artifacts"
+SIZE = (1024, 768)
+#: the paper's rectangle start (Section 3.2; ERRATA 6: joint 6 taken as 0)
+Q_RECT_START = np.radians([0.0, 90.0, 0.0, 0.0, -90.0, 0.0])
+Q_MOVED = np.array([1.1, 1.3, -0.3, 0.0, 0.6, 0.0])
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def screenshot(url: str, out, profile, budget_ms: int = 5000, timeout: float = 60.0) -> np.ndarray:
+    """Load ``url`` in headless Chromium, save a PNG to ``out``, return it as (H, W, 3) uint8."""
+    args = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
+            "--disable-background-networking", "--disable-component-update", "--disable-sync",
+            "--disable-quic", "--no-first-run", f"--user-data-dir={profile}",
+            f"--window-size={SIZE[0]},{SIZE[1]}", f"--virtual-time-budget={budget_ms}",
+            f"--screenshot={out}", url]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    try:
+        _, err = proc.communicate(timeout=timeout)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)  # chromium and its helpers: our own group
+            proc.communicate(timeout=10)
+    assert proc.returncode == 0 and out.exists(), (
+        f"chromium failed ({proc.returncode}): {err.decode(errors='replace')[-2000:]}")
+    return np.asarray(Image.open(out).convert("RGB"))
+
+
+def orange_mask(img: np.ndarray) -> np.ndarray:
+    """Pixels of the arm's rods: URDF rgba (1.0, 0.45, 0.0), shaded by meshcat's lights."""
+    r, g, b = (img[..., i].astype(float) for i in range(3))
+    return (r > 120) & (g > 0.25 * r) & (g < 0.65 * r) & (b < 0.25 * r)
+
+
+def assert_rendered(img: np.ndarray, what: str) -> None:
+    assert img.shape[:2] == (SIZE[1], SIZE[0]), f"{what}: size {img.shape}"
+    flat = img.reshape(-1, 3)
+    colours = len(np.unique(flat[:: 7], axis=0))
+    assert flat.std(axis=0).max() > 10 and colours > 100, f"{what}: the page looks blank"
+
+
+@pytest.fixture(scope="module")
+def server():
+    srv = viewer_mod.start_server(zmq_port=free_port(), web_port=free_port(), timeout=20)
+    try:
+        yield srv
+    finally:
+        srv.stop()
+
+
+def test_rectangle_renders_in_chromium_and_follows_show(hsr, server, tmp_path):
+    from offsetik import paths
+
+    ARTIFACTS.mkdir(exist_ok=True)
+    # the paper's 80-point rectangle (Section 3.2), solved point by point
+    start = hsr.fk(Q_RECT_START)
+    result = hsr.track(paths.rectangle(start, 0.3, 0.2, 20, plane="yz"), q_start=Q_RECT_START)
+    assert np.isfinite(result.q).all()
+    saved = result.save(tmp_path / "rectangle.npz")
+
+    with viewer_mod.Viewer(hsr, server=server) as viewer:
+        assert viewer_mod.view_trajectory(hsr, saved, viewer=viewer) is viewer
+        first = screenshot(viewer.url, ARTIFACTS / "browser-trajectory.png", tmp_path / "p1")
+        assert_rendered(first, "trajectory page")
+        orange1 = orange_mask(first)
+        assert orange1.sum() > 1000, f"only {orange1.sum()} orange pixels: no arm on the page"
+
+        viewer.show(Q_MOVED)
+        second = screenshot(viewer.url, ARTIFACTS / "browser-moved.png", tmp_path / "p2")
+        assert_rendered(second, "page after show()")
+        orange2 = orange_mask(second)
+        assert orange2.sum() > 1000, f"only {orange2.sum()} orange pixels after show()"
+        moved = (orange1 ^ orange2).sum()
+        assert moved > 1000, f"the arm did not move on the page ({moved} pixels changed)"
