@@ -37,8 +37,12 @@ __all__ = ["GRID", "OffsetScan"]
 
 #: Samples of θ6 over one turn.
 GRID = 256
-#: Bracket refinement iterations (Illinois) for sign changes, at most.
-REFINE_ITERS = 30
+#: Illinois steps on every bracket before Newton polishes the roots on the full arm (the
+#: roots are then good to ~1e-7 rad, well inside Newton's basin).
+QUICK_ITERS = 2
+#: Illinois steps, at most, when a root has to be refined to full precision (two roots so
+#: close that Newton merged them, or a root Newton could not polish).
+REFINE_ITERS = 40
 #: Golden-section iterations for minima of |f|, at most.
 MIN_ITERS = 30
 #: Refinement stops once |f| < ROOT_TOL at every bracket (Newton polishes the rest).
@@ -84,6 +88,11 @@ class OffsetScan:
         self.theta = np.linspace(-math.pi, math.pi, self.grid, endpoint=False)
         self.cos = np.cos(self.theta)
         self.sin = np.sin(self.theta)
+        # the grid on all 4 branches at once: basis (1, cos, sin) and branch signs
+        self._grid_basis = np.stack((np.ones(4 * self.grid), np.tile(self.cos, 4),
+                                     np.tile(self.sin, 4)))
+        self._grid_s1 = np.repeat(_SIGNS1, self.grid)
+        self._grid_s3 = np.repeat(_SIGNS3, self.grid)
         # θ1 subproblem constants: (R1 w2)·v = δ1
         self.delta1 = float(w2 @ (self.c0 - p1))
         self.w12 = float(w1 @ w2)
@@ -113,32 +122,35 @@ class OffsetScan:
         x5 = np.cross(w5, helper)
         self.x5 = x5 / np.linalg.norm(x5)
         self._wt = [tuple(float(v) for v in x) for x in self.w]
-        self._w2p = tuple(float(v) for v in self.w2p)
-        self._w1xw2 = tuple(float(v) for v in self.w1xw2)
-        self._p1p2 = tuple(float(v) for v in self.p1p2)
-        # R3·k for a constant k is (k − w3 (w3·k)) cos + (w3 × k) sin + w3 (w3·k): the
-        # coefficients of cos, of sin and the constant, for k = c0 − p3 (plus p3 − p2) and k = w4
-        self._a_consts = _rot_coeffs(w3, self.c0p3, self.p3p2)
-        self._u_consts = _rot_coeffs(w3, w4, np.zeros(3))
+        # matrix forms for the (3, K) evaluation
+        self._Wv = np.array([self.w2p, self.w1xw2, w1])
+        self._W1 = _skew(w1)
+        self._W2 = _skew(w2)
+        self._p1p2c = self.p1p2[:, None]
+        # R3·k for a constant k is (k − w3 (w3·k)) cos + (w3 × k) sin + w3 (w3·k): columns
+        # (cos, sin, constant) for k = c0 − p3 (plus p3 − p2) and for k = w4
+        self._Amat = _rot_matrix(w3, self.c0p3, self.p3p2)
+        self._Umat = _rot_matrix(w3, w4, np.zeros(3))
+        # wrist centre and R_G·w5 on the basis (1, cos θ6, sin θ6), before the pose's L
+        self._Kbase = np.column_stack([self.u0_par + p6 - self.pM, self.u0_perp, -self.w6xu0])
+        self._Bbase = np.column_stack([self.w5_par, self.w5_perp, -self.w6xw5])
 
     # ------------------------------------------------------------------ f(θ6)
     def _pose_constants(self, R: np.ndarray, p: np.ndarray):
-        """Per-pose constants: v(θ6) = K0 + cos·K1 + sin·K2 (wrist centre − p1) and
-        R_G(θ6)·w5 = B0 + cos·B1 + sin·B2, as tuples of floats."""
+        """Per-pose constants as two 3×3 matrices acting on the basis (1, cos θ6, sin θ6):
+        ``Kmat`` gives v(θ6) = wrist centre − p1 and ``Bmat`` gives R_G(θ6)·w5."""
         L = R @ self.RM.T
-        K0 = L @ (self.u0_par + self.p[5] - self.pM) + p - self.p[0]
-        K1 = L @ self.u0_perp
-        K2 = -(L @ self.w6xu0)
-        B0 = L @ self.w5_par
-        B1 = L @ self.w5_perp
-        B2 = -(L @ self.w6xw5)
-        return tuple(tuple(float(x) for x in v) for v in (K0, K1, K2, B0, B1, B2))
+        Kmat = L @ self._Kbase
+        Kmat[:, 0] += p - self.p[0]
+        Bmat = L @ self._Bbase
+        return Kmat, Bmat
 
     def evaluate(self, consts, c: np.ndarray, s: np.ndarray, s1, s3, full: bool = False):
         """f at θ6 values given by their cos ``c`` and sin ``s`` on branches (s1, s3).
 
         ``c`` and ``s`` have one shape (K,); ``s1`` and ``s3`` (±1) are scalars or (K,).
-        Vectors are handled component by component (no (K, 3) temporaries, no np.cross).
+        Vectors are (3, K) arrays and every cross product with a constant axis is a 3×3
+        matrix product, so one call costs a fixed ~75 NumPy operations whatever K is.
 
         Returns
         -------
@@ -148,63 +160,37 @@ class OffsetScan:
         t1, t2, t3 : ndarray (K,)
             Only with ``full``.
         """
-        (k0x, k0y, k0z), (k1x, k1y, k1z), (k2x, k2y, k2z), B0, B1, B2 = consts
-        vx = k0x + c * k1x + s * k2x
-        vy = k0y + c * k1y + s * k2y
-        vz = k0z + c * k1z + s * k2z
-        (w1x, w1y, w1z), (w2x, w2y, w2z), (w3x, w3y, w3z) = self._wt[:3]
-        ax, ay, az = self._w2p
-        bx, by, bz = self._w1xw2
-        A1 = vx * ax + vy * ay + vz * az
-        Bb = vx * bx + vy * by + vz * bz
+        Kmat, Bmat = consts
+        basis = np.stack((np.ones_like(c), c, s))
+        return self._evaluate(Kmat @ basis, Bmat @ basis, s1, s3, full)
+
+    def _evaluate(self, V, G, s1, s3, full):
+        w1, w2 = self.w[0], self.w[1]
+        P = self._Wv @ V  # rows: v·w2⊥, v·(w1×w2), v·w1
+        A1, Bb, vw1 = P[0], P[1], P[2]
         r1 = np.hypot(A1, Bb)
-        phi1 = np.arctan2(Bb, A1)
-        vw1 = vx * w1x + vy * w1y + vz * w1z
         rhs1 = self.delta1 - self.w12 * vw1
-        safe = np.where(r1 > 1e-15, r1, 1.0)
         exc = np.maximum(np.abs(rhs1) - r1, 0.0)
-        t1 = phi1 + s1 * np.arccos(np.clip(rhs1 / safe, -1.0, 1.0))
+        t1 = np.arctan2(Bb, A1) + s1 * np.arccos(np.clip(rhs1 / np.maximum(r1, 1e-300), -1.0, 1.0))
         c1, n1 = np.cos(t1), np.sin(t1)
-        # q = R1ᵀ v + (p1 − p2) = v c1 − (w1 × v) n1 + w1 (w1·v)(1 − c1) + (p1 − p2)
-        h = vw1 * (1.0 - c1)
-        ox, oy, oz = self._p1p2
-        qx = vx * c1 - (w1y * vz - w1z * vy) * n1 + w1x * h + ox
-        qy = vy * c1 - (w1z * vx - w1x * vz) * n1 + w1y * h + oy
-        qz = vz * c1 - (w1x * vy - w1y * vx) * n1 + w1z * h + oz
-        qw2 = qx * w2x + qy * w2y + qz * w2z
-        qx = qx - qw2 * w2x
-        qy = qy - qw2 * w2y
-        qz = qz - qw2 * w2z
-        D2 = qx * qx + qy * qy + qz * qz
+        # q = R1ᵀ v + (p1 − p2), then its component ⊥ w2
+        q = V * c1 - (self._W1 @ V) * n1 + np.outer(w1, vw1 * (1.0 - c1)) + self._p1p2c
+        q -= np.outer(w2, w2 @ q)
+        D2 = np.einsum("ik,ik->k", q, q)
         D = np.sqrt(D2)
         nx, ny = self.nx3, self.ny3
-        exc = exc + np.maximum(np.maximum(D - (nx + ny), abs(nx - ny) - D), 0.0)
-        t3 = self.phi3 + s3 * np.arccos(np.clip(0.5 * (D2 - nx * nx - ny * ny) / self.r3, -1.0, 1.0))
+        exc += np.maximum(np.maximum(D - (nx + ny), abs(nx - ny) - D), 0.0)
+        t3 = self.phi3 + s3 * np.arccos(np.clip((0.5 / self.r3) * (D2 - nx * nx - ny * ny), -1.0, 1.0))
         c3, n3 = np.cos(t3), np.sin(t3)
-        # a = R3 (c0 − p3) + (p3 − p2), then its component ⊥ w2
-        (ka, kb, kc), (ja, jb, jc), (ha, hb, hc) = self._a_consts
-        ax_ = ka * c3 + ja * n3 + ha
-        ay_ = kb * c3 + jb * n3 + hb
-        az_ = kc * c3 + jc * n3 + hc
-        aw2 = ax_ * w2x + ay_ * w2y + az_ * w2z
-        ax_ = ax_ - aw2 * w2x
-        ay_ = ay_ - aw2 * w2y
-        az_ = az_ - aw2 * w2z
-        trip = (w2x * (ay_ * qz - az_ * qy) + w2y * (az_ * qx - ax_ * qz)
-                + w2z * (ax_ * qy - ay_ * qx))
-        t2 = np.arctan2(trip, ax_ * qx + ay_ * qy + az_ * qz)
+        b3 = np.stack((c3, n3, np.ones_like(c3)))
+        a = self._Amat @ b3  # R3 (c0 − p3) + (p3 − p2)
+        a -= np.outer(w2, w2 @ a)
+        t2 = np.arctan2(np.einsum("ik,ik->k", q, self._W2 @ a), np.einsum("ik,ik->k", a, q))
         c2, n2 = np.cos(t2), np.sin(t2)
-        # u = R1 R2 R3 w4
-        (ka, kb, kc), (ja, jb, jc), (ha, hb, hc) = self._u_consts
-        ux = ka * c3 + ja * n3 + ha
-        uy = kb * c3 + jb * n3 + hb
-        uz = kc * c3 + jc * n3 + hc
-        ux, uy, uz = _rodrigues(w2x, w2y, w2z, c2, n2, ux, uy, uz)
-        ux, uy, uz = _rodrigues(w1x, w1y, w1z, c1, n1, ux, uy, uz)
-        gx = B0[0] + c * B1[0] + s * B2[0]
-        gy = B0[1] + c * B1[1] + s * B2[1]
-        gz = B0[2] + c * B1[2] + s * B2[2]
-        f = ux * gx + uy * gy + uz * gz - self.w45
+        u = self._Umat @ b3  # R3 w4
+        u = u * c2 + (self._W2 @ u) * n2 + np.outer(w2, (w2 @ u) * (1.0 - c2))
+        u = u * c1 + (self._W1 @ u) * n1 + np.outer(w1, (w1 @ u) * (1.0 - c1))
+        f = np.einsum("ik,ik->k", u, G) - self.w45
         if full:
             return f, exc, t1, t2, t3
         return f, exc
@@ -228,11 +214,9 @@ class OffsetScan:
         """
         consts = self._pose_constants(R, p)
         n = self.grid
-        c = np.tile(self.cos, 4)
-        s = np.tile(self.sin, 4)
-        s1 = np.repeat(_SIGNS1, n)
-        s3 = np.repeat(_SIGNS3, n)
-        f, exc = self.evaluate(consts, c, s, s1, s3)
+        Kmat, Bmat = consts
+        f, exc = self._evaluate(Kmat @ self._grid_basis, Bmat @ self._grid_basis,
+                                self._grid_s1, self._grid_s3, False)
         F = f.reshape(4, n)
         th = self.theta
         step = 2.0 * math.pi / n
@@ -298,20 +282,35 @@ class OffsetScan:
                     br += [mb[k], mb[k]]
                 elif abs(f_star[k]) < TOUCH_TOL:
                     out.append((float(t_star[k]), int(mb[k]), False))
+        self._brackets = None
+        self.bracket_of = {}
         if lo_t:
-            roots = self._illinois(consts, np.array(lo_t, float), np.array(hi_t, float),
-                                   np.array(lo_f, float), np.array(hi_f, float), np.array(br))
-            for t, b in zip(roots, br):
-                out.append((float(t), int(b), False))
+            a = np.array(lo_t, float)
+            b = np.array(hi_t, float)
+            fa = np.array(lo_f, float)
+            fb = np.array(hi_f, float)
+            bb = np.array(br)
+            self._brackets = (consts, a, b, fa, fb, bb)
+            roots = self._illinois(consts, a, b, fa, fb, bb, QUICK_ITERS)
+            for k, (t, b_) in enumerate(zip(roots, br)):
+                self.bracket_of[len(out)] = k
+                out.append((float(t), int(b_), False))
         return out
+
+    def refine(self, indices) -> np.ndarray:
+        """Refine the roots of the last :meth:`candidates` call with these indices to full
+        precision (|f| < ROOT_TOL); candidates that were not bracketed keep their θ6."""
+        consts, a, b, fa, fb, bb = self._brackets
+        ks = np.array([self.bracket_of[i] for i in indices], int)
+        return self._illinois(consts, a[ks], b[ks], fa[ks], fb[ks], bb[ks], REFINE_ITERS)
 
     def _f(self, consts, t: np.ndarray, b: np.ndarray) -> np.ndarray:
         return self.evaluate(consts, np.cos(t), np.sin(t), _SIGNS1[b], _SIGNS3[b])[0]
 
-    def _illinois(self, consts, a, b, fa, fb, br):
-        """Vectorised Illinois (modified regula falsi) on brackets [a, b]."""
+    def _illinois(self, consts, a, b, fa, fb, br, iters):
+        """Vectorised Illinois (modified regula falsi) on brackets [a, b], at most ``iters`` steps."""
         side = np.zeros(a.shape, int)
-        for _ in range(REFINE_ITERS):
+        for _ in range(iters):
             denom = fb - fa
             t = np.where(denom != 0.0, b - fb * (b - a) / np.where(denom != 0.0, denom, 1.0),
                          0.5 * (a + b))
@@ -374,7 +373,7 @@ class OffsetScan:
         c6, s6 = np.cos(t6), np.sin(t6)
         _, exc, t1, t2, t3 = self.evaluate(consts, c6, s6, _SIGNS1[b], _SIGNS3[b], full=True)
         (w1, w2, w3, w4, w5, w6) = self._wt
-        B0, B1, B2 = consts[3:]
+        Bmat = consts[1]
         undo = [(w, np.cos(t), -np.sin(t)) for w, t in ((w1, t1), (w2, t2), (w3, t3))]
 
         def undo123(x, y, z):
@@ -382,7 +381,7 @@ class OffsetScan:
                 x, y, z = _rodrigues(*w, c, sn, x, y, z)
             return x, y, z
 
-        g = tuple(B0[i] + c6 * B1[i] + s6 * B2[i] for i in range(3))  # R_G w5
+        g = tuple(Bmat[i, 0] + c6 * Bmat[i, 1] + s6 * Bmat[i, 2] for i in range(3))  # R_G w5
         Xw5 = undo123(*g)
         t4 = _angle_about(w4, w5, Xw5)
         L = R @ self.RM.T
@@ -395,12 +394,15 @@ class OffsetScan:
         return np.column_stack([t1, t2, t3, t4, t5, t6]), exc
 
 
-def _rot_coeffs(w: np.ndarray, k: np.ndarray, extra: np.ndarray):
+def _skew(w: np.ndarray) -> np.ndarray:
+    """The matrix of x ↦ w × x."""
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def _rot_matrix(w: np.ndarray, k: np.ndarray, extra: np.ndarray) -> np.ndarray:
+    """Columns (cos, sin, constant) of R(w, θ)·k + extra."""
     par = float(w @ k) * w
-    cos_c = k - par
-    sin_c = np.cross(w, k)
-    const = par + extra
-    return tuple(tuple(float(x) for x in col) for col in (cos_c, sin_c, const))
+    return np.column_stack([k - par, np.cross(w, k), par + extra])
 
 
 def _rodrigues(wx, wy, wz, c, s, x, y, z):

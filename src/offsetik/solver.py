@@ -41,10 +41,12 @@ __all__ = [
     "DEDUP_TOL",
     "EXACT_REFINE",
     "LIMIT_TOL",
+    "NEAR_TOL",
     "ORTHO_REPAIR_TOL",
     "ORTHO_TOL",
     "SCAN_EXCESS_TOL",
     "SEEDS",
+    "SLOW_POLISH",
     "Solver",
     "WARM_RADIUS",
     "WARM_RCOND",
@@ -67,6 +69,12 @@ COLD_ITER = 12
 #: A root of the θ6 scan whose joints 1–3 miss the wrist centre by more than this (metres)
 #: lies on the clamped continuation of a branch and is not polished.
 SCAN_EXCESS_TOL = 1e-7
+#: A scan root that Newton needs more iterations than this to polish is refined to full
+#: precision and polished again.
+SLOW_POLISH = 4
+#: Two converged solutions closer than this (radians) are one when their midpoint also
+#: solves the pose (a near-singular configuration reached twice).
+NEAR_TOL = 1e-3
 #: Refinement passes of the ``"exact"`` seed.
 EXACT_REFINE = 2
 #: ``ik(T, q_ref)`` accepts the Newton result started at q_ref if it moved less than this
@@ -527,14 +535,25 @@ class Solver:
         found: list[IKResult] = []
         complete = self.wrist.kind != "general"
         starts = []
+        scan_pos = []  # for each scan start, its index among the scan's candidates
         if self.scan is not None:
             cands = self.scan.candidates(R, p, None if qr is None else float(qr[5]))
             if cands:
-                Q, exc = self.scan.joint_angles(R, p, [c[0] for c in cands],
-                                                [c[1] for c in cands])
-                for (t6, b, family), q0, e in zip(cands, Q, exc):
+                scan = self.scan
+                Q, exc = scan.joint_angles(R, p, [c[0] for c in cands], [c[1] for c in cands])
+                # a quickly refined root that seems to lie where its branch does not exist
+                # may be a real root next to a branch merge: refine it fully first
+                redo = [i for i in range(len(cands))
+                        if exc[i] > SCAN_EXCESS_TOL and i in scan.bracket_of]
+                if redo:
+                    t6 = scan.refine(redo)
+                    Q2, exc2 = scan.joint_angles(R, p, t6, [cands[i][1] for i in redo])
+                    for k, i in enumerate(redo):
+                        Q[i], exc[i] = Q2[k], exc2[k]
+                for i, ((t6_, b, family), q0, e) in enumerate(zip(cands, Q, exc)):
                     if e <= SCAN_EXCESS_TOL:
                         starts.append((q0, f"scan:{b}", family))
+                        scan_pos.append(i)
         families = self.scan.families if self.scan is not None else 0
         # The scan is complete for offset wrists; there the virtual-wrist seeds are extra
         # starts only when asked (extra_seeds=True) or when the scan found no root at all.
@@ -544,14 +563,16 @@ class Solver:
                 if s.singular and families:
                     continue  # a member of a family the scan already represents
                 starts.append((np.array(s.q), f"virtual:{s.branch}", s.singular))
-        for q0, label, singular in starts:
-            q, it, pe, oe = self.newton.solve(q0, Rw, pw, tol, max_iter)
+        polished = [self.newton.solve(q0, Rw, pw, tol, max_iter) for q0, _, _ in starts]
+        if self.scan is not None and self.scan.bracket_of:
+            self._repolish(R, p, Rw, pw, tol, max_iter, starts, polished, scan_pos)
+        for (q0, label, singular), (q, it, pe, oe) in zip(starts, polished):
             if pe + oe >= tol:
                 continue
             qw, viol = self._wrap_into_limits(q, qr)
             if viol > 0.0:
                 continue
-            if any(_same(qw, r.q) for r in found):
+            if any(self._same_solution(qw, r.q, Rw, pw, tol) for r in found):
                 continue
             found.append(self._result(qw, it, pe, oe, tol, label, singular=singular,
                                       complete=complete))
@@ -560,6 +581,52 @@ class Solver:
         if qr is not None:
             found.sort(key=lambda r: float(np.sum((r.q - qr) ** 2)))
         return found
+
+    def _repolish(self, R, p, Rw, pw, tol, max_iter, starts, polished, scan_pos) -> None:
+        """Second pass for scan roots that Newton could not polish, or that converged onto
+        the same configuration as another root (two roots closer than the quick refinement
+        resolves): refine their θ6 to full precision and polish again, in place."""
+        scan = self.scan
+        bad = set()
+        good = []  # (start index, q) of converged roots
+        for k, ci in enumerate(scan_pos):
+            if ci not in scan.bracket_of:
+                continue
+            q, it, pe, oe = polished[k]
+            if pe + oe >= tol or it > SLOW_POLISH:
+                # not polished, or polished slowly (a near-singular root, where a rough θ6
+                # lands on a neighbour of the exact configuration)
+                bad.add(k)
+                continue
+            for other, other_q in good:
+                if _same(q, other_q):  # two roots, one configuration: refine both
+                    bad.update((k, other))
+            good.append((k, q))
+        if not bad:
+            return
+        bad = sorted(bad)
+        t6 = scan.refine([scan_pos[k] for k in bad])
+        branches = [int(starts[k][1].split(":")[1]) for k in bad]
+        Q, _ = scan.joint_angles(R, p, t6, branches)
+        for k, q0 in zip(bad, Q):
+            polished[k] = self.newton.solve(q0, Rw, pw, tol, max_iter)
+
+    def _same_solution(self, a: np.ndarray, b: np.ndarray, Rw, pw, tol: float) -> bool:
+        """Same configuration: equal modulo 2π (DEDUP_TOL), or so close on a flat, singular
+        part of the solution set that their midpoint also solves the pose."""
+        if _same(a, b):
+            return True
+        d = np.abs(a - b) % _TWO_PI
+        d = np.minimum(d, _TWO_PI - d)
+        if float(d.max()) > NEAR_TOL:
+            return False
+        mid = a + 0.5 * ((b - a + math.pi) % _TWO_PI - math.pi)
+        arm = self.arm
+        _world_jac(arm, mid)
+        M = arm.data.oMf[arm._tip_id]
+        pe = float(np.linalg.norm(pw - M.translation))
+        oe = angle_of(M.rotation.T @ Rw)
+        return pe + oe < 10.0 * tol
 
     def _expand(self, results: list[IKResult]) -> list[IKResult]:
         out = []
