@@ -41,6 +41,7 @@ __all__ = [
     "DEDUP_TOL",
     "EXACT_REFINE",
     "LIMIT_TOL",
+    "MERGE_EXCESS",
     "NEAR_TOL",
     "ORTHO_REPAIR_TOL",
     "ORTHO_TOL",
@@ -49,7 +50,6 @@ __all__ = [
     "SLOW_POLISH",
     "Solver",
     "WARM_RADIUS",
-    "WARM_RCOND",
     "OrthonormalizationWarning",
 ]
 
@@ -67,8 +67,11 @@ COLD_TRIES = 3
 #: Newton iterations allowed per seed in that first pass (a good seed needs about 4).
 COLD_ITER = 12
 #: A root of the θ6 scan whose joints 1–3 miss the wrist centre by more than this (metres)
-#: lies on the clamped continuation of a branch and is not polished.
+#: lies on the clamped continuation of a branch: it is refined to full precision first.
 SCAN_EXCESS_TOL = 1e-7
+#: Such roots within this reach excess (metres) of a branch merge are still polished by
+#: Newton (at most COLD_ITER iterations); farther ones are dropped.
+MERGE_EXCESS = 0.02
 #: A scan root that Newton needs more iterations than this to polish is refined to full
 #: precision and polished again.
 SLOW_POLISH = 4
@@ -77,12 +80,11 @@ SLOW_POLISH = 4
 NEAR_TOL = 1e-3
 #: Refinement passes of the ``"exact"`` seed.
 EXACT_REFINE = 2
-#: ``ik(T, q_ref)`` accepts the Newton result started at q_ref if it moved less than this
-#: (max joint change, radians) and the Jacobian there is well conditioned (reciprocal
-#: condition number above WARM_RCOND, so no second solution can hide nearby); otherwise it
-#: searches all solutions for the nearest.
+#: ``ik(T, q_ref)`` accepts the Newton result started at q_ref when it is certainly the
+#: nearest solution (see ``Solver._isolated``: no other solution can lie closer, from the
+#: Jacobian's smallest singular value) and it moved less than this (radians, Euclidean);
+#: otherwise it searches all solutions for the nearest.
 WARM_RADIUS = 0.5
-WARM_RCOND = 1e-3
 SEEDS = ("exact", "paper")
 _TWO_PI = 2.0 * math.pi
 
@@ -217,6 +219,10 @@ class Solver:
         self._upper = np.asarray(arm.upper)
         self._mid = 0.5 * (self._lower + self._upper)
         self._lo_list = self._lower.tolist()
+        # bound on the second derivative of FK (metres + radians): reach + 1
+        pts = [j.point for j in arm.joints] + [self._home[:3, 3]]
+        self._hess_bound = 1.0 + sum(float(np.linalg.norm(b - a)) for a, b in zip(pts, pts[1:])) \
+            + float(np.linalg.norm(pts[0]))
         self._hi_list = self._upper.tolist()
         self._world = arm._world_is_base
         if not self._world:
@@ -316,6 +322,23 @@ class Solver:
                 return False
         return True
 
+    def _isolated(self, q: np.ndarray, dist: float) -> bool:
+        """Whether the solution ``q`` reached at ``dist`` (radians, Euclidean) from q_ref is
+        certainly the nearest one to q_ref.
+
+        Two distinct solutions q and q' satisfy 0 = J(q)·Δ + ½·H[Δ, Δ], so
+        ‖Δ‖ ≥ 2·σ_min(J)/‖H‖; with ‖H‖ bounded by 2·(reach + 1) (metres + radians), no other
+        solution lies within ρ = σ_min/(reach + 1) of q, and q is the nearest to q_ref when
+        dist ≤ ρ/2 (and within WARM_RADIUS).
+        """
+        if dist > WARM_RADIUS:
+            return False
+        if dist == 0.0:
+            return True
+        J = _world_jac(self.arm, q)
+        smin = float(np.linalg.svd(J, compute_uv=False)[-1])
+        return dist <= 0.5 * smin / self._hess_bound
+
     def _seed_fits(self, q) -> bool:
         """Whether every angle of a seed can be put within its limits by a turn (cheap)."""
         for x, lo, hi in zip(q, self._lo_list, self._hi_list):
@@ -377,8 +400,7 @@ class Solver:
             q, it, pe, oe = newton.solve(qr, Rw, pw, tol, max_iter)
             if pe + oe < tol:
                 qw, viol = self._wrap_into_limits(q, qr)
-                if (viol == 0.0 and float(np.max(np.abs(qw - qr))) <= WARM_RADIUS
-                        and newton.rcond(q) > WARM_RCOND):
+                if viol == 0.0 and self._isolated(q, float(np.linalg.norm(qw - qr))):
                     return self._result(qw, it, pe, oe, tol, "q_ref")
             best = (pe + oe, q, it, pe, oe, "q_ref")
             sols = self.ik_all(T, qr, tol=tol, max_iter=max_iter, seed=seed)
@@ -551,7 +573,9 @@ class Solver:
                     for k, i in enumerate(redo):
                         Q[i], exc[i] = Q2[k], exc2[k]
                 for i, ((t6_, b, family), q0, e) in enumerate(zip(cands, Q, exc)):
-                    if e <= SCAN_EXCESS_TOL:
+                    # roots of the clamped continuation just past a branch merge are kept
+                    # as starts: the real root is often on the other side of the merge
+                    if e <= MERGE_EXCESS:
                         starts.append((q0, f"scan:{b}", family))
                         scan_pos.append(i)
         families = self.scan.families if self.scan is not None else 0
@@ -564,6 +588,7 @@ class Solver:
                     continue  # a member of a family the scan already represents
                 starts.append((np.array(s.q), f"virtual:{s.branch}", s.singular))
         polished = [self.newton.solve(q0, Rw, pw, tol, max_iter) for q0, _, _ in starts]
+
         if self.scan is not None and self.scan.bracket_of:
             self._repolish(R, p, Rw, pw, tol, max_iter, starts, polished, scan_pos)
         for (q0, label, singular), (q, it, pe, oe) in zip(starts, polished):

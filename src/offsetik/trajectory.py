@@ -1,0 +1,529 @@
+"""Tracking a Cartesian path point by point on one solution branch.
+
+:func:`track` solves each pose of a path with the previous solution as the reference
+configuration, so consecutive solutions stay on one branch, and reports every point it could
+not solve continuously instead of raising.  The outcome is a :class:`TrajectoryResult`, a
+frozen value that saves to and loads from ``.npz`` (the viewer reads that file).
+
+How a path is tracked
+---------------------
+For point ``k`` with pose ``T_k``, let ``q_good`` be the last successfully solved
+configuration (``q_start`` before the first success, if given) and ``gap`` the number of
+failed points since it.  The step allowed is ``limit = max_step · (gap + 1)`` (the path may
+have moved on while points were failing).
+
+1. ``arm.ik(T_k, q_ref=q_good)``, which returns the in-limit solution nearest ``q_good``.
+   Accepted when it succeeds and its largest joint change from ``q_good`` is at most
+   ``limit``.
+2. Otherwise, right after a gap (``gap > 0``) the point *restarts* the path: the solution of
+   step 1 if it succeeded, else ``arm.ik(T_k)`` without a reference (skipped when step 1
+   found that the pose has no in-limit solution at all: out of reach, or outside the joint
+   limits), is accepted and flagged in ``restarted``.  Continuity cannot be asked across a
+   gap.
+3. Otherwise the point fails: ``success`` is False, ``q`` is the best attempt (the jumping
+   solution, or the solver's nearest configuration; never NaN) and ``reasons[k]`` says why:
+   the solver's reason, or a *joint jump* (the nearest solution is more than ``limit``
+   away, so the path crosses a singularity or a branch boundary there).
+
+Points restarted after a gap also have ``restarted[k]`` set.
+
+Without ``q_start`` the first point uses the solver's default branch (``arm.ik(T_0)``).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InvalidInputError, PoseFileError
+from .paths import as_poses
+from .results import Reason
+
+__all__ = ["DEFAULT_MAX_STEP", "ProgressBar", "TrajectoryResult", "track"]
+
+#: Default continuity threshold (radians): the largest change of any joint between two
+#: consecutive points that still counts as the same smooth motion.
+DEFAULT_MAX_STEP = 0.5
+
+#: Paths at least this long get a progress bar when ``progress=True`` is not forced off
+#: (used by the command line).
+PROGRESS_MIN_POINTS = 200
+
+#: Failure reasons that are about the pose itself (no in-limit solution exists), not about
+#: the reference: retrying without a reference cannot help.
+_POSE_VERDICTS = (Reason.OUT_OF_REACH, Reason.OUTSIDE_LIMITS)
+
+_FORMAT = "offsetik.TrajectoryResult"
+_VERSION = 1
+
+_ARRAY_KEYS = (
+    "q",
+    "poses",
+    "success",
+    "iterations",
+    "position_error",
+    "orientation_error",
+    "time",
+    "joint_step",
+    "restarted",
+)
+
+
+@dataclass(frozen=True)
+class TrajectoryResult:
+    """The solution of a path, point by point.
+
+    Attributes
+    ----------
+    q : ndarray, shape (N, 6)
+        Joint angles (radians) of every point; for a failed point the best attempt (never NaN).
+    success : ndarray of bool, shape (N,)
+        Whether the point was solved within ``tol`` and continuously (see ``max_step``).
+    iterations : ndarray of int, shape (N,)
+        Newton iterations of the accepted (or best) solve.
+    position_error : ndarray, shape (N,)
+        ‖p_target − p(q)‖ in metres, by forward kinematics.
+    orientation_error : ndarray, shape (N,)
+        Rotation angle between target and reached orientation, radians.
+    time : ndarray, shape (N,)
+        Wall time spent on each point in seconds (all attempts included).
+    total_time : float
+        Wall time of the whole call in seconds.
+    max_joint_step : float
+        Largest change of any joint (radians) between two consecutive successful points
+        (and between ``q_start`` and point 0 when both apply): the smoothness of the motion.
+    poses : ndarray, shape (N, 4, 4)
+        The target poses (metres).
+    reasons : tuple of str
+        For each point the solver's reason (``"converged"``) or why it failed.
+    joint_step : ndarray, shape (N,)
+        ``max |q[k] − q[k−1]|`` (radians) for every point; point 0 is compared with
+        ``q_start`` when one was given, else 0.
+    restarted : ndarray of bool, shape (N,)
+        Points solved right after a failed stretch (the path was restarted there).
+    branch : tuple of str
+        The solver's branch label of each point's solution.
+    tol : float
+        The tolerance the points were solved to (metres + radians).
+    max_step : float
+        The continuity threshold used (radians).
+    robot : str
+        Name of the arm.
+    """
+
+    q: np.ndarray
+    success: np.ndarray
+    iterations: np.ndarray
+    position_error: np.ndarray
+    orientation_error: np.ndarray
+    time: np.ndarray
+    total_time: float
+    max_joint_step: float
+    poses: np.ndarray
+    reasons: tuple[str, ...]
+    joint_step: np.ndarray = field(default=None)  # type: ignore[assignment]
+    restarted: np.ndarray = field(default=None)  # type: ignore[assignment]
+    branch: tuple[str, ...] = ()
+    tol: float = 1e-10
+    max_step: float = DEFAULT_MAX_STEP
+    robot: str = ""
+
+    def __post_init__(self):
+        n = len(self.q)
+        if self.joint_step is None:
+            object.__setattr__(self, "joint_step", np.zeros(n))
+        if self.restarted is None:
+            object.__setattr__(self, "restarted", np.zeros(n, dtype=bool))
+        if not self.branch:
+            object.__setattr__(self, "branch", ("",) * n)
+        for name in _ARRAY_KEYS:
+            arr = getattr(self, name)
+            if isinstance(arr, np.ndarray):
+                arr.setflags(write=False)
+
+    # ------------------------------------------------------------------ derived values
+    def __len__(self) -> int:
+        return len(self.q)
+
+    @property
+    def n_points(self) -> int:
+        """Number of points of the path."""
+        return len(self.q)
+
+    @property
+    def n_solved(self) -> int:
+        """Number of points solved."""
+        return int(np.count_nonzero(self.success))
+
+    @property
+    def all_solved(self) -> bool:
+        """Whether every point was solved."""
+        return bool(np.all(self.success))
+
+    @property
+    def failed(self) -> np.ndarray:
+        """Indices of the points that failed."""
+        return np.flatnonzero(~self.success)
+
+    @property
+    def error(self) -> np.ndarray:
+        """The paper's synthetical error per point, ``position_error + orientation_error``."""
+        return self.position_error + self.orientation_error
+
+    def summary(self) -> dict:
+        """Plain-Python statistics of the result (JSON-serialisable).
+
+        Returns
+        -------
+        dict
+            ``robot, points, solved, failed, failed_indices`` (first 50), ``restarts``,
+            ``max/mean position_error`` (m), ``max/mean orientation_error`` (rad),
+            ``max/mean iterations``, ``max_joint_step`` (rad), ``max_step`` (rad), ``tol``,
+            ``total_time`` and ``mean_time_per_point`` (s).  Error and iteration statistics
+            are over the solved points (NaN when none was solved).
+        """
+        ok = self.success
+
+        def stat(arr, fn):
+            return float(fn(arr[ok])) if ok.any() else float("nan")
+
+        failed = self.failed
+        return {
+            "robot": self.robot,
+            "points": self.n_points,
+            "solved": self.n_solved,
+            "failed": int(len(failed)),
+            "failed_indices": [int(i) for i in failed[:50]],
+            "restarts": int(np.count_nonzero(self.restarted)),
+            "max_position_error": stat(self.position_error, np.max),
+            "mean_position_error": stat(self.position_error, np.mean),
+            "max_orientation_error": stat(self.orientation_error, np.max),
+            "mean_orientation_error": stat(self.orientation_error, np.mean),
+            "max_iterations": int(self.iterations[ok].max()) if ok.any() else 0,
+            "mean_iterations": stat(self.iterations, np.mean),
+            "max_joint_step": float(self.max_joint_step),
+            "max_step": float(self.max_step),
+            "tol": float(self.tol),
+            "total_time": float(self.total_time),
+            "mean_time_per_point": float(np.mean(self.time)) if len(self.time) else 0.0,
+        }
+
+    # ------------------------------------------------------------------ files
+    def save(self, path) -> Path:
+        """Write the result to a NumPy ``.npz`` file (``.npz`` is appended if missing).
+
+        Keys of the file: the arrays ``q`` (N, 6) rad, ``poses`` (N, 4, 4) m, ``success``
+        (N,) bool, ``iterations`` (N,) int, ``position_error`` (N,) m,
+        ``orientation_error`` (N,) rad, ``time`` (N,) s, ``joint_step`` (N,) rad,
+        ``restarted`` (N,) bool, ``reasons`` and ``branch`` (N,) unicode strings; the
+        scalars ``total_time`` (s), ``max_joint_step`` (rad), ``max_step`` (rad), ``tol``,
+        ``robot`` (str), ``format`` (``"offsetik.TrajectoryResult"``) and ``version`` (1).
+        Nothing is pickled: ``numpy.load(path)`` reads it without ``allow_pickle``.
+
+        Parameters
+        ----------
+        path : str or Path
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
+        p = Path(path)
+        if p.suffix != ".npz":
+            p = p.with_name(p.name + ".npz")
+        arrays = {name: np.asarray(getattr(self, name)) for name in _ARRAY_KEYS}
+        np.savez(
+            p,
+            **arrays,
+            reasons=np.array(self.reasons, dtype=str),
+            branch=np.array(self.branch, dtype=str),
+            total_time=np.float64(self.total_time),
+            max_joint_step=np.float64(self.max_joint_step),
+            max_step=np.float64(self.max_step),
+            tol=np.float64(self.tol),
+            robot=np.array(self.robot),
+            format=np.array(_FORMAT),
+            version=np.int64(_VERSION),
+        )
+        return p
+
+    @classmethod
+    def load(cls, path) -> "TrajectoryResult":
+        """Read a result written by :meth:`save`.
+
+        Raises
+        ------
+        PoseFileError
+            The file is missing, is not an ``.npz`` archive, or lacks a key of the format.
+        """
+        p = Path(path)
+        if not p.is_file():
+            raise PoseFileError(f"trajectory file not found: {p}")
+        try:
+            with np.load(p, allow_pickle=False) as data:
+                files = set(data.files)
+                needed = set(_ARRAY_KEYS) | {"reasons", "total_time", "max_joint_step"}
+                missing = sorted(needed - files)
+                if missing:
+                    raise PoseFileError(
+                        f"{p}: not an offsetik trajectory file: missing key(s) {', '.join(missing)} "
+                        "(write it with TrajectoryResult.save or `offsetik track --out`)"
+                    )
+                values = {name: np.array(data[name]) for name in _ARRAY_KEYS}
+                reasons = tuple(str(s) for s in data["reasons"])
+                branch = tuple(str(s) for s in data["branch"]) if "branch" in files else ()
+                scalars = {
+                    k: float(data[k]) for k in ("total_time", "max_joint_step") if k in files
+                }
+                tol = float(data["tol"]) if "tol" in files else float("nan")
+                max_step = float(data["max_step"]) if "max_step" in files else DEFAULT_MAX_STEP
+                robot = str(data["robot"]) if "robot" in files else ""
+        except PoseFileError:
+            raise
+        except (OSError, ValueError) as exc:
+            raise PoseFileError(f"{p}: cannot read as a .npz trajectory file: {exc}") from exc
+        values["success"] = values["success"].astype(bool)
+        values["restarted"] = values["restarted"].astype(bool)
+        return cls(
+            **values,
+            reasons=reasons,
+            branch=branch,
+            tol=tol,
+            max_step=max_step,
+            robot=robot,
+            **scalars,
+        )
+
+
+class ProgressBar:
+    """A one-line text progress bar, redrawn at most every ``interval`` seconds.
+
+    Call it as ``bar(done, total)``; it is the ``progress`` callback :func:`track` uses with
+    ``progress=True``.  It finishes the line when ``done == total``.
+
+    Parameters
+    ----------
+    label : str
+        Text before the bar.
+    stream : file-like, optional
+        Where to write (default ``sys.stderr``).
+    width : int
+        Characters of the bar.
+    interval : float
+        Minimum seconds between redraws.
+    """
+
+    def __init__(self, label: str = "track", stream=None, width: int = 30, interval: float = 0.1):
+        self.label = label
+        self.stream = stream if stream is not None else sys.stderr
+        self.width = int(width)
+        self.interval = float(interval)
+        self._t0 = time.perf_counter()
+        self._last = -math.inf
+
+    def __call__(self, done: int, total: int) -> None:
+        """Redraw the bar for ``done`` of ``total`` points (throttled to ``interval``)."""
+        now = time.perf_counter()
+        final = done >= total
+        if not final and now - self._last < self.interval:
+            return
+        self._last = now
+        frac = done / total if total else 1.0
+        fill = int(round(frac * self.width))
+        bar = "#" * fill + "." * (self.width - fill)
+        self.stream.write(
+            f"\r{self.label} [{bar}] {done}/{total} {100 * frac:3.0f}% {now - self._t0:6.1f} s"
+        )
+        if final:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def _resolve_progress(progress, n: int):
+    if progress is None or progress is False:
+        return None
+    if progress is True:
+        return ProgressBar()
+    if callable(progress):
+        return progress
+    raise InvalidInputError(
+        f"progress must be None, True/False or a callable progress(done, total), got {progress!r}"
+    )
+
+
+def _step(q: np.ndarray, q_ref: np.ndarray | None) -> float:
+    if q_ref is None:
+        return 0.0
+    return float(np.max(np.abs(q - q_ref)))
+
+
+def track(
+    arm,
+    poses,
+    q_start=None,
+    *,
+    tol: float = 1e-10,
+    max_step: float | None = None,
+    progress=None,
+    **ik_options,
+) -> TrajectoryResult:
+    """Solve a path of poses point by point, each seeded by the previous solution.
+
+    See the module docstring for the exact rules.  Never raises for an unreachable or
+    discontinuous point: it is reported in the result (``success[k]`` False, ``reasons[k]``)
+    and the next point restarts from the last good configuration, or without a reference
+    if that fails.
+
+    Parameters
+    ----------
+    arm : Arm
+        The robot.
+    poses : array_like, shape (N, 4, 4)
+        Target poses of the tip in the base frame (metres), e.g. from :mod:`offsetik.paths`.
+    q_start : array_like, shape (6,), optional
+        Configuration the motion starts from (radians): the reference of point 0, and the
+        origin of its continuity check.  Default: the solver's default branch for point 0.
+    tol : float
+        Tolerance of every solve, metres + radians (``position_error + orientation_error``).
+    max_step : float, optional
+        Largest joint change (radians) between consecutive points that counts as continuous;
+        default :data:`DEFAULT_MAX_STEP` (0.5 rad).  ``math.inf`` disables the check.
+    progress : None, bool or callable
+        ``True`` draws a :class:`ProgressBar` on stderr; a callable is called as
+        ``progress(done, total)`` after every point; ``None``/``False`` is silent.
+    **ik_options
+        Passed on to ``arm.ik`` (e.g. ``max_iter``, ``seed``).
+
+    Returns
+    -------
+    TrajectoryResult
+
+    Raises
+    ------
+    InvalidInputError
+        ``poses``, ``q_start``, ``tol``, ``max_step`` or ``progress`` is malformed.
+    """
+    T_all = as_poses(poses)
+    n = len(T_all)
+    q0 = None if q_start is None else arm.check_q(q_start, "q_start")
+    try:
+        tol = float(tol)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"tol must be a positive number (metres + radians), got {tol!r}") from exc
+    if not tol > 0 or math.isnan(tol):
+        raise InvalidInputError(f"tol must be a positive number (metres + radians), got {tol!r}")
+    if max_step is None:
+        max_step = DEFAULT_MAX_STEP
+    try:
+        max_step = float(max_step)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"max_step must be a positive number of radians, got {max_step!r}") from exc
+    if not max_step > 0:
+        raise InvalidInputError(f"max_step must be a positive number of radians, got {max_step!r}")
+    callback = _resolve_progress(progress, n)
+
+    Q = np.zeros((n, 6))
+    success = np.zeros(n, dtype=bool)
+    iterations = np.zeros(n, dtype=np.int64)
+    perr = np.zeros(n)
+    oerr = np.zeros(n)
+    times = np.zeros(n)
+    steps = np.zeros(n)
+    restarted = np.zeros(n, dtype=bool)
+    reasons: list[str] = []
+    branches: list[str] = []
+
+    ik = arm.ik
+    q_good = q0
+    q_prev = q0  # q of the previous point, good or not, for joint_step
+    gap = 0
+    t_start = time.perf_counter()
+    for k in range(n):
+        t0 = time.perf_counter()
+        T = T_all[k]
+        limit = max_step * (gap + 1)
+        accepted = None
+        reason = ""
+        r1 = ik(T, q_good, tol=tol, **ik_options)
+        if r1.success and (q_good is None or _step(r1.q, q_good) <= limit):
+            accepted = r1
+        if accepted is None and gap > 0:
+            if r1.success:
+                accepted = r1
+            elif q_good is not None and r1.reason not in _POSE_VERDICTS:
+                r2 = ik(T, None, tol=tol, **ik_options)
+                if r2.success:
+                    accepted = r2
+        if accepted is not None:
+            res = accepted
+            ok = True
+            reason = res.reason.value
+            if gap > 0:
+                restarted[k] = True
+                reason = f"restarted after {gap} failed point(s): {reason}"
+        else:
+            res = r1
+            ok = False
+            if r1.success:
+                j = int(np.argmax(np.abs(r1.q - q_good)))
+                reason = (
+                    f"joint jump: joint {j + 1} would move {abs(r1.q[j] - q_good[j]):.3f} rad "
+                    f"(> max_step {limit:.3f} rad) from the previous point; no solution on the "
+                    "same branch, so the path crosses a singularity or a branch boundary here: "
+                    "refine the path near this point or raise max_step"
+                )
+            else:
+                reason = r1.message()
+        q = np.asarray(res.q, dtype=float)
+        if not np.isfinite(q).all():
+            q = q_good.copy() if q_good is not None else np.clip(np.zeros(6), arm.lower, arm.upper)
+        Q[k] = q
+        success[k] = ok
+        iterations[k] = int(res.iterations)
+        perr[k] = float(res.position_error)
+        oerr[k] = float(res.orientation_error)
+        steps[k] = _step(q, q_prev)
+        reasons.append(reason)
+        branches.append(str(getattr(res, "branch", "")))
+        q_prev = q
+        if ok:
+            q_good = q
+            gap = 0
+        else:
+            gap += 1
+        times[k] = time.perf_counter() - t0
+        if callback is not None:
+            callback(k + 1, n)
+    total = time.perf_counter() - t_start
+
+    smooth = success.copy()
+    smooth[1:] &= success[:-1] & ~restarted[1:]
+    if q0 is None:
+        smooth[0] = False
+    else:
+        smooth[0] = success[0] and not restarted[0]
+    max_joint_step = float(steps[smooth].max()) if smooth.any() else 0.0
+    return TrajectoryResult(
+        q=Q,
+        success=success,
+        iterations=iterations,
+        position_error=perr,
+        orientation_error=oerr,
+        time=times,
+        total_time=total,
+        max_joint_step=max_joint_step,
+        poses=T_all,
+        reasons=tuple(reasons),
+        joint_step=steps,
+        restarted=restarted,
+        branch=tuple(branches),
+        tol=tol,
+        max_step=max_step,
+        robot=str(getattr(arm, "name", "")),
+    )
