@@ -5,11 +5,16 @@ The public API, re-exported here::
     import offsetik
     arm = offsetik.load("hsr_br606")          # or offsetik.Arm.from_urdf("my_arm.urdf")
     T = arm.fk(q)                              # (4, 4) pose of the tip, metres
-    J = arm.jacobian(q)                        # (6, 6) geometric Jacobian, linear part first
+    r = arm.ik(T)                              # IKResult; arm.ik_all(T) for every solution
+    traj = arm.track(offsetik.paths.line(T0, T1, 100))
+
+Importing offsetik loads NumPy only; Pinocchio is imported when an arm is loaded, meshcat
+when a viewer starts.
 """
 
 from __future__ import annotations
 
+from . import paths
 from .bundled import bundled_robots, load
 from .description import DHRow, DHTable, load_dh_table
 from .errors import (
@@ -17,13 +22,22 @@ from .errors import (
     DescriptionError,
     InvalidInputError,
     LinkNotFoundError,
+    MissingDependencyError,
     OffsetIKError,
+    PoseFileError,
     RobotNotFoundError,
     URDFParseError,
     UnsupportedGeometryError,
     UnsupportedJointError,
+    ViewerError,
 )
 from .model import Arm, JointInfo
+from .paths import PoseNormalizationWarning, load_poses, save_poses
+from .results import IKResult, Reason
+from .solver import OrthonormalizationWarning
+from .trajectory import TrajectoryResult
+from .viewer import MeshNotFoundWarning, Viewer, view_trajectory
+from .wrist import WristGeometry
 
 __version__ = "0.1.0"
 
@@ -34,16 +48,31 @@ __all__ = sorted(
         "DHRow",
         "DHTable",
         "DescriptionError",
+        "IKResult",
         "InvalidInputError",
         "JointInfo",
         "LinkNotFoundError",
+        "MeshNotFoundWarning",
+        "MissingDependencyError",
         "OffsetIKError",
+        "OrthonormalizationWarning",
+        "PoseFileError",
+        "PoseNormalizationWarning",
+        "Reason",
         "RobotNotFoundError",
+        "TrajectoryResult",
         "URDFParseError",
         "UnsupportedGeometryError",
         "UnsupportedJointError",
+        "Viewer",
+        "ViewerError",
+        "WristGeometry",
         "bundled_robots",
         "load",
         "load_dh_table",
+        "load_poses",
+        "paths",
+        "save_poses",
+        "view_trajectory",
     ]
 )

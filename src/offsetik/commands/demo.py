@@ -8,7 +8,6 @@ joint-space quintic; each point's pose comes from forward kinematics and is solv
 from __future__ import annotations
 
 import json
-import math
 import time
 
 import numpy as np
@@ -112,5 +111,4 @@ def _save_or_view(arm, q, poses, ok, perr, oerr, iters, times, args) -> None:
     if args.view:
         from ..viewer import view_trajectory
 
-        view_trajectory(arm, q, poses=poses, success=ok)
-    _ = math
+        view_trajectory(arm, q, poses=poses, success=ok, block=True)

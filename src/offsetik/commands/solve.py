@@ -103,7 +103,7 @@ def run(args) -> int:
     for k, r in enumerate(results, start=1):
         flag = "  (singular: one of a family)" if r.singular else ""
         print(f"[{k}] rad  " + " ".join(f"{x:+9.5f}" for x in r.q))
-        print(f"    deg  " + " ".join(f"{math.degrees(x):+9.3f}" for x in r.q))
+        print("    deg  " + " ".join(f"{math.degrees(x):+9.3f}" for x in r.q))
         print(f"    error {r.position_error:.2e} m, {r.orientation_error:.2e} rad; "
               f"{r.iterations} Newton iterations; from {r.branch}{flag}")
     return 0
