@@ -114,6 +114,7 @@ class OffsetScan:
         self.u0_par = float(u0 @ w6) * w6
         self.u0_perp = u0 - self.u0_par
         self.w6xu0 = np.cross(w6, u0)
+        self._radius = float(np.linalg.norm(self.u0_perp))
         self.w5_par = float(w5 @ w6) * w6
         self.w5_perp = w5 - self.w5_par
         self.w6xw5 = np.cross(w6, w5)
@@ -210,7 +211,8 @@ class OffsetScan:
         -----
         After the call, ``self.min_excess`` holds the smallest reach excess of joints 1–3
         over the circle (metres; > 0 means the wrist centre cannot be placed at all) and
-        ``self.families`` the number of branches that are one-parameter families.
+        ``self.families`` the number of branches that are one-parameter families, and
+        ``self.unreachable`` whether the wrist centre certainly cannot be placed for any θ6.
         """
         consts = self._pose_constants(R, p)
         n = self.grid
@@ -254,6 +256,9 @@ class OffsetScan:
             hi_f.append(Fn[b, i])
             br.append(b)
         self.min_excess = float(exc.min())
+        # between two samples the wrist centre moves at most step·radius along its circle,
+        # so the excess cannot dip to 0 between samples when it exceeds twice that
+        self.unreachable = self.min_excess > 2.0 * step * self._radius + 1e-12
         # local minima of |f| with no sign change around them: a root where f only touches
         # zero, or two roots closer than the grid step.  A parabola through the three
         # samples estimates the extremum; only those that may reach zero are searched.

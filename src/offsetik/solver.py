@@ -403,7 +403,7 @@ class Solver:
                 if viol == 0.0 and self._isolated(q, float(np.linalg.norm(qw - qr))):
                     return self._result(qw, it, pe, oe, tol, "q_ref")
             best = (pe + oe, q, it, pe, oe, "q_ref")
-            sols = self.ik_all(T, qr, tol=tol, max_iter=max_iter, seed=seed)
+            sols, outside = self._solve_all(R, p, Rw, pw, qr, tol, max_iter, seed, False)
             if sols:
                 return sols[0]
         else:
@@ -429,29 +429,36 @@ class Solver:
                                             singular=s.singular)
                 if best is None or pe + oe < best[0]:
                     best = (pe + oe, q, it, pe, oe, f"virtual:{s.branch}")
-            sols = self.ik_all(T, None, tol=tol, max_iter=max_iter, seed=seed)
+            sols, outside = self._solve_all(R, p, Rw, pw, None, tol, max_iter, seed, False)
             if sols:
                 return sols[0]
-        return self._failure(R, p, Rw, pw, best, tol, max_iter, seed, best_effort)
+        return self._failure(R, p, Rw, pw, best, outside, tol, max_iter, seed, best_effort)
 
-    def _failure(self, R, p, Rw, pw, best, tol, max_iter, seed, best_effort) -> IKResult:
-        """Result for a pose with no in-limit solution: say why, never NaN."""
-        # converged solutions outside the limits?
-        outside = []
-        for s in self.seeds(R, p, seed):
-            q, it, pe, oe = self.newton.solve(np.array(s.q), Rw, pw, tol, max_iter)
-            if pe + oe < tol:
-                qw, viol = self._wrap_into_limits(q)
-                outside.append((viol, qw, it, pe, oe, s.branch))
+    def _failure(self, R, p, Rw, pw, best, outside, tol, max_iter, seed,
+                 best_effort) -> IKResult:
+        """Result for a pose with no in-limit solution: say why, never NaN.
+
+        ``outside`` holds the converged solutions that violate the limits, from the search
+        that came before; for offset wrists the scan's reach excess is also at hand.
+        """
+        if not outside and self.scan is None:
+            for s in self.seeds(R, p, seed):
+                q, it, pe, oe = self.newton.solve(np.array(s.q), Rw, pw, tol, max_iter)
+                if pe + oe < tol:
+                    qw, viol = self._wrap_into_limits(q)
+                    outside.append((viol, qw, it, pe, oe, f"virtual:{s.branch}"))
         if outside:
             viol, qw, it, pe, oe, br = min(outside, key=lambda t: t[0])
             j, v = self._violation(qw)
             detail = (f"outside joint limits: nearest solution violates q{j + 1} "
                       f"({self.arm.joint_names[j]}) by {v:.6g} rad")
             return IKResult(q=_ro(qw), success=False, iterations=it, position_error=pe,
-                            orientation_error=oe, branch=f"virtual:{br}",
+                            orientation_error=oe, branch=br,
                             reason=Reason.OUTSIDE_LIMITS, detail=detail)
-        excess = self.reach_excess(R, p, seed)
+        if self.scan is not None:
+            excess = max(self.scan.min_excess, 0.0)  # from the scan just run for this pose
+        else:
+            excess = self.reach_excess(R, p, seed)
         if best_effort or best is None:
             starts = [s.q for s in self.seeds(R, p, seed)]
             if best is not None:
@@ -554,7 +561,16 @@ class Solver:
         R, p = parse_pose(T)
         qr = self.arm.check_q(q_ref, "q_ref") if q_ref is not None else None
         Rw, pw = self._to_world(R, p)
+        found, _ = self._solve_all(R, p, Rw, pw, qr, tol, max_iter, seed, extra_seeds)
+        if expand_turns:
+            found = self._expand(found)
+        return found
+
+    def _solve_all(self, R, p, Rw, pw, qr, tol, max_iter, seed, extra_seeds):
+        """All in-limit solutions (sorted by distance to ``qr`` when given) and the
+        converged ones that lie outside the limits, as (violation, q, it, pe, oe, label)."""
         found: list[IKResult] = []
+        outside = []
         complete = self.wrist.kind != "general"
         starts = []
         scan_pos = []  # for each scan start, its index among the scan's candidates
@@ -582,6 +598,8 @@ class Solver:
         # The scan is complete for offset wrists; there the virtual-wrist seeds are extra
         # starts only when asked (extra_seeds=True) or when the scan found no root at all.
         # For the other kinds they are the only starts.
+        if self.scan is not None and self.scan.unreachable:
+            return found, outside  # no θ6 places the wrist centre: nothing to polish
         if self.scan is None or extra_seeds or not starts:
             for s in self.seeds(R, p, seed, hint=qr):
                 if s.singular and families:
@@ -596,16 +614,15 @@ class Solver:
                 continue
             qw, viol = self._wrap_into_limits(q, qr)
             if viol > 0.0:
+                outside.append((viol, qw, it, pe, oe, label))
                 continue
             if any(self._same_solution(qw, r.q, Rw, pw, tol) for r in found):
                 continue
             found.append(self._result(qw, it, pe, oe, tol, label, singular=singular,
                                       complete=complete))
-        if expand_turns:
-            found = self._expand(found)
         if qr is not None:
             found.sort(key=lambda r: float(np.sum((r.q - qr) ** 2)))
-        return found
+        return found, outside
 
     def _repolish(self, R, p, Rw, pw, tol, max_iter, starts, polished, scan_pos) -> None:
         """Second pass for scan roots that Newton could not polish, or that converged onto
