@@ -63,7 +63,7 @@ DEDUP_TOL = 1e-6
 LIMIT_TOL = 1e-9
 #: ``ik`` without q_ref on an offset wrist tries this many seeds (those within limits
 #: first) before handing over to the complete search of ``ik_all``.
-COLD_TRIES = 3
+COLD_TRIES = 8
 #: Newton iterations allowed per seed in that first pass (a good seed needs about 4).
 COLD_ITER = 12
 #: A root of the θ6 scan whose joints 1–3 miss the wrist centre by more than this (metres)
