@@ -133,10 +133,12 @@ def rotate_onto(w: Vec, u: Vec, v: Vec) -> tuple[float, float]:
         ``|u⊥|·|v⊥|``; near 0 the angle is undetermined (``u`` or ``v`` lies on the axis)
         and ``theta`` is 0.
     """
-    up = perp(u, w)
-    vp = perp(v, w)
-    s = dot(w, cross(up, vp))
-    c = dot(up, vp)
+    wx, wy, wz = w
+    ux, uy, uz = u
+    vx, vy, vz = v
+    # with u⊥ = u − (w·u) w: w·(u⊥ × v⊥) = w·(u × v) and u⊥·v⊥ = u·v − (w·u)(w·v)
+    s = wx * (uy * vz - uz * vy) + wy * (uz * vx - ux * vz) + wz * (ux * vy - uy * vx)
+    c = ux * vx + uy * vy + uz * vz - (wx * ux + wy * uy + wz * uz) * (wx * vx + wy * vy + wz * vz)
     size = math.hypot(s, c)
     if size < _EPS:
         return 0.0, size
@@ -155,9 +157,14 @@ def angles_for_dot(w: Vec, u: Vec, v: Vec, delta: float) -> tuple[float, float, 
         How far ``δ`` lies outside the attainable range ``[a − r, a + r]`` (0 when it is
         inside).  When it is outside, both angles are those of the nearest attainable value.
     """
-    a = dot(w, u) * dot(w, v)
-    A = dot(perp(u, w), v)
-    B = dot(cross(w, u), v)
+    wx, wy, wz = w
+    ux, uy, uz = u
+    vx, vy, vz = v
+    wu = wx * ux + wy * uy + wz * uz
+    wv = wx * vx + wy * vy + wz * vz
+    a = wu * wv
+    A = ux * vx + uy * vy + uz * vz - a  # u⊥·v
+    B = (wy * uz - wz * uy) * vx + (wz * ux - wx * uz) * vy + (wx * uy - wy * ux) * vz
     r = math.hypot(A, B)
     phi = math.atan2(B, A)
     rhs = delta - a
