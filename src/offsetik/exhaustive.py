@@ -47,6 +47,13 @@ REFINE_ITERS = 40
 MIN_ITERS = 30
 #: Refinement stops once |f| < ROOT_TOL at every bracket (Newton polishes the rest).
 ROOT_TOL = 1e-12
+#: An arc through a branch merge is searched when f changes sign across it or |f| next
+#: to the merge is below this.
+MERGE_F = 0.1
+#: Illinois steps, at most, for a root on an arc through a merge.
+ARC_ITERS = 12
+#: Regula-falsi steps locating a merge point.
+MERGE_ITERS = 5
 #: A local minimum of |f| is searched when the parabola through its samples comes within
 #: this fraction of its sampled value from zero.
 MIN_MARGIN = 0.5
@@ -171,7 +178,8 @@ class OffsetScan:
         A1, Bb, vw1 = P[0], P[1], P[2]
         r1 = np.hypot(A1, Bb)
         rhs1 = self.delta1 - self.w12 * vw1
-        exc = np.maximum(np.abs(rhs1) - r1, 0.0)
+        m1 = r1 - np.abs(rhs1)  # > 0 where the shoulder subproblem has its two solutions
+        exc = np.maximum(-m1, 0.0)
         t1 = np.arctan2(Bb, A1) + s1 * np.arccos(np.clip(rhs1 / np.maximum(r1, 1e-300), -1.0, 1.0))
         c1, n1 = np.cos(t1), np.sin(t1)
         # q = R1ᵀ v + (p1 − p2), then its component ⊥ w2
@@ -180,7 +188,8 @@ class OffsetScan:
         D2 = np.einsum("ik,ik->k", q, q)
         D = np.sqrt(D2)
         nx, ny = self.nx3, self.ny3
-        exc += np.maximum(np.maximum(D - (nx + ny), abs(nx - ny) - D), 0.0)
+        m3 = np.minimum((nx + ny) - D, D - abs(nx - ny))  # > 0 where the elbow has two
+        exc += np.maximum(-m3, 0.0)
         t3 = self.phi3 + s3 * np.arccos(np.clip((0.5 / self.r3) * (D2 - nx * nx - ny * ny), -1.0, 1.0))
         c3, n3 = np.cos(t3), np.sin(t3)
         b3 = np.stack((c3, n3, np.ones_like(c3)))
@@ -192,6 +201,7 @@ class OffsetScan:
         u = u * c2 + (self._W2 @ u) * n2 + np.outer(w2, (w2 @ u) * (1.0 - c2))
         u = u * c1 + (self._W1 @ u) * n1 + np.outer(w1, (w1 @ u) * (1.0 - c1))
         f = np.einsum("ik,ik->k", u, G) - self.w45
+        self._m1, self._m3 = m1, m3
         if full:
             return f, exc, t1, t2, t3
         return f, exc
@@ -255,6 +265,27 @@ class OffsetScan:
             lo_f.append(F[b, i])
             hi_f.append(Fn[b, i])
             br.append(b)
+        # Branch merges: where a branch stops existing (elbow stretched or folded, wrist
+        # centre at the shoulder offset's radius) it meets its partner branch, and f has a
+        # square-root end there: a root next to the merge is invisible to sign changes on
+        # either branch alone.  With θ6 = θm + (θi − θm)·u², u > 0 on one branch and u < 0
+        # on its partner, f is smooth in u across the merge; its roots are bracketed in u.
+        M1 = self._m1.reshape(4, n)
+        M3 = self._m3.reshape(4, n)
+        arcs = []
+        for d in (1, -1):
+            nb = np.roll(valid, -d, axis=1)
+            for b, i in zip(*np.nonzero(valid & ~nb)):
+                j = (i + d) % n
+                partner = b ^ 2 if M1[b, j] < 0.0 else b ^ 1
+                if partner < b or b in family_branches or partner in family_branches:
+                    continue  # each pair once (b is the lower branch)
+                if not valid[partner, i]:
+                    continue
+                fb, fp = F[b, i], F[partner, i]
+                if fb * fp < 0.0 or min(abs(fb), abs(fp)) < MERGE_F:
+                    arcs.append((b, partner, i, j, d, partner == b ^ 2))
+        merges = self._merge_roots(consts, th, F, M1, M3, arcs) if arcs else []
         self.min_excess = float(exc.min())
         # between two samples the wrist centre moves at most step·radius along its circle,
         # so the excess cannot dip to 0 between samples when it exceeds twice that
@@ -269,21 +300,32 @@ class OffsetScan:
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             f_est = F - (Fn - Fp) ** 2 / (8.0 * curv)
             promising = is_min & (np.sign(F) * f_est < MIN_MARGIN * absF)
-        mins = [(b, i) for b, i in zip(*np.nonzero(promising)) if b not in family_branches]
+        # (b, i, interval start offset, interval end offset, f at start, f at end)
+        mins = [(b, i, -1, 1, Fp[b, i], Fn[b, i]) for b, i in zip(*np.nonzero(promising))
+                if b not in family_branches]
+        # at a branch end, |f| decreasing towards the last valid sample: a root pair may
+        # hide between it and its valid neighbour (the sample beyond is clamped)
+        vn, vp = np.roll(valid, -1, axis=1), np.roll(valid, 1, axis=1)
+        end_hi = valid & ~vn & vp & (absF < absP) & (F * Fp > 0) & (absF < MERGE_F)
+        end_lo = valid & ~vp & vn & (absF < absN) & (F * Fn > 0) & (absF < MERGE_F)
+        mins += [(b, i, -1, 0, Fp[b, i], F[b, i]) for b, i in zip(*np.nonzero(end_hi))
+                 if b not in family_branches]
+        mins += [(b, i, 0, 1, F[b, i], Fn[b, i]) for b, i in zip(*np.nonzero(end_lo))
+                 if b not in family_branches]
         if mins:
             mb = np.array([m[0] for m in mins])
             mi = np.array([m[1] for m in mins])
             sgn = np.sign(F[mb, mi])
-            a_t = th[mi] - step
-            b_t = th[mi] + step
-            t_star, f_star = self._extremum(consts, a_t, b_t, mb, sgn)
-            for k in range(len(mins)):
+            a_t = th[mi] + step * np.array([m[2] for m in mins])
+            b_t = th[mi] + step * np.array([m[3] for m in mins])
+            t_star, f_star = self._extremum(lambda x: self._f(consts, x, mb), a_t, b_t, sgn)
+            for k, m in enumerate(mins):
                 if sgn[k] * f_star[k] <= 0.0:
                     # the extremum crosses zero: two roots, bracket both sides
                     lo_t += [a_t[k], t_star[k]]
                     hi_t += [t_star[k], b_t[k]]
-                    lo_f += [Fp[mb[k], mi[k]], f_star[k]]
-                    hi_f += [f_star[k], Fn[mb[k], mi[k]]]
+                    lo_f += [m[4], f_star[k]]
+                    hi_f += [f_star[k], m[5]]
                     br += [mb[k], mb[k]]
                 elif abs(f_star[k]) < TOUCH_TOL:
                     out.append((float(t_star[k]), int(mb[k]), False))
@@ -300,7 +342,101 @@ class OffsetScan:
             for k, (t, b_) in enumerate(zip(roots, br)):
                 self.bracket_of[len(out)] = k
                 out.append((float(t), int(b_), False))
-        return out
+        return out + merges
+
+    def _merge_roots(self, consts, th, F, M1, M3, arcs):
+        """Roots of f on the arcs through branch merges (see :meth:`candidates`)."""
+        bs = np.array([a[0] for a in arcs])
+        ps = np.array([a[1] for a in arcs])
+        ti = th[[a[2] for a in arcs]]
+        step = th[1] - th[0]
+        tj = ti + np.array([a[4] for a in arcs]) * step
+        shoulder = np.array([a[5] for a in arcs])
+        Mg = np.where(shoulder, M1[bs, [a[2] for a in arcs]], M3[bs, [a[2] for a in arcs]])
+        Mb = np.where(shoulder, M1[bs, [a[3] for a in arcs]], M3[bs, [a[3] for a in arcs]])
+        # θm: where the margin crosses 0, by regula falsi on [θi, θj]
+        lo, hi, mlo, mhi = ti.copy(), tj.copy(), Mg.copy(), Mb.copy()
+        for _ in range(MERGE_ITERS):
+            t = lo - mlo * (hi - lo) / (mhi - mlo)
+            self.evaluate(consts, np.cos(t), np.sin(t), _SIGNS1[bs], _SIGNS3[bs])
+            m = np.where(shoulder, self._m1, self._m3)
+            inside = m > 0.0
+            lo, mlo = np.where(inside, t, lo), np.where(inside, m, mlo)
+            hi, mhi = np.where(inside, hi, t), np.where(inside, mhi, m)
+            mhi = np.where(inside, 0.5 * mhi, mhi)  # Illinois
+            mlo = np.where(inside, mlo, 0.5 * mlo)
+        tm = lo  # the last point known to be inside: both branches exist there
+
+        def f_arc(u):
+            t = tm + (ti - tm) * u * u
+            b = np.where(u >= 0.0, bs, ps)
+            return self.evaluate(consts, np.cos(t), np.sin(t), _SIGNS1[b], _SIGNS3[b])[0]
+
+        f_pos, f_neg = F[bs, [a[2] for a in arcs]], F[ps, [a[2] for a in arcs]]
+        f0 = f_arc(np.zeros(len(arcs)))
+        lo_u, hi_u, flo, fhi, idx = [], [], [], [], []
+        out = []
+
+        def bracket(k, a, b, fa_, fb_):
+            lo_u.append(a)
+            hi_u.append(b)
+            flo.append(fa_)
+            fhi.append(fb_)
+            idx.append(k)
+
+        flat = []
+        for k in range(len(arcs)):
+            crossed = False
+            if f_neg[k] * f0[k] <= 0.0:
+                bracket(k, -1.0, 0.0, f_neg[k], f0[k])
+                crossed = True
+            if f0[k] * f_pos[k] < 0.0:
+                bracket(k, 0.0, 1.0, f0[k], f_pos[k])
+                crossed = True
+            if not crossed and abs(f0[k]) < MIN_MARGIN * min(abs(f_neg[k]), abs(f_pos[k])):
+                flat.append(k)  # f dips towards zero at the merge: search its extremum
+        if flat:
+            fl = np.array(flat)
+            sgn = np.sign(f0[fl])
+
+            def f_sub(u):
+                t = tm[fl] + (ti[fl] - tm[fl]) * u * u
+                b = np.where(u >= 0.0, bs[fl], ps[fl])
+                return self.evaluate(consts, np.cos(t), np.sin(t), _SIGNS1[b], _SIGNS3[b])[0]
+
+            u_star, f_star = self._extremum(f_sub, -np.ones(len(fl)), np.ones(len(fl)), sgn)
+            for m, k in enumerate(flat):
+                if sgn[m] * f_star[m] <= 0.0:
+                    bracket(k, -1.0, float(u_star[m]), f_neg[k], f_star[m])
+                    bracket(k, float(u_star[m]), 1.0, f_star[m], f_pos[k])
+                elif abs(f_star[m]) < TOUCH_TOL:
+                    u = float(u_star[m])
+                    out.append((float(tm[k] + (ti[k] - tm[k]) * u * u),
+                                int(bs[k] if u >= 0.0 else ps[k]), False))
+        if not lo_u:
+            return out
+        a_ = np.array(lo_u)
+        b_ = np.array(hi_u)
+        fa = np.array(flo)
+        fb = np.array(fhi)
+        sel = np.array(idx)
+        tm_s, ti_s, bs_s, ps_s = tm[sel], ti[sel], bs[sel], ps[sel]
+        for _ in range(ARC_ITERS):
+            u = b_ - fb * (b_ - a_) / np.where(fb != fa, fb - fa, 1.0)
+            t = tm_s + (ti_s - tm_s) * u * u
+            bb = np.where(u >= 0.0, bs_s, ps_s)
+            fu = self.evaluate(consts, np.cos(t), np.sin(t), _SIGNS1[bb], _SIGNS3[bb])[0]
+            left = fa * fu < 0.0
+            b_, fb = np.where(left, u, b_), np.where(left, fu, fb)
+            a_, fa = np.where(left, a_, u), np.where(left, fa, fu)
+            fa = np.where(left, 0.5 * fa, fa)
+            fb = np.where(left, fb, 0.5 * fb)
+            if float(np.max(np.abs(fu))) < ROOT_TOL:
+                break
+        u = np.where(np.abs(fa) < np.abs(fb), a_, b_)
+        t = tm_s + (ti_s - tm_s) * u * u
+        bb = np.where(u >= 0.0, bs_s, ps_s)
+        return out + [(float(x), int(y), False) for x, y in zip(t, bb)]
 
     def refine(self, indices) -> np.ndarray:
         """Refine the roots of the last :meth:`candidates` call with these indices to full
@@ -334,7 +470,7 @@ class OffsetScan:
                 break
         return np.where(np.abs(fa) < np.abs(fb), a, b)
 
-    def _extremum(self, consts, a, b, br, sgn):
+    def _extremum(self, fun, a, b, sgn):
         """Golden-section search for the extremum of f towards zero (min of sgn·f) on [a, b].
 
         Stops early once every search has crossed zero (then a root pair is bracketed).
@@ -342,15 +478,15 @@ class OffsetScan:
         gr = 0.6180339887498949
         x1 = b - gr * (b - a)
         x2 = a + gr * (b - a)
-        f1 = sgn * self._f(consts, x1, br)
-        f2 = sgn * self._f(consts, x2, br)
+        f1 = sgn * fun(x1)
+        f2 = sgn * fun(x2)
         for _ in range(MIN_ITERS):
             left = f1 < f2  # the minimum lies in [a, x2]
             b = np.where(left, x2, b)
             a = np.where(left, a, x1)
             nx1 = np.where(left, b - gr * (b - a), x2)
             nx2 = np.where(left, x1, a + gr * (b - a))
-            fn = sgn * self._f(consts, np.where(left, nx1, nx2), br)
+            fn = sgn * fun(np.where(left, nx1, nx2))
             f1, f2 = np.where(left, fn, f2), np.where(left, f1, fn)
             x1, x2 = nx1, nx2
             if bool(np.all(np.minimum(f1, f2) < 0.0)) or float(np.max(b - a)) < 1e-10:

@@ -616,10 +616,13 @@ class Solver:
             if viol > 0.0:
                 outside.append((viol, qw, it, pe, oe, label))
                 continue
-            if any(self._same_solution(qw, r.q, Rw, pw, tol) for r in found):
-                continue
-            found.append(self._result(qw, it, pe, oe, tol, label, singular=singular,
-                                      complete=complete))
+            dup = next((k for k, r in enumerate(found)
+                        if self._same_solution(qw, r.q, Rw, pw, tol)), None)
+            res = self._result(qw, it, pe, oe, tol, label, singular=singular, complete=complete)
+            if dup is None:
+                found.append(res)
+            elif pe + oe < found[dup].error:
+                found[dup] = res  # the same configuration, reached more exactly
         if qr is not None:
             found.sort(key=lambda r: float(np.sum((r.q - qr) ** 2)))
         return found, outside
