@@ -400,8 +400,19 @@ class Solver:
             q, it, pe, oe = newton.solve(qr, Rw, pw, tol, max_iter)
             if pe + oe < tol:
                 qw, viol = self._wrap_into_limits(q, qr)
-                if viol == 0.0 and self._isolated(q, float(np.linalg.norm(qw - qr))):
+                dist = float(np.linalg.norm(qw - qr))
+                if viol == 0.0 and self._isolated(q, dist):
                     return self._result(qw, it, pe, oe, tol, "q_ref")
+                if viol == 0.0 and dist <= WARM_RADIUS and self.scan is not None:
+                    # a nearer solution has |θ6 − q_ref6| < dist: polish only those roots
+                    near, _ = self._solve_all(R, p, Rw, pw, qr, tol, max_iter, seed, False,
+                                              window=dist)
+                    mine = self._result(qw, it, pe, oe, tol, "q_ref")
+                    # (on a singular flat the scan's root may differ from Newton's landing
+                    # point by ~1e-6 without being a different configuration)
+                    if not near or float(np.linalg.norm(near[0].q - qr)) > dist - DEDUP_TOL:
+                        return mine
+                    return near[0]
             best = (pe + oe, q, it, pe, oe, "q_ref")
             sols, outside = self._solve_all(R, p, Rw, pw, qr, tol, max_iter, seed, False)
             if sols:
@@ -566,9 +577,14 @@ class Solver:
             found = self._expand(found)
         return found
 
-    def _solve_all(self, R, p, Rw, pw, qr, tol, max_iter, seed, extra_seeds):
+    def _solve_all(self, R, p, Rw, pw, qr, tol, max_iter, seed, extra_seeds, window=None):
         """All in-limit solutions (sorted by distance to ``qr`` when given) and the
-        converged ones that lie outside the limits, as (violation, q, it, pe, oe, label)."""
+        converged ones that lie outside the limits, as (violation, q, it, pe, oe, label).
+
+        With ``window`` (radians, offset wrists only), only the scan's roots whose θ6 lies
+        within ``window`` of q_ref's are polished, and no seeds are used: every solution
+        nearer to q_ref than ``window`` is among them.
+        """
         found: list[IKResult] = []
         outside = []
         complete = self.wrist.kind != "general"
@@ -576,24 +592,34 @@ class Solver:
         scan_pos = []  # for each scan start, its index among the scan's candidates
         if self.scan is not None:
             cands = self.scan.candidates(R, p, None if qr is None else float(qr[5]))
-            if cands:
+            if window is not None:
+                keep = [i for i, c in enumerate(cands)
+                        if abs((c[0] - qr[5] + math.pi) % _TWO_PI - math.pi) <= window + 1e-9]
+            else:
+                keep = list(range(len(cands)))
+            if keep:
                 scan = self.scan
-                Q, exc = scan.joint_angles(R, p, [c[0] for c in cands], [c[1] for c in cands])
+                Q, exc = scan.joint_angles(R, p, [cands[i][0] for i in keep],
+                                           [cands[i][1] for i in keep])
                 # a quickly refined root that seems to lie where its branch does not exist
                 # may be a real root next to a branch merge: refine it fully first
-                redo = [i for i in range(len(cands))
-                        if exc[i] > SCAN_EXCESS_TOL and i in scan.bracket_of]
+                redo = [k for k, i in enumerate(keep)
+                        if exc[k] > SCAN_EXCESS_TOL and i in scan.bracket_of]
                 if redo:
-                    t6 = scan.refine(redo)
-                    Q2, exc2 = scan.joint_angles(R, p, t6, [cands[i][1] for i in redo])
-                    for k, i in enumerate(redo):
-                        Q[i], exc[i] = Q2[k], exc2[k]
-                for i, ((t6_, b, family), q0, e) in enumerate(zip(cands, Q, exc)):
+                    t6 = scan.refine([keep[k] for k in redo])
+                    Q2, exc2 = scan.joint_angles(R, p, t6, [cands[keep[k]][1] for k in redo])
+                    for m, k in enumerate(redo):
+                        Q[k], exc[k] = Q2[m], exc2[m]
+                for k, (i, q0, e) in enumerate(zip(keep, Q, exc)):
                     # roots of the clamped continuation just past a branch merge are kept
                     # as starts: the real root is often on the other side of the merge
                     if e <= MERGE_EXCESS:
-                        starts.append((q0, f"scan:{b}", family))
+                        starts.append((q0, f"scan:{cands[i][1]}", cands[i][2]))
                         scan_pos.append(i)
+            if window is not None:
+                extra_seeds = False
+                if not starts:
+                    return found, outside
         families = self.scan.families if self.scan is not None else 0
         # The scan is complete for offset wrists; there the virtual-wrist seeds are extra
         # starts only when asked (extra_seeds=True) or when the scan found no root at all.
