@@ -1,0 +1,444 @@
+"""Completeness of ``Arm.ik_all`` (the theta6 scan of ``offsetik.exhaustive``).
+
+The reference is the test's own oracle (:func:`_oracle.all_solutions`): damped Newton on
+the test's forward kinematics from hundreds of random starts, deduplicated modulo 2 pi.
+It knows nothing of the solver's structure.  Then singular and degenerate poses, where
+the flags and the absence of floods and duplicates are checked.
+"""
+
+from __future__ import annotations
+
+import math
+
+import _oracle as O
+import numpy as np
+import pytest
+
+import offsetik
+
+HSR_CHAIN = O.Chain.from_mdh(O.HSR_ROWS, O.HSR_LOWER, O.HSR_UPPER)
+OTHER_CHAIN = O.Chain.from_mdh(O.OTHER_ROWS, O.OTHER_LOWER, O.OTHER_UPPER)
+N_STARTS = 600
+
+BUG_SCAN_DROPS = (
+    "ik_all misses real solutions that come in close pairs (1e-4 to 0.14 rad apart in joint "
+    "space): two roots of the theta6 scan's f within about a grid step (2 pi / 256) of each "
+    "other, typically next to a theta6 where a shoulder (theta1) or elbow (theta3) branch "
+    "stops existing (elbow near stretched/folded, wrist centre near the shoulder-offset "
+    "cylinder); only one of the pair is returned, even where the Jacobian is well "
+    "conditioned"
+)
+BUG_LIMIT_TOL_AT_DOUBLE_ROOT = (
+    "a solution exactly on a joint limit at a singular (double-root) pose is dropped: "
+    "along the Jacobian's null direction the root is only determined to ~sqrt(eps), the "
+    "computed theta4 lands 2.3e-8 rad below its -90 deg limit, more than LIMIT_TOL = 1e-9"
+)
+
+
+@pytest.fixture(scope="module")
+def other_arm(tmp_path_factory):
+    path = tmp_path_factory.mktemp("exhaustive") / "other_offset.urdf"
+    path.write_text(O.chain_urdf(OTHER_CHAIN, "other_offset"))
+    return offsetik.Arm.from_urdf(path)
+
+
+@pytest.fixture(scope="module")
+def ur5_chain(ur5):
+    return O.Chain.from_urdf(ur5.urdf_path)
+
+
+def compare(arm, chain, T, rng_seed, q_true=None):
+    """(solver-only, oracle-only, solver results, oracle in-limit solutions)."""
+    res = arm.ik_all(T)
+    ora = O.in_limit_solutions(chain, T, n_starts=N_STARTS, rng=rng_seed,
+                               extra_starts=None if q_true is None else q_true)
+    s_only = [r.q for r in res if not any(O.same_mod_2pi(r.q, o) for o in ora)]
+    o_only = [o for o in ora if not any(O.same_mod_2pi(r.q, o) for r in res)]
+    return s_only, o_only, res, ora
+
+
+def verified(chain, T, res):
+    for r in res:
+        pe, oe = chain.errors(r.q, T)
+        assert pe < 1e-10 and oe < 1e-10, (r.q, pe, oe)
+        assert O.in_limits(r.q, chain.lower, chain.upper)
+        assert r.success and np.all(np.isfinite(r.q))
+
+
+def no_duplicates(res):
+    for i, a in enumerate(res):
+        for b in res[i + 1:]:
+            assert not O.same_mod_2pi(a.q, b.q, 1e-6), ("duplicate", a.q, b.q)
+
+
+# ----------------------------------------------------------------------------- counts vs oracle
+def _counts_agree(arm, chain, seed, n, label):
+    rng = np.random.default_rng(seed)
+    bad = []
+    hist = {}
+    for k, q in enumerate(arm.random_q(n, rng)):
+        T = chain.fk(q)
+        s_only, o_only, res, ora = compare(arm, chain, T, 1000 + k, q)
+        verified(chain, T, res)
+        no_duplicates(res)
+        hist[len(ora)] = hist.get(len(ora), 0) + 1
+        # a solver-only solution that verifies means the oracle missed it: that would be a
+        # bug of the test, reported as such
+        assert not s_only, f"oracle missed a verified solution: {s_only} (q={q.tolist()})"
+        if o_only:
+            bad.append(f"q={q.tolist()}: solver {len(res)}, oracle {len(ora)}, missing "
+                       f"{[np.round(x, 5).tolist() for x in o_only]}")
+    print(f"\n[stats] {label}: in-limit solution counts (oracle) over {n} poses: "
+          f"{dict(sorted(hist.items()))}")
+    assert not bad, f"{len(bad)} poses with missing solutions: {bad[:3]}"
+
+
+def test_counts_agree_with_the_oracle_hsr(hsr):
+    _counts_agree(hsr, HSR_CHAIN, 31, 20, "hsr")
+
+
+def test_counts_agree_with_the_oracle_ur5(ur5, ur5_chain):
+    rng = np.random.default_rng(32)
+    for q in ur5.random_q(20, rng):
+        assert len(ur5.ik_all(ur5_chain.fk(q))) <= 8
+    _counts_agree(ur5, ur5_chain, 32, 20, "ur5")
+
+
+def test_counts_agree_with_the_oracle_other_geometry(other_arm):
+    assert other_arm.wrist.kind == "offset"
+    assert other_arm.wrist.offset_length == pytest.approx(0.135, abs=1e-9)
+    _counts_agree(other_arm, OTHER_CHAIN, 33, 20, "other offset geometry")
+
+
+def test_more_than_eight_solutions_exist_and_are_found(hsr):
+    """ERRATA item 4: the offset-wrist arm can have more than 8 solutions (no limits).  An
+    unlimited copy of the HSR (continuous joints) must return them all."""
+    unlimited = O.Chain.from_mdh(O.HSR_ROWS)
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "hsr_unlimited.urdf"
+        path.write_text(O.chain_urdf(unlimited, "hsr_unlimited", continuous=True))
+        arm = offsetik.Arm.from_urdf(path)
+        rng = np.random.default_rng(34)
+        best = 0
+        for k, q in enumerate(arm.random_q(40, rng)):
+            T = unlimited.fk(q)
+            res = arm.ik_all(T)
+            verified(unlimited, T, res)
+            no_duplicates(res)
+            if len(res) > 8:
+                ora = O.all_solutions(unlimited, T, N_STARTS, rng=k)
+                assert len(ora) == len(res)
+                best = max(best, len(res))
+        assert best >= 10, "no pose with more than 8 solutions among 40"
+
+
+# ----------------------------------------------------------------------------- regressions
+# Poses where ik_all missed solutions (found with the seeded samples of this file, of
+# test_solver.py, of scripts/check_completeness.py and by hypothesis).  Those still failing
+# carry the xfail mark; the others were fixed by the scan's handling of branch merges
+# (commit 3fe70ca) and stay as regressions.
+_XF = pytest.mark.xfail(strict=True, raises=AssertionError, reason=BUG_SCAN_DROPS)
+MISSED = [
+    # HSR-BR606: 4 in-limit solutions, the generating configuration (theta6 = -1.9111) is
+    # 0.0028 rad in theta6 from another solution (-1.9139); the scan returned 3.
+    pytest.param("hsr", [1.74120072, 1.83715285, -1.54234863, -0.21937675, 0.4919237,
+                         -1.91109486], id="hsr-close-pair"),
+    # HSR-BR606 near the elbow stretched (theta3 = -88.8 deg): 3 in-limit solutions, 2 found.
+    pytest.param("hsr", [-1.3262831655841336, 1.4020828500466305, -1.5503951286241464,
+                         0.16806688826373217, 1.669085498365587, 1.838849070774832],
+                 id="hsr-near-stretched-1"),
+    # HSR-BR606, elbow near stretched (theta3 = -89.0 deg): the generating configuration
+    # (cond 2.3e3) has a neighbour 0.06 rad away just outside the theta5 limit; ik_all
+    # returned 1 of the 2 in-limit solutions (check_completeness.py, seed 20240606).
+    pytest.param("hsr", [-1.65131792, 1.25562798, -1.55263104, 0.09901232, 1.66225258,
+                         -2.33916142], id="hsr-near-stretched-2"),
+    # HSR-BR606: 4 in-limit solutions, ik_all returns 2, the generating configuration is
+    # 0.468 rad from the nearest result and 0.023 rad from another solution
+    # (check_completeness.py, seed 20240606).
+    pytest.param("hsr", [-1.86382971, 2.51697029, -1.12132091, -0.91536415, 0.11594324,
+                         -0.32163821], id="hsr-pair-2-of-4", marks=_XF),
+    # UR5, well conditioned (cond 469): 8 solutions, ik_all returned 6; the generating
+    # configuration was 0.136 rad from the nearest result (check_completeness.py).
+    pytest.param("ur5", [5.47269413, 6.00576659, -2.87328021, 6.19626849, -1.32623546,
+                         3.32182454], id="ur5-shoulder-pair"),
+    # UR5, elbow 6.1e-5 rad from stretched, arm level: 2 solutions (theta3 = +-6.1e-5,
+    # elbow up/down, 1.2e-4 apart, sigma_min 1e-5), ik_all returns one (found by
+    # test_solver_properties.py's hypothesis search).
+    pytest.param("ur5", [0.0, 0.0, -6.103515625e-05, 0.0, 1.0, 0.0], id="ur5-near-stretched",
+                 marks=_XF),
+    # UR5: 8 solutions, ik_all returns 6, the generating configuration is 0.0153 rad from
+    # another solution (cond 3.4e3) (check_completeness.py, seed 20240606, final run).
+    pytest.param("ur5", [0.92924849, -0.63888559, -2.20642786, 0.06155132, -1.16211532,
+                         0.83759279], id="ur5-pair-6-of-8", marks=_XF),
+    # UR5, elbow 8.5e-5 rad from stretched: 6 solutions, ik_all returns 5 (elbow up/down
+    # pair 1.7e-4 apart, one returned) (check_completeness.py, final run).
+    pytest.param("ur5", [2.15166189, 1.94697473, 8.50899663e-05, 2.06083617, -3.06723735,
+                         -1.69598071], id="ur5-near-stretched-2", marks=_XF),
+    # UR5: the two shoulder branches almost merge (theta1 = -1.0443 / -1.1350): 8 solutions
+    # in 4 close pairs, the scan returned 6 (earlier versions 2).
+    pytest.param("ur5", [5.14815436, -3.66801081, -2.95944355, 3.41470443, -4.86329362,
+                         -1.67717809], id="ur5-shoulder-merge"),
+]
+
+
+@pytest.mark.parametrize("robot, q", MISSED)
+def test_known_missed_poses(robot, q, hsr, ur5, ur5_chain):
+    arm, chain = (hsr, HSR_CHAIN) if robot == "hsr" else (ur5, ur5_chain)
+    q = np.array(q)
+    T = chain.fk(q)
+    s_only, o_only, res, _ = compare(arm, chain, T, 0, q)
+    verified(chain, T, res)
+    no_duplicates(res)
+    assert not s_only
+    assert any(O.same_mod_2pi(r.q, q) for r in res), "generating configuration missing"
+    assert not o_only, f"missing {o_only}"
+
+
+UNLIMITED_MISSED = [
+    # HSR-BR606 without limits (continuous joints): an odd number of solutions returned,
+    # the oracle finds one more (check_completeness.py's parity check, final run)
+    [-1.80373677, 0.77092488, -1.71853948, 0.12917465, 0.57467213, 2.61622024],   # 5 of 6
+    [1.27088388, 2.45169069, -0.4771809, -1.43028556, -0.58647925, -2.64522818],  # 5 of 6
+    [-1.84537292, 1.15386338, -3.79619028, -0.60905506, 1.11953013, 0.52007839],  # 7 of 8
+]
+
+
+@pytest.fixture(scope="module")
+def unlimited_hsr(tmp_path_factory):
+    chain = O.Chain.from_mdh(O.HSR_ROWS)
+    path = tmp_path_factory.mktemp("exhaustive") / "hsr_unlimited.urdf"
+    path.write_text(O.chain_urdf(chain, "hsr_unlimited", continuous=True))
+    return offsetik.Arm.from_urdf(path), chain
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=BUG_SCAN_DROPS)
+@pytest.mark.parametrize("q", UNLIMITED_MISSED)
+def test_known_missed_poses_without_limits(unlimited_hsr, q):
+    arm, chain = unlimited_hsr
+    q = np.array(q)
+    T = chain.fk(q)
+    s_only, o_only, res, _ = compare(arm, chain, T, 0, q)
+    verified(chain, T, res)
+    assert not s_only
+    assert len(res) % 2 == 0, f"odd number of solutions ({len(res)})"
+    assert not o_only, f"missing {o_only}"
+
+
+# ----------------------------------------------------------------------------- singular poses
+RECT_T6 = (0.0, 30.0, -60.0, -120.0, 150.0, 180.0)
+
+
+def test_rectangle_start_pose(hsr):
+    """Section 3.2's start pose (0, 90, 0, -90, 0, theta6) deg; theta6 is missing in the
+    paper (ERRATA item 6), so several values are tried.  theta5 = 0 aligns axes 4 and 6,
+    and at this q the Jacobian is singular (a double root: two solutions merge), with
+    theta4 exactly on its -90 deg limit.  Note: the tool z axis here is horizontal (+X of
+    the base), not vertical."""
+    failures = []
+    for t6 in RECT_T6:
+        q = np.radians([0, 90, 0, -90, 0, t6])
+        T = HSR_CHAIN.fk(q)
+        assert np.allclose(T[:3, 2], (1, 0, 0), atol=1e-12)
+        J, _ = HSR_CHAIN.jacobian(q[None])
+        assert np.linalg.svd(J[0], compute_uv=False)[-1] < 1e-12  # singular
+        res = hsr.ik_all(T)
+        verified(HSR_CHAIN, T, res)
+        no_duplicates(res)
+        assert 1 <= len(res) <= 8
+        r = hsr.ik(T)
+        assert r.success
+        pe, oe = HSR_CHAIN.errors(r.q, T)
+        assert pe < 1e-10 and oe < 1e-10
+        if not any(O.same_mod_2pi(x.q, q, 1e-6) for x in res):
+            failures.append(t6)
+    assert not failures, f"generating configuration missing for theta6 = {failures} deg"
+
+
+test_rectangle_start_pose = pytest.mark.xfail(
+    strict=True, raises=AssertionError, reason=BUG_LIMIT_TOL_AT_DOUBLE_ROOT)(
+    test_rectangle_start_pose)
+
+
+def test_rectangle_start_pose_with_q_ref(hsr):
+    """With q_ref = the start pose itself, ik returns a configuration that reproduces it and
+    lies within the limits, and is the start pose up to the pose's own indeterminacy."""
+    for t6 in RECT_T6:
+        q = np.radians([0, 90, 0, -90, 0, t6])
+        T = HSR_CHAIN.fk(q)
+        r = hsr.ik(T, q)
+        assert r.success
+        pe, oe = HSR_CHAIN.errors(r.q, T)
+        assert pe < 1e-10 and oe < 1e-10
+        assert O.in_limits(r.q, HSR_CHAIN.lower, HSR_CHAIN.upper)
+        assert np.max(np.abs(r.q - q)) < 1e-6, (t6, r.q - q, r.branch)
+
+
+def test_ur5_wrist_singular_family(ur5, ur5_chain):
+    """theta5 = 0 on the UR5: axes 2, 3, 4, 6 parallel, a one-parameter family of
+    solutions.  ik_all must return a few representatives (no flood), each verified, at least
+    one flagged singular; ik with q_ref = q_true reproduces the pose, flagged."""
+    rng = np.random.default_rng(41)
+    for q in ur5.random_q(8, rng):
+        q = q.copy()
+        q[4] = 0.0
+        T = ur5_chain.fk(q)
+        res = ur5.ik_all(T)
+        verified(ur5_chain, T, res)
+        no_duplicates(res)
+        assert 1 <= len(res) <= 8, len(res)
+        assert any(r.singular for r in res)
+        # a singular representative really is on a family: moving theta2/3/4/6 along the
+        # null space keeps the pose (checked by the test's FK)
+        rep = next(r for r in res if r.singular)
+        J, _ = ur5_chain.jacobian(rep.q[None])
+        s = np.linalg.svd(J[0], compute_uv=False)
+        assert s[-1] < 1e-9
+        r = ur5.ik(T, q)
+        assert r.success, r
+        pe, oe = ur5_chain.errors(r.q, T)
+        assert pe < 1e-10 and oe < 1e-10
+        # the nearest result is the generating q or another member of its family: same
+        # theta1 and theta5 (the family moves theta2, theta3, theta4, theta6)
+        assert O.angle_diff(r.q[0], q[0]) < 1e-6 and O.angle_diff(r.q[4], q[4]) < 1e-6
+
+
+BUG_WARM_SINGULAR_FLAG = (
+    "ik(T, q_ref) at a singular pose returns the warm-start result with singular=False: "
+    "when q_ref already solves the pose (distance 0) Solver._isolated accepts it without "
+    "looking at the Jacobian, so a member of the UR5's theta5 = 0 family is not flagged"
+)
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=BUG_WARM_SINGULAR_FLAG)
+def test_ur5_wrist_singular_ik_with_q_ref_is_flagged(ur5, ur5_chain):
+    rng = np.random.default_rng(41)
+    unflagged = []
+    for q in ur5.random_q(8, rng):
+        q = q.copy()
+        q[4] = 0.0
+        T = ur5_chain.fk(q)
+        r = ur5.ik(T, q)
+        assert r.success
+        if not r.singular:
+            unflagged.append((q.tolist(), r.branch))
+    assert not unflagged, f"not flagged singular: {unflagged[:3]}"
+
+
+def test_ur5_wrist_singular_family_members_are_exact(ur5, ur5_chain):
+    """Each singular representative is verified; and the oracle sees many distinct
+    solutions near it (a continuum), so 'few representatives' is a choice, not a miss."""
+    q = np.array([0.3, -1.1, 1.4, -0.8, 0.0, 0.6])
+    T = ur5_chain.fk(q)
+    res = ur5.ik_all(T)
+    verified(ur5_chain, T, res)
+    assert len(res) <= 8
+    ora = O.all_solutions(ur5_chain, T, 400, rng=0)
+    assert len(ora) > 20  # a family: Newton lands on many different members
+
+
+BUG_DOUBLY_SINGULAR = (
+    "UR5 with the elbow stretched (theta3 = 0) and the wrist singular (theta5 = 0), the arm "
+    "level (theta2 = 0, theta4 = -pi/2: Jacobian corank 2): ik_all returns [] and ik "
+    "reports OUT_OF_REACH ('out of reach by 2.8e-06 m') or NO_SOLUTION for a pose the "
+    "generating q reaches exactly; the scan's merge search divides 0/0 "
+    "(exhaustive.py 't = lo - mlo * (hi - lo) / (mhi - mlo)', a RuntimeWarning, an error "
+    "under pytest's filterwarnings=error); nearby poses of the same theta5 = 0 family "
+    "(theta4 = 4.75) return 4-6 results none of which is flagged singular"
+)
+DOUBLY_SINGULAR = [
+    pytest.param([0.7, 0.0, 0.0, -math.pi / 2, 0.0, 0.4], id="out-of-reach"),
+    pytest.param([0.0, 0.0, 0.0, -math.pi / 2, 0.0, 0.0], id="no-solution-0-over-0"),
+    pytest.param([0.0, 0.0, 0.0, 4.75, 0.0, 0.0], id="unflagged-0-over-0"),  # hypothesis
+    pytest.param([0.0, 0.0, 0.0, 4.75, 0.0, 1.0], id="unflagged"),
+]
+
+
+@pytest.mark.xfail(strict=True, raises=(AssertionError, RuntimeWarning), reason=BUG_DOUBLY_SINGULAR)
+@pytest.mark.parametrize("q", DOUBLY_SINGULAR)
+def test_ur5_stretched_elbow_and_wrist_singular(ur5, ur5_chain, q):
+    q = np.array(q)
+    T = ur5_chain.fk(q)
+    r = ur5.ik(T)
+    assert r.success, (r.reason, r.detail)
+    res = ur5.ik_all(T)
+    assert res
+    verified(ur5_chain, T, res)
+    assert len(res) <= 8
+    assert any(x.singular for x in res)  # a pose with theta5 = 0 is a family on the UR5
+
+
+@pytest.mark.parametrize("theta3", [0.0, math.pi, -math.pi])
+def test_ur5_elbow_stretched_and_folded(ur5, ur5_chain, theta3):
+    """theta3 = 0 (stretched) and +-pi (folded): the generating configuration is found.
+
+    There the elbow-up and elbow-down solutions merge into a double root: the pose error
+    grows only quadratically with the distance along the merging direction, so a result
+    meeting tol = 1e-10 on the pose may sit ~1e-5 rad from the exact root (the test's own
+    oracle lands up to 2e-5 away too).  Hence the joint-space tolerance of 1e-4 rad here,
+    and results closer than that count as duplicates."""
+    rng = np.random.default_rng(42)
+    for q in ur5.random_q(6, rng):
+        q = q.copy()
+        q[2] = theta3
+        T = ur5_chain.fk(q)
+        res = ur5.ik_all(T)
+        verified(ur5_chain, T, res)
+        for i, a in enumerate(res):
+            for b in res[i + 1:]:
+                assert not O.same_mod_2pi(a.q, b.q, 1e-4), ("near-duplicate", a.q, b.q)
+        assert len(res) <= 8
+        assert any(O.same_mod_2pi(r.q, q, 1e-4) for r in res), (q, [r.q for r in res])
+        ora = O.dedup(O.in_limit_solutions(ur5_chain, T, n_starts=N_STARTS, rng=1), 1e-3)
+        assert len(ora) == len(res), (len(ora), len(res))
+        r = ur5.ik(T, q)
+        assert r.success and np.max(O.angle_diff(r.q, q)) < 1e-4
+
+
+def _shoulder_q(q2: float, q1=0.3, wrist=(0.4, 0.7, -0.2)) -> np.ndarray:
+    """An HSR configuration whose wrist centre O4 lies exactly at the shoulder-offset radius
+    d2 + d3 from axis 1: from Eq. (6) that needs d4 s23 + a2 c2 = 0."""
+    a2, d4 = 0.726, 0.6305
+    q3 = math.asin(-a2 * math.cos(q2) / d4) - q2
+    return np.array([q1, q2, q3, *wrist])
+
+
+@pytest.mark.parametrize("q2_deg", [60.0, 90.0, 120.0])
+def test_hsr_shoulder_singularity(hsr, q2_deg):
+    q = _shoulder_q(math.radians(q2_deg))
+    assert O.in_limits(q, HSR_CHAIN.lower, HSR_CHAIN.upper)
+    frames, _ = HSR_CHAIN.frames(q[None])
+    o4 = frames[3][0, :3, 3]
+    assert math.hypot(o4[0], o4[1]) == pytest.approx(0.096 + 0.1265, abs=1e-12)
+    T = HSR_CHAIN.fk(q)
+    s_only, o_only, res, _ = compare(hsr, HSR_CHAIN, T, 0, q)
+    verified(HSR_CHAIN, T, res)
+    no_duplicates(res)
+    assert any(O.same_mod_2pi(r.q, q, 1e-6) for r in res)
+    assert not s_only and not o_only, (s_only, o_only)
+    r = hsr.ik(T, q)
+    assert r.success and np.max(np.abs(r.q - q)) < 1e-6
+
+
+LIMIT_POSES = {
+    "lower": O.HSR_LOWER,
+    "upper": O.HSR_UPPER,
+    "mixed_lo_hi": np.where(np.arange(6) % 2 == 0, O.HSR_LOWER, O.HSR_UPPER),
+    "mixed_hi_lo": np.where(np.arange(6) % 2 == 1, O.HSR_LOWER, O.HSR_UPPER),
+    "q3_lower_rest_mid": np.array([0.2, 1.0, O.HSR_LOWER[2], 0.3, -0.5, 1.0]),
+    "q5_upper_q2_lower": np.array([-0.5, O.HSR_LOWER[1], -1.0, 0.4, O.HSR_UPPER[4], -2.0]),
+}
+
+
+@pytest.mark.parametrize("label", sorted(LIMIT_POSES))
+def test_poses_at_joint_limits(hsr, label):
+    q = np.array(LIMIT_POSES[label], float)
+    T = HSR_CHAIN.fk(q)
+    res = hsr.ik_all(T)
+    verified(HSR_CHAIN, T, res)
+    no_duplicates(res)
+    assert any(O.same_mod_2pi(r.q, q, 1e-6) for r in res), label
+    r = hsr.ik(T, q)
+    assert r.success and np.max(np.abs(r.q - q)) < 1e-6
