@@ -142,7 +142,6 @@ BUG_DTYPE = (
 )
 
 
-@pytest.mark.xfail(strict=True, raises=pytest.fail.Exception, reason=BUG_DTYPE)
 @BOTH
 @pytest.mark.parametrize("dtype", ["U32", object, complex], ids=["numeric-strings", "object", "complex"])
 def test_numeric_poses_of_the_wrong_dtype_are_rejected(hsr, method, dtype):
@@ -198,8 +197,6 @@ def test_bad_q_ref(hsr, method, q_ref, words):
         assert w in str(info.value), (w, str(info.value))
 
 
-@pytest.mark.xfail(strict=True, raises=pytest.fail.Exception, reason="check_q converts with np.asarray(q, dtype=float): a q_ref "
-                   "of numeric strings is parsed and accepted instead of rejected")
 @BOTH
 def test_q_ref_of_numeric_strings_is_rejected(hsr, method):
     with pytest.raises(InvalidInputError):
@@ -236,7 +233,6 @@ def test_ik_rejects_bad_options(hsr, kw, words):
         hsr.ik(T0, **kw)
 
 
-@pytest.mark.xfail(strict=True, raises=pytest.fail.Exception, reason=BUG_IK_ALL_OPTIONS)
 @pytest.mark.parametrize("kw, words", [
     ({"tol": 0.0}, "tol"),
     ({"tol": -1e-10}, "tol"),
@@ -258,14 +254,7 @@ def test_ik_all_with_nan_tol_never_returns_unverified_results(hsr):
     assert all(r.success for r in res), [r for r in res if not r.success][:1]
 
 
-test_ik_all_with_nan_tol_never_returns_unverified_results = pytest.mark.xfail(
-    strict=True, raises=AssertionError, reason=BUG_IK_ALL_OPTIONS)(test_ik_all_with_nan_tol_never_returns_unverified_results)
 
-
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "an unattainable tolerance on a reachable pose (tol = 1e-16, below the FK's rounding "
-    "error) is reported as NO_SOLUTION 'no solution found from any seed'; Reason.MAX_ITER "
-    "('did not converge within max_iter iterations') is never produced by the solver"))
 def test_unattainable_tolerance_is_reported_as_max_iter(hsr):
     r = hsr.ik(T0, tol=1e-16)
     assert not r.success

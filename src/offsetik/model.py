@@ -358,9 +358,14 @@ class Arm:
             The argument's name, used in the message.
         """
         try:
-            arr = np.asarray(q, dtype=float)
+            arr = np.asarray(q)
         except (TypeError, ValueError) as exc:
             raise InvalidInputError(f"{name} must be 6 joint angles (radians), got {q!r}") from exc
+        if arr.dtype.kind not in "fiu":
+            raise InvalidInputError(
+                f"{name} must be 6 joint angles (radians) as real numbers, got dtype {arr.dtype}"
+            )
+        arr = arr.astype(float, copy=False)
         if arr.shape != (6,):
             raise InvalidInputError(
                 f"{name} must have shape (6,) (one angle per joint of {self.name}), got shape {arr.shape}"
@@ -523,6 +528,32 @@ class Arm:
         from .trajectory import track
 
         return track(self, poses, q_start, **options)
+
+    def ik_batch(self, poses, q_ref=None, **options):
+        """Solve many poses at once; pose by pose the same results as :meth:`ik`.
+
+        See :func:`offsetik.batch.ik_batch` for the parameters.
+
+        Returns
+        -------
+        BatchIKResult
+        """
+        from .batch import ik_batch
+
+        return ik_batch(self, poses, q_ref, **options)
+
+    def ik_all_batch(self, poses, q_ref=None, **options):
+        """Every in-limit solution of many poses; pose by pose what :meth:`ik_all` returns.
+
+        See :func:`offsetik.batch.ik_all_batch` for the parameters.
+
+        Returns
+        -------
+        BatchAllResult
+        """
+        from .batch import ik_all_batch
+
+        return ik_all_batch(self, poses, q_ref, **options)
 
     def __repr__(self) -> str:
         return f"Arm({self.name!r}, base={self.base!r}, tip={self.tip!r}, joints={list(self.joint_names)})"

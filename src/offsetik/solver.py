@@ -42,6 +42,7 @@ __all__ = [
     "EXACT_REFINE",
     "LIMIT_TOL",
     "MERGE_EXCESS",
+    "NEAR_SOLUTION",
     "NEAR_TOL",
     "ORTHO_REPAIR_TOL",
     "ORTHO_TOL",
@@ -49,6 +50,9 @@ __all__ = [
     "SEEDS",
     "SLOW_POLISH",
     "Solver",
+    "angle_of",
+    "check_options",
+    "parse_pose",
     "WARM_RADIUS",
     "OrthonormalizationWarning",
 ]
@@ -57,6 +61,9 @@ __all__ = [
 ORTHO_TOL = 1e-9
 #: Between ORTHO_TOL and this, the rotation is re-orthonormalised with a warning; above, rejected.
 ORTHO_REPAIR_TOL = 1e-4
+#: A failed solve whose best residual (metres + radians) is below this was converging:
+#: it is reported as MAX_ITER (tolerance or iteration budget too tight), not as no solution.
+NEAR_SOLUTION = 1e-8
 #: Two solutions closer than this (max joint difference, radians, modulo 2π) are one.
 DEDUP_TOL = 1e-6
 #: Solutions may exceed a joint limit by this much (radians) and still count as within it.
@@ -119,9 +126,14 @@ def parse_pose(T) -> tuple[np.ndarray, np.ndarray]:
     if hasattr(T, "homogeneous") and hasattr(T, "rotation"):
         T = T.homogeneous
     try:
-        A = np.asarray(T, dtype=float)
+        A = np.asarray(T)
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(f"pose must be a (4, 4) array or pinocchio.SE3, got {type(T).__name__}") from exc
+    if A.dtype.kind not in "fiu":
+        raise InvalidInputError(
+            f"pose must hold real numbers (a float (4, 4) array), got dtype {A.dtype}"
+        )
+    A = A.astype(float, copy=False)
     if A.shape != (4, 4):
         raise InvalidInputError(f"pose must have shape (4, 4), got {A.shape}")
     if not np.isfinite(A).all():
@@ -173,6 +185,16 @@ def _parse_fast(T: np.ndarray):
     if det < 0:
         return None
     return T[:3, :3].copy(), T[:3, 3].copy()
+
+
+def check_options(tol, max_iter, seed) -> None:
+    """Raise :class:`InvalidInputError` for a bad ``tol``, ``max_iter`` or ``seed``."""
+    if not isinstance(tol, (int, float)) or not math.isfinite(tol) or tol <= 0:
+        raise InvalidInputError(f"tol must be a positive finite number (metres + radians), got {tol!r}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 0:
+        raise InvalidInputError(f"max_iter must be a whole number >= 0, got {max_iter!r}")
+    if seed not in SEEDS:
+        raise InvalidInputError(f"seed must be one of {SEEDS}, got {seed!r}")
 
 
 def angle_of(R: np.ndarray) -> float:
@@ -388,13 +410,11 @@ class Solver:
             Never contains NaN; ``success`` tells whether the pose was reached within limits.
         """
         R, p = parse_pose(T)
-        if tol <= 0 or not math.isfinite(tol):
-            raise InvalidInputError(f"tol must be a positive number (metres + radians), got {tol}")
-        if int(max_iter) < 0:
-            raise InvalidInputError(f"max_iter must be >= 0, got {max_iter}")
+        check_options(tol, max_iter, seed)
         Rw, pw = self._to_world(R, p)
         newton = self.newton
         best = None
+        near = None  # an in-limit attempt that nearly converged (for Reason.MAX_ITER)
         if q_ref is not None:
             qr = self.arm.check_q(q_ref, "q_ref")
             q, it, pe, oe = newton.solve(qr, Rw, pw, tol, max_iter)
@@ -414,12 +434,12 @@ class Solver:
                         return mine
                     return near[0]
             best = (pe + oe, q, it, pe, oe, "q_ref")
+            if pe + oe < NEAR_SOLUTION and self._wrap_into_limits(q, qr)[1] == 0.0:
+                near = best
             sols, outside = self._solve_all(R, p, Rw, pw, qr, tol, max_iter, seed, False)
             if sols:
                 return sols[0]
         else:
-            if seed not in SEEDS:
-                raise InvalidInputError(f"seed must be one of {SEEDS}, got {seed!r}")
             Rt = tuple(R.ravel().tolist())
             pt = tuple(p.tolist())
             offset = any(self._off_tool)
@@ -440,13 +460,18 @@ class Solver:
                                             singular=s.singular)
                 if best is None or pe + oe < best[0]:
                     best = (pe + oe, q, it, pe, oe, f"virtual:{s.branch}")
+                if pe + oe < NEAR_SOLUTION and (near is None or pe + oe < near[0]):
+                    qn, vn = self._wrap_into_limits(q)
+                    if vn == 0.0:
+                        near = (pe + oe, qn, it, pe, oe, f"virtual:{s.branch}")
             sols, outside = self._solve_all(R, p, Rw, pw, None, tol, max_iter, seed, False)
             if sols:
                 return sols[0]
-        return self._failure(R, p, Rw, pw, best, outside, tol, max_iter, seed, best_effort)
+        return self._failure(R, p, Rw, pw, best, outside, tol, max_iter, seed, best_effort,
+                             near)
 
     def _failure(self, R, p, Rw, pw, best, outside, tol, max_iter, seed,
-                 best_effort) -> IKResult:
+                 best_effort, near=None) -> IKResult:
         """Result for a pose with no in-limit solution: say why, never NaN.
 
         ``outside`` holds the converged solutions that violate the limits, from the search
@@ -458,6 +483,14 @@ class Solver:
                 if pe + oe < tol:
                     qw, viol = self._wrap_into_limits(q)
                     outside.append((viol, qw, it, pe, oe, f"virtual:{s.branch}"))
+        if near is not None:
+            _, qb, it, pe, oe, br = near
+            return IKResult(
+                q=_ro(qb), success=False, iterations=it, position_error=pe,
+                orientation_error=oe, branch=br, reason=Reason.MAX_ITER,
+                detail=(f"best residual {pe + oe:.3g} m+rad after {it} iterations, above "
+                        f"tol {tol:g}: raise max_iter, or loosen tol (double precision "
+                        f"reaches about 1e-15)"))
         if outside:
             viol, qw, it, pe, oe, br = min(outside, key=lambda t: t[0])
             j, v = self._violation(qw)
@@ -570,6 +603,7 @@ class Solver:
             forward kinematics to ``tol``.  Empty when the pose cannot be reached.
         """
         R, p = parse_pose(T)
+        check_options(tol, max_iter, seed)
         qr = self.arm.check_q(q_ref, "q_ref") if q_ref is not None else None
         Rw, pw = self._to_world(R, p)
         found, _ = self._solve_all(R, p, Rw, pw, qr, tol, max_iter, seed, extra_seeds)

@@ -1,0 +1,391 @@
+"""``offsetik batch ROBOT poses.npy --out solutions.npz``: solve a file of poses in chunks.
+
+Input
+-----
+A ``.npy`` file holding either (N, 4, 4) homogeneous poses or (N, 7) rows
+``x y z qw qx qy qz`` (metres, quaternion scalar first; normalised here).  It is opened
+with ``np.load(mmap_mode="r")`` and read ``--chunk`` poses at a time (re-mapped per chunk,
+so the resident memory stays flat whatever the file size).
+
+Output
+------
+Written incrementally: every field goes to a raw file under ``OUT.parts/`` chunk by chunk;
+at the end the fields are streamed into ``OUT`` (an uncompressed ``.npz``, readable by
+``np.load``), or, when ``OUT`` does not end in ``.npz``, into a directory ``OUT/`` holding
+one ``FIELD.npy`` per field.  Fields:
+
+default (``ik``, one row per pose)
+    ``q`` (N, 6) radians, ``success`` (N,) bool, ``iterations`` (N,) int32,
+    ``position_error`` (N,) m, ``orientation_error`` (N,) rad, ``reason`` (N,) int8 (index
+    into ``reasons``), ``branch`` (N,) int16 (index into ``branches``), ``singular`` (N,),
+    ``per_pose`` (N,) bool (solved by the per-pose solver).
+``--all`` (``ik_all``, every solution)
+    ``solutions`` (M, 6), ``counts`` (N,) int32, ``offsets`` (N + 1,) int64 (the solutions
+    of pose i are rows ``offsets[i]:offsets[i+1]``), ``iterations``, ``position_error``,
+    ``orientation_error``, ``branch``, ``reason``, ``singular`` (M,).
+always
+    ``reasons`` and ``branches`` (the code tables, strings), ``joint_names``, ``robot``,
+    ``tol``.
+
+Prints a summary (or ``--json``); exit code 0 once the file is processed (failed poses are
+marked in ``success`` / have ``counts == 0``), 1 on an error.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InvalidInputError, PoseFileError
+from . import add_robot_argument, load_robot
+
+#: Fields of the default (ik) output: name -> (dtype, trailing shape).
+IK_FIELDS = {
+    "q": ("<f8", (6,)),
+    "success": ("|b1", ()),
+    "iterations": ("<i4", ()),
+    "position_error": ("<f8", ()),
+    "orientation_error": ("<f8", ()),
+    "reason": ("|i1", ()),
+    "branch": ("<i2", ()),
+    "singular": ("|b1", ()),
+    "per_pose": ("|b1", ()),
+}
+#: Fields of the --all output.
+ALL_FIELDS = {
+    "solutions": ("<f8", (6,)),
+    "counts": ("<i4", ()),
+    "offsets": ("<i8", ()),
+    "iterations": ("<i4", ()),
+    "position_error": ("<f8", ()),
+    "orientation_error": ("<f8", ()),
+    "branch": ("<i2", ()),
+    "reason": ("|i1", ()),
+    "singular": ("|b1", ()),
+}
+DEFAULT_CHUNK = 100_000
+
+
+def register(parser) -> None:
+    """Add the arguments of ``offsetik batch``."""
+    add_robot_argument(parser)
+    parser.add_argument("poses", metavar="POSES.npy",
+                        help="(N, 4, 4) poses or (N, 7) rows x y z qw qx qy qz, metres")
+    parser.add_argument("--out", required=True, metavar="OUT",
+                        help="output: OUT.npz, or a directory of .npy files if OUT has no .npz suffix")
+    parser.add_argument("--all", action="store_true",
+                        help="every in-limit solution of each pose (ik_all) instead of one (ik)")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="worker processes (each loads the robot once; default 1: this process)")
+    parser.add_argument("--chunk", type=int, default=DEFAULT_CHUNK,
+                        help=f"poses read and solved at a time (default {DEFAULT_CHUNK})")
+    parser.add_argument("--tol", type=float, default=1e-10,
+                        help="tolerance on |dP| + |dAng|, metres + radians (default 1e-10)")
+    parser.add_argument("--max-iter", type=int, default=30, help="Newton iterations per start (default 30)")
+    parser.add_argument("--seed", choices=("exact", "paper"), default="exact",
+                        help="analytic seed (default exact)")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    bar = parser.add_mutually_exclusive_group()
+    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
+                     help="always draw a progress bar on stderr")
+    bar.add_argument("--no-progress", dest="progress", action="store_false",
+                     help="never draw a progress bar")
+
+
+# ------------------------------------------------------------------------- progress
+class Progress:
+    """A one-line progress bar on stderr: ``bar(done, total)``; finishes the line at the end."""
+
+    def __init__(self, label: str, stream=None, width: int = 30, interval: float = 0.2):
+        self.label = label
+        self.stream = stream if stream is not None else sys.stderr
+        self.width = width
+        self.interval = interval
+        self.t0 = time.perf_counter()
+        self._last = -math.inf
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.perf_counter()
+        final = done >= total
+        if not final and now - self._last < self.interval:
+            return
+        self._last = now
+        frac = done / total if total else 1.0
+        fill = round(frac * self.width)
+        rate = done / max(now - self.t0, 1e-9)
+        eta = (total - done) / rate if rate > 0 else 0.0
+        self.stream.write(f"\r{self.label} [{'#' * fill}{'.' * (self.width - fill)}] "
+                          f"{done}/{total} {100 * frac:3.0f}% {rate:,.0f}/s eta {eta:5.0f} s")
+        if final:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def want_progress(args, n: int) -> bool:
+    if args.progress is None:
+        return n >= 1000 and sys.stderr.isatty()
+    return bool(args.progress)
+
+
+# ------------------------------------------------------------------------- input
+def open_poses(path) -> tuple[int, str]:
+    """Check a pose file; returns (N, layout) with layout "matrix" or "xyzq"."""
+    p = Path(path)
+    if not p.exists():
+        raise PoseFileError(f"pose file not found: {p}")
+    if p.suffix.lower() != ".npy":
+        raise PoseFileError(f"{p}: offsetik batch reads .npy files ((N, 4, 4) or (N, 7))")
+    try:
+        arr = np.load(p, mmap_mode="r", allow_pickle=False)
+    except Exception as exc:
+        raise PoseFileError(f"{p}: not a readable .npy file: {exc}") from exc
+    try:
+        if not np.issubdtype(arr.dtype, np.number) or np.issubdtype(arr.dtype, np.complexfloating):
+            raise PoseFileError(f"{p}: expected a real numeric array, got dtype {arr.dtype}")
+        if arr.ndim == 3 and arr.shape[1:] == (4, 4):
+            return int(arr.shape[0]), "matrix"
+        if arr.ndim == 2 and arr.shape[1] == 7:
+            return int(arr.shape[0]), "xyzq"
+        raise PoseFileError(f"{p}: expected shape (N, 4, 4) or (N, 7) (x y z qw qx qy qz), got {arr.shape}")
+    finally:
+        del arr
+
+
+def read_chunk(path, a: int, b: int, layout: str) -> np.ndarray:
+    """Poses a:b of the file as a float64 (k, 4, 4) array.  The file is mapped for this
+    read only, so its pages do not accumulate in the process."""
+    arr = np.load(path, mmap_mode="r", allow_pickle=False)
+    try:
+        block = np.array(arr[a:b], dtype=float)
+    finally:
+        del arr
+    if layout == "matrix":
+        return block
+    return xyzq_to_matrix(block, offset=a, name=str(path))
+
+
+def xyzq_to_matrix(rows: np.ndarray, offset: int = 0, name: str = "poses") -> np.ndarray:
+    """(k, 7) rows x y z qw qx qy qz → (k, 4, 4); quaternions are normalised."""
+    if not np.isfinite(rows).all():
+        i = int(np.argmin(np.isfinite(rows).all(axis=1)))
+        raise PoseFileError(f"{name}: row {offset + i} contains NaN or inf")
+    q = rows[:, 3:]
+    n = np.sqrt((q * q).sum(axis=1))
+    if (n < 1e-12).any():
+        i = int(np.argmax(n < 1e-12))
+        raise PoseFileError(f"{name}: row {offset + i} has a zero quaternion")
+    w, x, y, z = (q / n[:, None]).T
+    T = np.zeros((rows.shape[0], 4, 4))
+    T[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    T[:, 0, 1] = 2 * (x * y - w * z)
+    T[:, 0, 2] = 2 * (x * z + w * y)
+    T[:, 1, 0] = 2 * (x * y + w * z)
+    T[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    T[:, 1, 2] = 2 * (y * z - w * x)
+    T[:, 2, 0] = 2 * (x * z - w * y)
+    T[:, 2, 1] = 2 * (y * z + w * x)
+    T[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    T[:, :3, 3] = rows[:, :3]
+    T[:, 3, 3] = 1.0
+    return T
+
+
+# ------------------------------------------------------------------------- output
+class StreamWriter:
+    """Fields appended chunk by chunk to raw files, packed into an .npz (or a directory of
+    .npy files) by :meth:`close`.  Memory use does not grow with the number of rows."""
+
+    def __init__(self, out, fields: dict):
+        self.out = Path(out)
+        self.npz = self.out.suffix.lower() == ".npz"
+        self.parts = self.out.with_name(self.out.name + ".parts")
+        if self.parts.exists():
+            shutil.rmtree(self.parts)
+        self.parts.mkdir(parents=True)
+        self.fields = dict(fields)
+        self.rows = {k: 0 for k in fields}
+        # kept open while the chunks come in, closed by close() / abort()
+        self.files = {k: open(self.parts / f"{k}.raw", "wb") for k in fields}  # noqa: SIM115
+        self.extra: dict = {}
+
+    def append(self, name: str, arr) -> None:
+        dtype, tail = self.fields[name]
+        a = np.ascontiguousarray(arr, dtype=np.dtype(dtype))
+        if a.shape[1:] != tail:
+            raise InvalidInputError(f"field {name}: rows of shape {tail} expected, got {a.shape[1:]}")
+        self.files[name].write(a.tobytes())
+        self.rows[name] += a.shape[0]
+
+    def add(self, name: str, arr) -> None:
+        """A small array written as it is at the end (tables, metadata)."""
+        self.extra[name] = np.asarray(arr)
+
+    def close(self) -> Path:
+        for f in self.files.values():
+            f.close()
+        if self.npz:
+            if self.out.exists():
+                self.out.unlink()
+            with zipfile.ZipFile(self.out, "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
+                for name, (dtype, tail) in self.fields.items():
+                    with zf.open(f"{name}.npy", "w", force_zip64=True) as fh:
+                        self._write(fh, name, dtype, tail)
+                for name, arr in self.extra.items():
+                    with zf.open(f"{name}.npy", "w", force_zip64=True) as fh:
+                        np.lib.format.write_array(fh, arr, allow_pickle=False)
+        else:
+            self.out.mkdir(parents=True, exist_ok=True)
+            for name, (dtype, tail) in self.fields.items():
+                with open(self.out / f"{name}.npy", "wb") as fh:
+                    self._write(fh, name, dtype, tail)
+            for name, arr in self.extra.items():
+                np.save(self.out / f"{name}.npy", arr, allow_pickle=False)
+        shutil.rmtree(self.parts, ignore_errors=True)
+        return self.out
+
+    def abort(self) -> None:
+        for f in self.files.values():
+            f.close()
+        shutil.rmtree(self.parts, ignore_errors=True)
+
+    def _write(self, fh, name, dtype, tail) -> None:
+        header = {"descr": np.dtype(dtype).str, "fortran_order": False,
+                  "shape": (self.rows[name],) + tuple(tail)}
+        np.lib.format.write_array_header_2_0(fh, header)
+        with open(self.parts / f"{name}.raw", "rb") as src:
+            shutil.copyfileobj(src, fh, 1 << 22)
+
+
+# ------------------------------------------------------------------------- solving
+def _solve_chunks(arm, path, n, layout, args, writer, bar):
+    from .. import batch as B
+
+    opts = {"tol": args.tol, "max_iter": args.max_iter, "seed": args.seed}
+    kind = "all" if args.all else "ik"
+    if kind == "ik":
+        opts["best_effort"] = False
+    stats = {"solved": 0, "failed": 0, "per_pose": 0, "solutions": 0, "reasons": {}}
+    offset = [0]
+    if kind == "all":
+        writer.append("offsets", np.zeros(1, np.int64))
+
+    def consume(res):
+        if kind == "ik":
+            for f in IK_FIELDS:
+                writer.append(f, getattr(res, f))
+            stats["solved"] += int(res.success.sum())
+            stats["per_pose"] += int(res.per_pose.sum())
+            for k, v in res.summary()["reasons"].items():
+                stats["reasons"][k] = stats["reasons"].get(k, 0) + v
+        else:
+            for f in ALL_FIELDS:
+                if f != "offsets":
+                    writer.append(f, getattr(res, f))
+            writer.append("offsets", res.offsets[1:] + stats["solutions"])
+            stats["solved"] += int((res.counts > 0).sum())
+            stats["solutions"] += res.total
+        offset[0] += len(res)
+        if bar is not None:
+            bar(offset[0], n)
+
+    def chunks():
+        for a in range(0, n, args.chunk):
+            b = min(n, a + args.chunk)
+            T = read_chunk(path, a, b, layout)
+            try:
+                T, repair = B.validate_poses(T)
+            except InvalidInputError as exc:
+                raise PoseFileError(f"{path}: poses {a}..{b - 1}: {exc}") from exc
+            yield T, repair
+
+    if args.workers > 1:
+        from collections import deque
+
+        with B.worker_pool(arm, args.workers) as pool:
+            pending: deque = deque()
+            for T, repair in chunks():
+                pending.append(pool.apply_async(B._worker_task, ((kind, T, repair, None, opts),)))
+                while len(pending) > args.workers:  # bounded: memory stays flat
+                    consume(pending.popleft().get())
+            while pending:
+                consume(pending.popleft().get())
+    else:
+        for T, repair in chunks():
+            if kind == "ik":
+                res = B._solve_serial(arm, T, repair, None, args.tol, args.max_iter, args.seed,
+                                      False, None)
+            else:
+                res = B._all_serial(arm, T, None, args.tol, args.max_iter, args.seed, None)
+            consume(res)
+    stats["failed"] = n - stats["solved"]
+    return stats
+
+
+def run(args) -> int:
+    """Solve the file and write the output; prints a summary."""
+    from .. import batch as B
+
+    if args.chunk < 1:
+        raise InvalidInputError(f"--chunk must be >= 1, got {args.chunk}")
+    if args.workers < 1:
+        raise InvalidInputError(f"--workers must be >= 1, got {args.workers}")
+    if not (args.tol > 0 and math.isfinite(args.tol)):
+        raise InvalidInputError(f"--tol must be a positive number, got {args.tol}")
+    arm = load_robot(args)
+    n, layout = open_poses(args.poses)
+    writer = StreamWriter(args.out, ALL_FIELDS if args.all else IK_FIELDS)
+    bar = Progress(f"batch {arm.name}") if want_progress(args, n) else None
+    t0 = time.perf_counter()
+    try:
+        stats = _solve_chunks(arm, args.poses, n, layout, args, writer, bar)
+        writer.add("reasons", np.array([r.value for r in B.REASONS]))
+        writer.add("reason_names", np.array([r.name for r in B.REASONS]))
+        writer.add("branches", np.array(B.BRANCHES))
+        writer.add("joint_names", np.array(arm.joint_names))
+        writer.add("robot", np.array(arm.name))
+        writer.add("tol", np.array(args.tol))
+        out = writer.close()
+    except BaseException:
+        writer.abort()
+        raise
+    elapsed = time.perf_counter() - t0
+    summary = {
+        "robot": arm.name,
+        "poses": n,
+        "input": str(args.poses),
+        "layout": layout,
+        "mode": "ik_all" if args.all else "ik",
+        "solved": stats["solved"],
+        "failed": stats["failed"],
+        "time_s": elapsed,
+        "poses_per_s": n / elapsed if elapsed > 0 else float("inf"),
+        "workers": args.workers,
+        "out": str(out),
+    }
+    if args.all:
+        summary["solutions"] = stats["solutions"]
+    else:
+        summary["per_pose"] = stats["per_pose"]
+        summary["reasons"] = stats["reasons"]
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    print(f"robot      {arm.name}")
+    print(f"input      {args.poses}  ({n} poses, {'(N, 4, 4)' if layout == 'matrix' else '(N, 7) x y z qw qx qy qz'})")
+    print(f"mode       {summary['mode']}")
+    print(f"solved     {stats['solved']} / {n}  ({stats['failed']} without solution)")
+    if args.all:
+        print(f"solutions  {stats['solutions']}")
+    else:
+        print(f"per pose   {stats['per_pose']} poses went through the per-pose solver")
+        print("reasons    " + ", ".join(f"{k.lower()} {v}" for k, v in sorted(stats["reasons"].items())))
+    print(f"time       {elapsed:.3f} s  ({summary['poses_per_s']:,.0f} poses/s, {args.workers} worker(s))")
+    print(f"saved      {out}")
+    return 0

@@ -1,0 +1,176 @@
+"""``offsetik reach ROBOT``: sample the workspace and count the IK solutions at each point.
+
+Positions are taken on a regular grid (``--grid N``: N per axis, N³ points) or uniformly at
+random (``--random N``) in a box around the arm: the bounding box of the tip positions of
+random in-limit configurations, grown by ``--margin`` (a fraction of its size).  Every
+position gets one orientation: ``--orientation down`` (the tool's z axis pointing along the
+base's −z, the same rotation everywhere) or ``any`` (a uniformly random rotation per
+point).  The in-limit solutions of each pose are counted with
+:func:`offsetik.batch.ik_all_batch`, and a histogram (how many points have 0, 1, 2, ...
+solutions) is printed.
+
+``--out reach.npz`` saves ``points`` (M, 3) metres and ``counts`` (M,) int32 — a point
+cloud to colour by count — together with ``rotations`` (M, 3, 3), ``box`` (2, 3),
+``orientation``, ``robot`` and ``histogram`` (index = number of solutions).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from . import add_robot_argument, load_robot
+
+#: The "tool pointing down" rotation: tool z along base −z (a half turn about x).
+DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
+
+
+def register(parser) -> None:
+    """Add the arguments of ``offsetik reach``."""
+    add_robot_argument(parser)
+    how = parser.add_mutually_exclusive_group()
+    how.add_argument("--grid", type=int, metavar="N", default=None,
+                     help="N positions per axis on a regular grid (N³ points; default 10)")
+    how.add_argument("--random", type=int, metavar="N", default=None,
+                     help="N positions drawn uniformly in the box")
+    parser.add_argument("--orientation", choices=("down", "any"), default="down",
+                        help="tool pointing down (default) or a random rotation per point")
+    parser.add_argument("--margin", type=float, default=0.05,
+                        help="grow the box by this fraction of its size on each side (default 0.05)")
+    parser.add_argument("--rng", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--tol", type=float, default=1e-10,
+                        help="tolerance, metres + radians (default 1e-10)")
+    parser.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument("--out", metavar="FILE.npz", default=None,
+                        help="save points, counts and rotations (.npz)")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    bar = parser.add_mutually_exclusive_group()
+    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
+                     help="always draw a progress bar on stderr")
+    bar.add_argument("--no-progress", dest="progress", action="store_false",
+                     help="never draw a progress bar")
+
+
+def workspace_box(arm, samples: int = 4000, margin: float = 0.05, rng=0) -> np.ndarray:
+    """Bounding box (2, 3) of tip positions of random in-limit configurations, grown by
+    ``margin`` times its size on each side."""
+    from ..poe import fk
+
+    Q = arm.random_q(samples, np.random.default_rng(rng))
+    P = fk(arm, Q)[:, :3, 3]
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    pad = margin * (hi - lo)
+    return np.stack([lo - pad, hi + pad])
+
+
+def sample_points(box: np.ndarray, grid: int | None = None, random: int | None = None,
+                  rng=0) -> np.ndarray:
+    """Positions (M, 3) in ``box``: an N×N×N grid (x varying slowest) or N random points."""
+    if grid is not None:
+        if grid < 1:
+            raise InvalidInputError(f"--grid must be >= 1, got {grid}")
+        axes = [np.linspace(box[0, k], box[1, k], grid) if grid > 1
+                else np.array([0.5 * (box[0, k] + box[1, k])]) for k in range(3)]
+        X, Y, Z = np.meshgrid(*axes, indexing="ij")
+        return np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    if random is None or random < 1:
+        raise InvalidInputError(f"--random must be >= 1, got {random}")
+    g = np.random.default_rng(rng)
+    return g.uniform(box[0], box[1], size=(int(random), 3))
+
+
+def random_rotations(n: int, rng=0) -> np.ndarray:
+    """n uniformly distributed rotations (normalised Gaussian quaternions)."""
+    g = np.random.default_rng(rng)
+    q = g.standard_normal((n, 4))
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    w, x, y, z = q.T
+    R = np.empty((n, 3, 3))
+    R[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    R[:, 0, 1] = 2 * (x * y - w * z)
+    R[:, 0, 2] = 2 * (x * z + w * y)
+    R[:, 1, 0] = 2 * (x * y + w * z)
+    R[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    R[:, 1, 2] = 2 * (y * z - w * x)
+    R[:, 2, 0] = 2 * (x * z - w * y)
+    R[:, 2, 1] = 2 * (y * z + w * x)
+    R[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    return R
+
+
+def reach_poses(arm, grid=None, random=None, orientation="down", margin=0.05, rng=0):
+    """The sampled poses (M, 4, 4), their positions (M, 3) and the box (2, 3)."""
+    if orientation not in ("down", "any"):
+        raise InvalidInputError(f"orientation must be 'down' or 'any', got {orientation!r}")
+    if not (margin >= 0):
+        raise InvalidInputError(f"--margin must be >= 0, got {margin}")
+    if grid is None and random is None:
+        grid = 10
+    box = workspace_box(arm, margin=margin, rng=rng)
+    pts = sample_points(box, grid, random, rng=rng + 1)
+    m = pts.shape[0]
+    T = np.zeros((m, 4, 4))
+    T[:, :3, :3] = DOWN if orientation == "down" else random_rotations(m, rng=rng + 2)
+    T[:, :3, 3] = pts
+    T[:, 3, 3] = 1.0
+    return T, pts, box
+
+
+def run(args) -> int:
+    """Sample, count, print the histogram, optionally save."""
+    from ..batch import ik_all_batch
+    from .batch import Progress, want_progress
+
+    if args.workers < 1:
+        raise InvalidInputError(f"--workers must be >= 1, got {args.workers}")
+    arm = load_robot(args)
+    T, pts, box = reach_poses(arm, args.grid, args.random, args.orientation, args.margin, args.rng)
+    m = T.shape[0]
+    bar = Progress(f"reach {arm.name}") if want_progress(args, m) else None
+    res = ik_all_batch(arm, T, tol=args.tol, workers=args.workers if args.workers > 1 else None,
+                       progress=bar)
+    counts = res.counts.astype(np.int32)
+    hist = np.bincount(counts, minlength=1)
+    reachable = int((counts > 0).sum())
+    if args.out:
+        np.savez(args.out, points=pts, counts=counts, rotations=T[:, :3, :3], box=box,
+                 orientation=np.array(args.orientation), robot=np.array(arm.name),
+                 histogram=hist)
+    summary = {
+        "robot": arm.name,
+        "points": m,
+        "sampling": f"grid {args.grid or 10}^3" if args.random is None else f"random {args.random}",
+        "orientation": args.orientation,
+        "box_min": box[0].tolist(),
+        "box_max": box[1].tolist(),
+        "reachable": reachable,
+        "histogram": {int(k): int(v) for k, v in enumerate(hist) if v},
+        "max_solutions": int(counts.max()) if m else 0,
+        "out": args.out,
+    }
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    lo, hi = box
+    print(f"robot        {arm.name}")
+    print(f"sampling     {summary['sampling']} points in the box "
+          f"[{lo[0]:.3f}, {hi[0]:.3f}] x [{lo[1]:.3f}, {hi[1]:.3f}] x [{lo[2]:.3f}, {hi[2]:.3f}] m")
+    print(f"orientation  {'tool pointing down (z along -z of the base)' if args.orientation == 'down' else 'random per point'}")
+    print(f"reachable    {reachable} / {m}  ({100.0 * reachable / max(m, 1):.1f} %)")
+    print()
+    print("solutions   points")
+    width = 40
+    top = max(int(hist.max()), 1)
+    for k, v in enumerate(hist):
+        if v == 0:
+            continue
+        bar_txt = "#" * max(1, round(width * v / top))
+        print(f"{k:>9}   {v:>6}  {100.0 * v / max(m, 1):5.1f} %  {bar_txt}")
+    if args.out:
+        print()
+        print(f"saved        {args.out}  (points (M, 3), counts (M,))")
+    sys.stdout.flush()
+    return 0
