@@ -170,6 +170,8 @@ def test_result_fields(hsr):
     np.eye(4),
     np.zeros((2, 4, 4, 1)),
     "poses",
+    np.tile(np.eye(4, dtype=complex), (2, 1, 1)),  # not real numbers, as parse_pose
+    np.tile(np.eye(4, dtype=bool), (2, 1, 1)),
 ])
 def test_bad_shape(hsr, bad):
     with pytest.raises(InvalidInputError):

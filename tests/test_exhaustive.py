@@ -159,7 +159,7 @@ MISSED = [
     # 0.468 rad from the nearest result and 0.023 rad from another solution
     # (check_completeness.py, seed 20240606).
     pytest.param("hsr", [-1.86382971, 2.51697029, -1.12132091, -0.91536415, 0.11594324,
-                         -0.32163821], id="hsr-pair-2-of-4", marks=_XF),
+                         -0.32163821], id="hsr-pair-2-of-4"),
     # UR5, well conditioned (cond 469): 8 solutions, ik_all returned 6; the generating
     # configuration was 0.136 rad from the nearest result (check_completeness.py).
     pytest.param("ur5", [5.47269413, 6.00576659, -2.87328021, 6.19626849, -1.32623546,
@@ -167,12 +167,11 @@ MISSED = [
     # UR5, elbow 6.1e-5 rad from stretched, arm level: 2 solutions (theta3 = +-6.1e-5,
     # elbow up/down, 1.2e-4 apart, sigma_min 1e-5), ik_all returns one (found by
     # test_solver_properties.py's hypothesis search).
-    pytest.param("ur5", [0.0, 0.0, -6.103515625e-05, 0.0, 1.0, 0.0], id="ur5-near-stretched",
-                 marks=_XF),
+    pytest.param("ur5", [0.0, 0.0, -6.103515625e-05, 0.0, 1.0, 0.0], id="ur5-near-stretched"),
     # UR5: 8 solutions, ik_all returns 6, the generating configuration is 0.0153 rad from
     # another solution (cond 3.4e3) (check_completeness.py, seed 20240606, final run).
     pytest.param("ur5", [0.92924849, -0.63888559, -2.20642786, 0.06155132, -1.16211532,
-                         0.83759279], id="ur5-pair-6-of-8", marks=_XF),
+                         0.83759279], id="ur5-pair-6-of-8"),
     # UR5, elbow 8.5e-5 rad from stretched: 6 solutions, ik_all returns 5 (elbow up/down
     # pair 1.7e-4 apart, one returned) (check_completeness.py, final run).
     pytest.param("ur5", [2.15166189, 1.94697473, 8.50899663e-05, 2.06083617, -3.06723735,
@@ -214,7 +213,6 @@ def unlimited_hsr(tmp_path_factory):
     return offsetik.Arm.from_urdf(path), chain
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=BUG_SCAN_DROPS)
 @pytest.mark.parametrize("q", UNLIMITED_MISSED)
 def test_known_missed_poses_without_limits(unlimited_hsr, q):
     arm, chain = unlimited_hsr
@@ -312,7 +310,6 @@ BUG_WARM_SINGULAR_FLAG = (
 )
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=BUG_WARM_SINGULAR_FLAG)
 def test_ur5_wrist_singular_ik_with_q_ref_is_flagged(ur5, ur5_chain):
     rng = np.random.default_rng(41)
     unflagged = []

@@ -316,8 +316,13 @@ def validate_poses(poses, name: str = "poses") -> tuple[np.ndarray, np.ndarray]:
         names the first bad pose.
     """
     try:
-        T = np.asarray(poses, dtype=float)
+        T = np.asarray(poses)
+        if T.dtype.kind not in "fiu":  # as parse_pose: real numbers only
+            raise InvalidInputError(f"{name} must hold real numbers, got dtype {T.dtype}")
+        T = T.astype(float, copy=False)
     except (TypeError, ValueError) as exc:
+        if isinstance(exc, InvalidInputError):
+            raise
         raise InvalidInputError(f"{name} must be an (N, 4, 4) array of poses, got {type(poses).__name__}") from exc
     if T.ndim != 3 or T.shape[1:] != (4, 4):
         raise InvalidInputError(f"{name} must have shape (N, 4, 4), got {T.shape}")
@@ -351,6 +356,10 @@ def validate_poses(poses, name: str = "poses") -> tuple[np.ndarray, np.ndarray]:
 
 
 def _check_options(tol, max_iter, seed):
+    check = getattr(_solver_mod, "check_options", None)
+    if check is not None:  # the per-pose solver's own checks
+        check(tol, max_iter, seed)
+        return
     if not (isinstance(tol, (int, float, np.floating)) and tol > 0 and math.isfinite(tol)):
         raise InvalidInputError(f"tol must be a positive number (metres + radians), got {tol}")
     if int(max_iter) < 0:
@@ -432,7 +441,7 @@ def _fingerprint(funcs) -> str:
 #: solver changes, the path whose fingerprint no longer matches is switched off (those
 #: poses go to ``arm.ik``, with a BatchReplayWarning) until this module is brought up to
 #: date: ``python -c "import offsetik.batch as b; print(b.replay_fingerprints())"``.
-REPLAY_FINGERPRINTS = {"cold": "d151bf124671026b", "warm": "dc4bac76e8e7f06b", "scan": "d5f43f21f9e27227"}
+REPLAY_FINGERPRINTS = {"cold": "e9962910d07fc3b7", "warm": "c0d594a500df1cbc", "scan": "b7ab874eee0e6a33"}
 _REPLAY_STATE: dict = {}
 
 
@@ -1007,15 +1016,21 @@ class _Engine:
         radius = _solver_mod.WARM_RADIUS
         bad |= np.abs(dist - radius) < _WRAP_BAND
         cand = conv & (viol == 0.0) & ~bad & (dist <= radius)
-        accept = cand & (dist == 0.0)
-        rest = np.nonzero(cand & (dist != 0.0))[0]
+        accept = np.zeros(K, bool)
+        singular = np.zeros(K, bool)
+        rest = np.nonzero(cand)[0]
         if rest.size:
             J = self.poe.jacobian(q[:, rest].T)
             smin = np.linalg.svd(J, compute_uv=False)[:, -1]
             lim = 0.5 * smin / self.hess
-            near = np.abs(dist[rest] - lim) <= 1e-9 * np.maximum(lim, 1e-12)
+            d = dist[rest]
+            near = (d != 0.0) & (np.abs(d - lim) <= 1e-9 * np.maximum(lim, 1e-12))
+            sig = getattr(_solver_mod, "SINGULAR_SIGMA", None)
+            if sig is not None:
+                near |= np.abs(smin - sig) <= 1e-9 * sig + 1e-15
+                singular[rest] = smin < sig
             bad[rest[near]] = True
-            accept[rest[(dist[rest] <= lim) & ~near]] = True
+            accept[rest[(d <= lim) & ~near]] = True
         if accept.any():
             r = rows[accept]
             out["q"][r] = qw[:, accept].T
@@ -1024,7 +1039,7 @@ class _Engine:
             out["orientation_error"][r] = oe[accept]
             out["branch"][r] = _Q_REF
             out["reason"][r] = _CONVERGED
-            out["singular"][r] = False
+            out["singular"][r] = singular[accept]
             out["success"][r] = True
             out["complete"][r] = True
         return ~accept
@@ -1133,9 +1148,24 @@ class _Engine:
         wbad = np.zeros(sel.size, bool)
         qw, viol = self._wrap_limits(q, self.mid, wbad)
         ok = (pe + oe < tol) & (viol == 0.0)
+        solver = self.solver
+        clip_tol = getattr(_solver_mod, "CLIP_TOL", None)
+        if clip_tol is not None:
+            # a converged start just outside a limit (a singular pose on a limit) is clipped
+            # onto it and kept when it still solves the pose, as Solver._solve_all does
+            near_lim = (pe + oe < tol) & (viol > 0.0)
+            route[sp[near_lim & (np.abs(viol - clip_tol) < 1e-11)]] = True
+            for k in np.nonzero(near_lim & (viol <= clip_tol))[0]:
+                pose = sp[k]
+                Rw, pw = solver._to_world(np.ascontiguousarray(T[pose, :3, :3]), T[pose, :3, 3].copy())
+                qc = np.clip(qw[:, k], self.lo, self.hi)
+                pc, oc = solver._pose_error(qc, Rw, pw)
+                if abs(pc + oc - tol) < _ERR_BAND:
+                    route[pose] = True
+                if pc + oc < tol:
+                    qw[:, k], pe[k], oe[k], ok[k] = qc, pc, oc, True
         err = pe + oe
         first = np.full(P, -1)
-        solver = self.solver
         for ks in starts_of:
             pose = sp[ks[0]]
             if route[pose]:
@@ -1326,7 +1356,10 @@ class _Engine:
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 curv = Fp - 2.0 * F + Fn
                 f_est = F - (Fn - Fp) ** 2 / (8.0 * curv)
-                promising = is_min & (np.sign(F) * f_est < X.MIN_MARGIN * absF) & ok
+                # (a sample closer to zero than the curvature term is searched whatever
+                # the parabola says)
+                promising = is_min & ((np.sign(F) * f_est < X.MIN_MARGIN * absF)
+                                      | (absF < np.abs(curv))) & ok
             vn, vp = np.roll(valid, -1, axis=2), np.roll(valid, 1, axis=2)
             end_hi = valid & ~vn & vp & (absF < absP) & (F * Fp > 0) & (absF < X.MERGE_F) & ok
             end_lo = valid & ~vp & vn & (absF < absN) & (F * Fn > 0) & (absF < X.MERGE_F) & ok
@@ -1499,7 +1532,9 @@ class _Engine:
         f_neg = self._scan_f_cs(sc, consts, aq, sc.cos[ii], sc.sin[ii], ps)
         lo, hi, mlo, mhi = ti.copy(), tj.copy(), Mg.copy(), Mb.copy()
         for _ in range(X.MERGE_ITERS):
-            t = lo - mlo * (hi - lo) / (mhi - mlo)
+            den = mhi - mlo
+            t = np.where(den != 0.0, lo - mlo * (hi - lo) / np.where(den != 0.0, den, 1.0),
+                         0.5 * (lo + hi))
             _, m1, m3 = self._scan_eval(sc, consts, aq, np.cos(t), np.sin(t), bs)
             m = np.where(shoulder, m1, m3)
             route[aq[np.abs(m) < 1e-13]] = True
@@ -1615,7 +1650,7 @@ class _Engine:
             ac = np.abs(curv)
             err = (dlt * (1.0 + X.MIN_MARGIN) + np.abs(d) * dlt / (2.0 * ac)
                    + d * d * dlt / (2.0 * ac * ac))
-            maybe = (lhs < rhs + err) | ~(ac > 1e3 * dlt)
+            maybe = (lhs < rhs + err) | ~(ac > 1e3 * dlt) | (absF < ac + 5.0 * dlt)
         unsure |= (maybe_min & maybe).any(axis=(1, 2))
         # branch ends: validity, the partner test, the arc and edge-minimum thresholds
         unsure |= (np.abs(E - 1e-12) < 1e-13).any(axis=(1, 2))

@@ -299,7 +299,9 @@ class OffsetScan:
         curv = Fp - 2.0 * F + Fn
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             f_est = F - (Fn - Fp) ** 2 / (8.0 * curv)
-            promising = is_min & (np.sign(F) * f_est < MIN_MARGIN * absF)
+            # (the parabola can be poor at this scale: a sample closer to zero than the
+            # curvature term |f''|·h² is searched whatever the parabola says)
+            promising = is_min & ((np.sign(F) * f_est < MIN_MARGIN * absF) | (absF < np.abs(curv)))
         # (b, i, interval start offset, interval end offset, f at start, f at end)
         mins = [(b, i, -1, 1, Fp[b, i], Fn[b, i]) for b, i in zip(*np.nonzero(promising))
                 if b not in family_branches]
@@ -357,7 +359,9 @@ class OffsetScan:
         # θm: where the margin crosses 0, by regula falsi on [θi, θj]
         lo, hi, mlo, mhi = ti.copy(), tj.copy(), Mg.copy(), Mb.copy()
         for _ in range(MERGE_ITERS):
-            t = lo - mlo * (hi - lo) / (mhi - mlo)
+            den = mhi - mlo
+            t = np.where(den != 0.0, lo - mlo * (hi - lo) / np.where(den != 0.0, den, 1.0),
+                         0.5 * (lo + hi))
             self.evaluate(consts, np.cos(t), np.sin(t), _SIGNS1[bs], _SIGNS3[bs])
             m = np.where(shoulder, self._m1, self._m3)
             inside = m > 0.0

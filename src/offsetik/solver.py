@@ -36,6 +36,7 @@ from .results import IKResult, Reason
 from .subproblems import matmul, matTmul, matvec, rot
 
 __all__ = [
+    "CLIP_TOL",
     "COLD_ITER",
     "COLD_TRIES",
     "DEDUP_TOL",
@@ -48,6 +49,7 @@ __all__ = [
     "ORTHO_TOL",
     "SCAN_EXCESS_TOL",
     "SEEDS",
+    "SINGULAR_SIGMA",
     "SLOW_POLISH",
     "Solver",
     "angle_of",
@@ -85,6 +87,11 @@ SLOW_POLISH = 4
 #: Two converged solutions closer than this (radians) are one when their midpoint also
 #: solves the pose (a near-singular configuration reached twice).
 NEAR_TOL = 1e-3
+#: A solution whose Jacobian's smallest singular value is below this is flagged singular.
+SINGULAR_SIGMA = 1e-7
+#: A converged solution this close (radians) outside a limit is clipped onto it and kept
+#: when it still solves the pose (a solution on a limit at a singular pose).
+CLIP_TOL = 1e-6
 #: Refinement passes of the ``"exact"`` seed.
 EXACT_REFINE = 2
 #: ``ik(T, q_ref)`` accepts the Newton result started at q_ref when it is certainly the
@@ -353,12 +360,11 @@ class Solver:
         solution lies within ρ = σ_min/(reach + 1) of q, and q is the nearest to q_ref when
         dist ≤ ρ/2 (and within WARM_RADIUS).
         """
-        if dist > WARM_RADIUS:
-            return False
-        if dist == 0.0:
-            return True
         J = _world_jac(self.arm, q)
         smin = float(np.linalg.svd(J, compute_uv=False)[-1])
+        self._last_smin = smin
+        if dist > WARM_RADIUS:
+            return False
         return dist <= 0.5 * smin / self._hess_bound
 
     def _seed_fits(self, q) -> bool:
@@ -422,12 +428,14 @@ class Solver:
                 qw, viol = self._wrap_into_limits(q, qr)
                 dist = float(np.linalg.norm(qw - qr))
                 if viol == 0.0 and self._isolated(q, dist):
-                    return self._result(qw, it, pe, oe, tol, "q_ref")
+                    return self._result(qw, it, pe, oe, tol, "q_ref",
+                                        singular=self._last_smin < SINGULAR_SIGMA)
                 if viol == 0.0 and dist <= WARM_RADIUS and self.scan is not None:
                     # a nearer solution has |θ6 − q_ref6| < dist: polish only those roots
                     near, _ = self._solve_all(R, p, Rw, pw, qr, tol, max_iter, seed, False,
                                               window=dist)
-                    mine = self._result(qw, it, pe, oe, tol, "q_ref")
+                    mine = self._result(qw, it, pe, oe, tol, "q_ref",
+                                        singular=self._last_smin < SINGULAR_SIGMA)
                     # (on a singular flat the scan's root may differ from Newton's landing
                     # point by ~1e-6 without being a different configuration)
                     if not near or float(np.linalg.norm(near[0].q - qr)) > dist - DEDUP_TOL:
@@ -673,6 +681,13 @@ class Solver:
             if pe + oe >= tol:
                 continue
             qw, viol = self._wrap_into_limits(q, qr)
+            if 0.0 < viol <= CLIP_TOL:
+                # on a limit at a singular pose the root is only known to ~sqrt(eps) along
+                # the null direction: clip it onto the limit and keep it if it still solves
+                qc = np.clip(qw, self._lower, self._upper)
+                pc, oc = self._pose_error(qc, Rw, pw)
+                if pc + oc < tol:
+                    qw, viol, pe, oe = qc, 0.0, pc, oc
             if viol > 0.0:
                 outside.append((viol, qw, it, pe, oe, label))
                 continue
@@ -716,6 +731,13 @@ class Solver:
         for k, q0 in zip(bad, Q):
             polished[k] = self.newton.solve(q0, Rw, pw, tol, max_iter)
 
+    def _pose_error(self, q: np.ndarray, Rw, pw) -> tuple[float, float]:
+        """Position (m) and orientation (rad) error of ``q`` against a world-frame target."""
+        arm = self.arm
+        _world_jac(arm, q)
+        M = arm.data.oMf[arm._tip_id]
+        return float(np.linalg.norm(pw - M.translation)), angle_of(M.rotation.T @ Rw)
+
     def _same_solution(self, a: np.ndarray, b: np.ndarray, Rw, pw, tol: float) -> bool:
         """Same configuration: equal modulo 2π (DEDUP_TOL), or so close on a flat, singular
         part of the solution set that their midpoint also solves the pose."""
@@ -726,12 +748,8 @@ class Solver:
         if float(d.max()) > NEAR_TOL:
             return False
         mid = a + 0.5 * ((b - a + math.pi) % _TWO_PI - math.pi)
-        arm = self.arm
-        _world_jac(arm, mid)
-        M = arm.data.oMf[arm._tip_id]
-        pe = float(np.linalg.norm(pw - M.translation))
-        oe = angle_of(M.rotation.T @ Rw)
-        return pe + oe < 10.0 * tol
+        pe, oe = self._pose_error(mid, Rw, pw)
+        return pe + oe < tol
 
     def _expand(self, results: list[IKResult]) -> list[IKResult]:
         out = []
