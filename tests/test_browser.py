@@ -30,7 +30,7 @@ if CHROMIUM is None:
     pytest.skip("headless Chromium not installed (apt-get install chromium)",
                 allow_module_level=True)
 
-viewer_mod = pytest.importorskip("offsetik.viewer")
+import offsetik.viewer as viewer_mod  # noqa: E402
 Image = pytest.importorskip("PIL.Image")
 
 ARTIFACTS = REPO / "test-artifacts"

@@ -24,7 +24,7 @@ from offsetik.errors import InvalidInputError, MissingDependencyError, OffsetIKE
 
 from conftest import ODD_FRAMES_URDF, ROBOTS, assert_transforms_close, serial_urdf
 
-viewer_mod = pytest.importorskip("offsetik.viewer")
+import offsetik.viewer as viewer_mod  # noqa: E402
 Viewer = viewer_mod.Viewer
 
 M = "/meshcat/offsetik"
@@ -275,8 +275,6 @@ def test_solutions_cycled_as_a_looping_animation(viewer, hsr):
 
 
 def test_solutions_accept_ik_results(viewer, hsr):
-    if not hasattr(hsr, "ik_all"):
-        pytest.skip("no solver (arm.ik_all) in this install")
     T = hsr.fk(Q_A)
     sols = hsr.ik_all(T)
     assert sols, "the solver found no solution for a pose made by FK"
@@ -376,7 +374,7 @@ def test_load_trajectory_reads_npz_keys(tmp_path, hsr):
 
 
 def test_load_trajectory_reads_a_saved_trajectory_result(tmp_path, hsr):
-    trajectory = pytest.importorskip("offsetik.trajectory")
+    from offsetik import trajectory
     from offsetik import paths
 
     start = hsr.fk(np.radians([0.0, 90.0, 0.0, 0.0, -90.0, 0.0]))
