@@ -478,6 +478,30 @@ class Solver:
         return self._failure(R, p, Rw, pw, best, outside, tol, max_iter, seed, best_effort,
                              near)
 
+    def follow(self, T, q_prev, max_step: float, *, tol: float = 1e-10,
+               max_iter: int = 30) -> IKResult | None:
+        """Continuation along a path: Newton on the real arm from the previous solution.
+
+        Returns the converged in-limit configuration when no joint moved more than
+        ``max_step`` (radians), else None (then ask :meth:`ik` with ``q_ref=q_prev`` for the
+        nearest solution).  This is how :func:`offsetik.trajectory.track` stays on one branch
+        cheaply; unlike :meth:`ik` it does not certify that the result is the in-limit
+        solution nearest ``q_prev``, only that it is reached continuously from it.
+        """
+        R, p = parse_pose(T)
+        check_options(tol, max_iter, "exact")
+        qr = self.arm.check_q(q_prev, "q_prev")
+        Rw, pw = self._to_world(R, p)
+        q, it, pe, oe = self.newton.solve(qr, Rw, pw, tol, max_iter)
+        if pe + oe >= tol:
+            return None
+        qw, viol = self._wrap_into_limits(q, qr)
+        if viol > 0.0 or float(np.max(np.abs(qw - qr))) > max_step:
+            return None
+        J = _world_jac(self.arm, q)
+        smin = float(np.linalg.svd(J, compute_uv=False)[-1])
+        return self._result(qw, it, pe, oe, tol, "continuation", singular=smin < SINGULAR_SIGMA)
+
     def _failure(self, R, p, Rw, pw, best, outside, tol, max_iter, seed,
                  best_effort, near=None) -> IKResult:
         """Result for a pose with no in-limit solution: say why, never NaN.

@@ -12,9 +12,10 @@ configuration (``q_start`` before the first success, if given) and ``gap`` the n
 failed points since it.  The step allowed is ``limit = max_step · (gap + 1)`` (the path may
 have moved on while points were failing).
 
-1. ``arm.ik(T_k, q_ref=q_good)``, which returns the in-limit solution nearest ``q_good``.
-   Accepted when it succeeds and its largest joint change from ``q_good`` is at most
-   ``limit``.
+1. Continuation: Newton on the real arm from ``q_good``
+   (:meth:`offsetik.solver.Solver.follow`), accepted when it converges within the limits
+   and no joint moves more than ``limit``.  Otherwise ``arm.ik(T_k, q_ref=q_good)``, which
+   returns the in-limit solution nearest ``q_good``, accepted under the same step rule.
 2. Otherwise, right after a gap (``gap > 0``) the point *restarts* the path: the solution of
    step 1 if it succeeded, else ``arm.ik(T_k)`` without a reference (skipped when step 1
    found that the pose has no in-limit solution at all: out of reach, or outside the joint
@@ -440,6 +441,8 @@ def track(
     branches: list[str] = []
 
     ik = arm.ik
+    # continuation (Newton from the last good point) when only max_iter is customised
+    follow = arm._solver().follow if set(ik_options) <= {"max_iter"} else None
     q_good = q0
     q_prev = q0  # q of the previous point, good or not, for joint_step
     gap = 0
@@ -450,7 +453,11 @@ def track(
         limit = max_step * (gap + 1)
         accepted = None
         reason = ""
-        r1 = ik(T, q_good, tol=tol, **ik_options)
+        r1 = None
+        if q_good is not None and follow is not None:
+            r1 = follow(T, q_good, limit, tol=tol, **ik_options)
+        if r1 is None:
+            r1 = ik(T, q_good, tol=tol, **ik_options)
         if r1.success and (q_good is None or _step(r1.q, q_good) <= limit):
             accepted = r1
         if accepted is None and gap > 0:
