@@ -9,6 +9,14 @@ import numpy as np
 import pytest
 from test_poe import offset_hsr_urdf
 
+# A stale replay (the solver changed, see test_vectorised_replay_is_current) must not hide
+# the equality checks: its poses are solved per pose, with a BatchReplayWarning.
+pytestmark = pytest.mark.filterwarnings("ignore::offsetik.batch.BatchReplayWarning")
+
+
+def replay_current(path: str) -> bool:
+    return batch.replay_status()[path]
+
 import offsetik
 from offsetik import batch, poe
 from offsetik.batch import BatchAllResult, BatchIKResult, ik_all_batch, ik_batch
@@ -79,7 +87,8 @@ def test_ik_batch_equals_ik_cold(arms, name):
     T = np.concatenate([T, special_poses(arm, "hsr" if name == "offset" else name)])
     res = check_batch(arm, T)
     # the vectorised path does most of the work
-    assert res.per_pose.mean() < 0.35
+    if replay_current("cold"):
+        assert res.per_pose.mean() < 0.35
     assert not res.success[-3:].any()  # the unreachable ones
     assert {res.result(i).reason for i in range(len(T) - 3, len(T))} <= {
         Reason.OUT_OF_REACH, Reason.NO_SOLUTION}
@@ -109,7 +118,8 @@ def test_ik_batch_q_ref_per_pose(arms, name):
     T = np.concatenate([T, special_poses(arm, name)])
     Qr = np.concatenate([Qr, arm.random_q(len(T) - len(Qr), rng)])
     res = check_batch(arm, T, Qr)
-    assert not res.per_pose[:40].all()  # the near ones are solved on the vectorised path
+    if replay_current("warm"):
+        assert not res.per_pose[:40].all()  # the near ones are solved on the vectorised path
 
 
 def test_ik_batch_q_ref_single(hsr):
@@ -268,7 +278,8 @@ def test_poses_that_need_the_complete_search(arms, name):
     res = ik_batch(arm, T[pick])
     for k, i in enumerate(pick):
         assert_same(res.result(k), ref[i], f"pose {i}")
-    assert res.per_pose.mean() < 0.5  # most of them on the vectorised scan
+    if replay_current("scan"):
+        assert res.per_pose.mean() < 0.5  # most of them on the vectorised scan
 
 
 # ----------------------------------------------------------------------------- replay guard

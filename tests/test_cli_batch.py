@@ -12,6 +12,8 @@ from offsetik import poe
 from offsetik.batch import BRANCHES, REASONS
 from offsetik.cli import main
 
+pytestmark = pytest.mark.filterwarnings("ignore::offsetik.batch.BatchReplayWarning")
+
 
 def _poses(arm, n, seed):
     Q = arm.random_q(n, np.random.default_rng(seed))
