@@ -62,6 +62,10 @@ def run(args) -> int:
         times[i] = time.perf_counter() - t0
         out_q[i], ok[i], iters[i], perr[i], oerr[i] = r.q, r.success, r.iterations, r.position_error, r.orientation_error
         match[i] = bool(np.max(np.abs(r.q - qs[i])) < 1e-6)
+    t0 = time.perf_counter()
+    tracked = arm.track(poses, qs[0], tol=args.tol, progress=False)
+    track_time = time.perf_counter() - t0
+    track_same = int(np.sum(np.max(np.abs(tracked.q - qs), axis=1) < 1e-6))
     summary = {
         "robot": arm.name,
         "points": n,
@@ -78,6 +82,9 @@ def run(args) -> int:
         "time_total_s": float(times.sum()),
         "tol": args.tol,
         "seed": args.seed,
+        "tracked_solved": int(tracked.success.sum()),
+        "tracked_same_as_interpolated": track_same,
+        "tracked_time_s": float(track_time),
     }
     if args.json:
         print(json.dumps(summary, indent=2))
@@ -95,7 +102,12 @@ def run(args) -> int:
         print(f"| time per solve median / mean | {summary['time_per_solve_median_us']:.1f} / "
               f"{summary['time_per_solve_mean_us']:.1f} us |")
         print(f"| whole trajectory | {summary['time_total_s'] * 1e3:.1f} ms |")
+        print(f"| tracked (arm.track, previous point as reference): solved / equal to the "
+              f"interpolated joints | {summary['tracked_solved']} / {track_same} of {n}, "
+              f"{track_time * 1e3:.1f} ms |")
         print()
+        print("Without a reference, ik returns its documented default branch, often another "
+              "exact solution of the same pose; arm.track follows the interpolated branch.")
         print("paper (MATLAB, i5-7400, tol 1e-6): 0.346 ms per solve, max 9 iterations")
     if args.out or args.view:
         _save_or_view(arm, out_q, poses, ok, perr, oerr, iters, times, args)
