@@ -306,7 +306,9 @@ class ProgressBar:
     """A one-line text progress bar, redrawn at most every ``interval`` seconds.
 
     Call it as ``bar(done, total)``; it is the ``progress`` callback :func:`track` uses with
-    ``progress=True``.  It finishes the line when ``done == total``.
+    ``progress=True`` (and the ``batch`` and ``reach`` commands use).  It shows the elapsed
+    time, the rate and an estimate of the time left, and finishes the line when
+    ``done == total``.
 
     Parameters
     ----------
@@ -338,8 +340,12 @@ class ProgressBar:
         frac = done / total if total else 1.0
         fill = int(round(frac * self.width))
         bar = "#" * fill + "." * (self.width - fill)
+        elapsed = now - self._t0
+        rate = done / max(elapsed, 1e-9)
+        eta = (total - done) / rate if rate > 0 else 0.0
         self.stream.write(
-            f"\r{self.label} [{bar}] {done}/{total} {100 * frac:3.0f}% {now - self._t0:6.1f} s"
+            f"\r{self.label} [{bar}] {done}/{total} {100 * frac:3.0f}% {elapsed:6.1f} s, "
+            f"{rate:,.0f}/s, eta {eta:5.0f} s"
         )
         if final:
             self.stream.write("\n")

@@ -44,6 +44,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidInputError, PoseFileError
+from ..paths import quaternion_to_matrix
+from ..trajectory import ProgressBar
 from . import add_robot_argument, load_robot
 
 #: Fields of the default (ik) output: name -> (dtype, trailing shape).
@@ -100,34 +102,6 @@ def register(parser) -> None:
 
 
 # ------------------------------------------------------------------------- progress
-class Progress:
-    """A one-line progress bar on stderr: ``bar(done, total)``; finishes the line at the end."""
-
-    def __init__(self, label: str, stream=None, width: int = 30, interval: float = 0.2):
-        self.label = label
-        self.stream = stream if stream is not None else sys.stderr
-        self.width = width
-        self.interval = interval
-        self.t0 = time.perf_counter()
-        self._last = -math.inf
-
-    def __call__(self, done: int, total: int) -> None:
-        now = time.perf_counter()
-        final = done >= total
-        if not final and now - self._last < self.interval:
-            return
-        self._last = now
-        frac = done / total if total else 1.0
-        fill = round(frac * self.width)
-        rate = done / max(now - self.t0, 1e-9)
-        eta = (total - done) / rate if rate > 0 else 0.0
-        self.stream.write(f"\r{self.label} [{'#' * fill}{'.' * (self.width - fill)}] "
-                          f"{done}/{total} {100 * frac:3.0f}% {rate:,.0f}/s eta {eta:5.0f} s")
-        if final:
-            self.stream.write("\n")
-        self.stream.flush()
-
-
 def want_progress(args, n: int) -> bool:
     if args.progress is None:
         return n >= 1000 and sys.stderr.isatty()
@@ -181,17 +155,8 @@ def xyzq_to_matrix(rows: np.ndarray, offset: int = 0, name: str = "poses") -> np
     if (n < 1e-12).any():
         i = int(np.argmax(n < 1e-12))
         raise PoseFileError(f"{name}: row {offset + i} has a zero quaternion")
-    w, x, y, z = (q / n[:, None]).T
     T = np.zeros((rows.shape[0], 4, 4))
-    T[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    T[:, 0, 1] = 2 * (x * y - w * z)
-    T[:, 0, 2] = 2 * (x * z + w * y)
-    T[:, 1, 0] = 2 * (x * y + w * z)
-    T[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    T[:, 1, 2] = 2 * (y * z - w * x)
-    T[:, 2, 0] = 2 * (x * z - w * y)
-    T[:, 2, 1] = 2 * (y * z + w * x)
-    T[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    T[:, :3, :3] = quaternion_to_matrix(q)
     T[:, :3, 3] = rows[:, :3]
     T[:, 3, 3] = 1.0
     return T
@@ -341,7 +306,7 @@ def run(args) -> int:
     arm = load_robot(args)
     n, layout = open_poses(args.poses)
     writer = StreamWriter(args.out, ALL_FIELDS if args.all else IK_FIELDS)
-    bar = Progress(f"batch {arm.name}") if want_progress(args, n) else None
+    bar = ProgressBar(f"batch {arm.name}", interval=0.2) if want_progress(args, n) else None
     t0 = time.perf_counter()
     try:
         stats = _solve_chunks(arm, args.poses, n, layout, args, writer, bar)

@@ -22,6 +22,7 @@ import sys
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..paths import quaternion_to_matrix
 from . import add_robot_argument, load_robot
 
 #: The "tool pointing down" rotation: tool z along base −z (a half turn about x).
@@ -87,18 +88,7 @@ def random_rotations(n: int, rng=0) -> np.ndarray:
     g = np.random.default_rng(rng)
     q = g.standard_normal((n, 4))
     q /= np.linalg.norm(q, axis=1)[:, None]
-    w, x, y, z = q.T
-    R = np.empty((n, 3, 3))
-    R[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    R[:, 0, 1] = 2 * (x * y - w * z)
-    R[:, 0, 2] = 2 * (x * z + w * y)
-    R[:, 1, 0] = 2 * (x * y + w * z)
-    R[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    R[:, 1, 2] = 2 * (y * z - w * x)
-    R[:, 2, 0] = 2 * (x * z - w * y)
-    R[:, 2, 1] = 2 * (y * z + w * x)
-    R[:, 2, 2] = 1 - 2 * (x * x + y * y)
-    return R
+    return quaternion_to_matrix(q)
 
 
 def reach_poses(arm, grid=None, random=None, orientation="down", margin=0.05, rng=0):
@@ -122,14 +112,15 @@ def reach_poses(arm, grid=None, random=None, orientation="down", margin=0.05, rn
 def run(args) -> int:
     """Sample, count, print the histogram, optionally save."""
     from ..batch import ik_all_batch
-    from .batch import Progress, want_progress
+    from ..trajectory import ProgressBar
+    from .batch import want_progress
 
     if args.workers < 1:
         raise InvalidInputError(f"--workers must be >= 1, got {args.workers}")
     arm = load_robot(args)
     T, pts, box = reach_poses(arm, args.grid, args.random, args.orientation, args.margin, args.rng)
     m = T.shape[0]
-    bar = Progress(f"reach {arm.name}") if want_progress(args, m) else None
+    bar = ProgressBar(f"reach {arm.name}", interval=0.2) if want_progress(args, m) else None
     res = ik_all_batch(arm, T, tol=args.tol, workers=args.workers if args.workers > 1 else None,
                        progress=bar)
     counts = res.counts.astype(np.int32)
