@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["add_robot_argument", "load_robot"]
+__all__ = ["add_progress_arguments", "add_robot_argument", "load_robot"]
 
 
 def add_robot_argument(parser: argparse.ArgumentParser) -> None:
@@ -15,6 +15,16 @@ def add_robot_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("robot", metavar="ROBOT", help="a bundled robot name or a URDF path")
     parser.add_argument("--tip", default=None, help="tip link (default: tool0)")
     parser.add_argument("--base", default=None, help="base link (default: the URDF root)")
+
+
+def add_progress_arguments(parser) -> None:
+    """Add ``--progress`` / ``--no-progress`` (``args.progress``: True, False or None for
+    "when stderr is a terminal and the job is long")."""
+    bar = parser.add_mutually_exclusive_group()
+    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
+                     help="always draw a progress bar on stderr")
+    bar.add_argument("--no-progress", dest="progress", action="store_false",
+                     help="never draw a progress bar")
 
 
 def load_robot(args: argparse.Namespace):

@@ -46,7 +46,7 @@ import numpy as np
 from ..errors import InvalidInputError, PoseFileError
 from ..paths import quaternion_to_matrix
 from ..trajectory import ProgressBar
-from . import add_robot_argument, load_robot
+from . import add_progress_arguments, add_robot_argument, load_robot
 
 #: Fields of the default (ik) output: name -> (dtype, trailing shape).
 IK_FIELDS = {
@@ -94,11 +94,7 @@ def register(parser) -> None:
     parser.add_argument("--seed", choices=("exact", "paper"), default="exact",
                         help="analytic seed (default exact)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
-    bar = parser.add_mutually_exclusive_group()
-    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
-                     help="always draw a progress bar on stderr")
-    bar.add_argument("--no-progress", dest="progress", action="store_false",
-                     help="never draw a progress bar")
+    add_progress_arguments(parser)
 
 
 # ------------------------------------------------------------------------- progress

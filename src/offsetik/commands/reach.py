@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..paths import quaternion_to_matrix
-from . import add_robot_argument, load_robot
+from . import add_progress_arguments, add_robot_argument, load_robot
 
 #: The "tool pointing down" rotation: tool z along base −z (a half turn about x).
 DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
@@ -48,11 +48,7 @@ def register(parser) -> None:
     parser.add_argument("--out", metavar="FILE.npz", default=None,
                         help="save points, counts and rotations (.npz)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
-    bar = parser.add_mutually_exclusive_group()
-    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
-                     help="always draw a progress bar on stderr")
-    bar.add_argument("--no-progress", dest="progress", action="store_false",
-                     help="never draw a progress bar")
+    add_progress_arguments(parser)
 
 
 def workspace_box(arm, samples: int = 4000, margin: float = 0.05, rng=0) -> np.ndarray:

@@ -16,7 +16,7 @@ import sys
 import numpy as np
 
 from ..errors import InvalidInputError
-from . import add_robot_argument, load_robot
+from . import add_progress_arguments, add_robot_argument, load_robot
 
 #: default points: per side for a rectangle, in total for a line or circle
 _DEFAULT_POINTS = {"rectangle": 20, "line": 100, "circle": 100}
@@ -62,11 +62,7 @@ def register(parser) -> None:
     out.add_argument("--out", metavar="FILE.npz", default=None,
                      help="save the result (.npz, read by `offsetik view`)")
     out.add_argument("--json", action="store_true", help="print the summary as JSON")
-    bar = out.add_mutually_exclusive_group()
-    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
-                     help="always draw a progress bar on stderr")
-    bar.add_argument("--no-progress", dest="progress", action="store_false",
-                     help="never draw a progress bar")
+    add_progress_arguments(out)
 
 
 def _q_start(arm, args):
