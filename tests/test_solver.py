@@ -174,6 +174,48 @@ def test_ik_with_q_ref_returns_the_nearest_solution(case):
     assert not bad, f"{len(bad)} of {n} not the nearest solution; first: {bad[:3]}"
 
 
+def _nearest_in_limits(q, q_ref, lower, upper):
+    """The 2π-equivalent of ``q`` within the limits nearest ``q_ref`` (joint by joint), or
+    None when some joint has none."""
+    out = np.empty(6)
+    for j in range(6):
+        xs = [q[j] + k * O.TWO_PI for k in range(-2, 3)]
+        xs = [x for x in xs if lower[j] - 1e-9 <= x <= upper[j] + 1e-9]
+        if not xs:
+            return None
+        out[j] = min(xs, key=lambda x: abs(x - q_ref[j]))
+    return out
+
+
+@pytest.mark.parametrize("noise", [0.15, 0.4])
+@pytest.mark.parametrize("robot", ["hsr", "ur5"])
+def test_ik_with_far_q_ref_is_nearest_by_the_oracle(robot, noise, hsr, ur5, ur5_chain):
+    """q_ref up to ``noise`` rad per joint from a solution (other solutions can be nearer;
+    0.15 exercises the windowed θ6 search of the warm path, 0.4 mostly the full one):
+    ``ik(T, q_ref)`` must return a solution no farther from q_ref than the nearest in-limit
+    solution of the test's own multi-start Newton oracle."""
+    arm, chain = (hsr, HSR_CHAIN) if robot == "hsr" else (ur5, ur5_chain)
+    rng = np.random.default_rng((81 if robot == "hsr" else 82) + int(100 * noise))
+    bad = []
+    other = 0
+    for q in arm.random_q(15, rng):
+        T = chain.fk(q)
+        q_ref = np.clip(q + rng.uniform(-noise, noise, 6), arm.lower, arm.upper)
+        sols = O.in_limit_solutions(chain, T, n_starts=300, rng=rng, extra_starts=q)
+        reps = [x for x in (_nearest_in_limits(s, q_ref, chain.lower, chain.upper)
+                            for s in sols) if x is not None]
+        best = min(float(np.linalg.norm(x - q_ref)) for x in reps)
+        r = arm.ik(T, q_ref)
+        msgs = problems(chain, T, [r])
+        d = float(np.linalg.norm(r.q - q_ref))
+        if msgs or d > best + 1e-9:
+            bad.append(f"q_ref={q_ref.tolist()}: {msgs or ''} got {d:.4f}, oracle {best:.4f}")
+        other += bool(np.max(np.abs(r.q - q)) > 1e-6)
+    print(f"\n[stats] {robot}: with q_ref {noise} rad off, {other}/15 answers were a nearer "
+          "solution than the one q_ref was drawn around")
+    assert not bad, bad
+
+
 # ----------------------------------------------------------------------------- the paper's trajectory
 def _trajectory(chain):
     Q = O.quintic(POSE_A, POSE_B, 1000)

@@ -441,7 +441,7 @@ def _fingerprint(funcs) -> str:
 #: solver changes, the path whose fingerprint no longer matches is switched off (those
 #: poses go to ``arm.ik``, with a BatchReplayWarning) until this module is brought up to
 #: date: ``python -c "import offsetik.batch as b; print(b.replay_fingerprints())"``.
-REPLAY_FINGERPRINTS = {"cold": "e9962910d07fc3b7", "warm": "c0d594a500df1cbc", "scan": "b7ab874eee0e6a33"}
+REPLAY_FINGERPRINTS = {"cold": "3fb7ef8f2bf69052", "warm": "2703131bf38b7867", "scan": "2bd847fa13c899e8"}
 _REPLAY_STATE: dict = {}
 
 

@@ -63,6 +63,12 @@ TOUCH_TOL = 1e-7
 #: family (a singular pose, e.g. a UR arm with θ5 = 0).
 FAMILY_TOL = 1e-9
 FAMILY_MIN = 8
+#: ``candidates(ref=...)``: a bracket whose joint 1–3 stays this much (radians) beyond the
+#: window's half width from the reference at every sample is not searched ...
+FAR_MARGIN = 0.2
+#: ... provided that joint varies by less than this (radians) across the bracket (away
+#: from merges and the shoulder singularity, where it varies fast, brackets are kept).
+FAR_SPREAD = 0.05
 _SIGNS1 = np.array([1.0, 1.0, -1.0, -1.0])
 _SIGNS3 = np.array([1.0, -1.0, 1.0, -1.0])
 
@@ -135,6 +141,8 @@ class OffsetScan:
         self._W1 = _skew(w1)
         self._W2 = _skew(w2)
         self._p1p2c = self.p1p2[:, None]
+        self._w1c, self._w2c = w1[:, None], w2[:, None]
+        self._w1r, self._w2r = w1[None, :], w2[None, :]
         # R3·k for a constant k is (k − w3 (w3·k)) cos + (w3 × k) sin + w3 (w3·k): columns
         # (cos, sin, constant) for k = c0 − p3 (plus p3 − p2) and for k = w4
         self._Amat = _rot_matrix(w3, self.c0p3, self.p3p2)
@@ -169,45 +177,64 @@ class OffsetScan:
             Only with ``full``.
         """
         Kmat, Bmat = consts
-        basis = np.stack((np.ones_like(c), c, s))
+        basis = np.empty((3, c.shape[0]))
+        basis[0] = 1.0
+        basis[1] = c
+        basis[2] = s
         return self._evaluate(Kmat @ basis, Bmat @ basis, s1, s3, full)
 
     def _evaluate(self, V, G, s1, s3, full):
-        w1, w2 = self.w[0], self.w[1]
+        # (each line is one or two NumPy calls on (K,) or (3, K) arrays: at small K the
+        # cost is the number of calls, so constant axes are pre-shaped as (3, 1) columns
+        # and np.outer / np.clip / np.stack, which add Python-level overhead, are avoided;
+        # the arithmetic, and so every bit of the result, is that of the plain formulas)
+        mul, add, sub = np.multiply, np.add, np.subtract
+        cos, sin = np.cos, np.sin
         P = self._Wv @ V  # rows: v·w2⊥, v·(w1×w2), v·w1
         A1, Bb, vw1 = P[0], P[1], P[2]
         r1 = np.hypot(A1, Bb)
         rhs1 = self.delta1 - self.w12 * vw1
         m1 = r1 - np.abs(rhs1)  # > 0 where the shoulder subproblem has its two solutions
         exc = np.maximum(-m1, 0.0)
-        t1 = np.arctan2(Bb, A1) + s1 * np.arccos(np.clip(rhs1 / np.maximum(r1, 1e-300), -1.0, 1.0))
-        c1, n1 = np.cos(t1), np.sin(t1)
+        x = rhs1 / np.maximum(r1, 1e-300)
+        t1 = np.arctan2(Bb, A1) + s1 * np.arccos(np.minimum(np.maximum(x, -1.0, out=x), 1.0,
+                                                            out=x))
+        c1, n1 = cos(t1), sin(t1)
+        w1c, w2c = self._w1c, self._w2c
         # q = R1ᵀ v + (p1 − p2), then its component ⊥ w2
-        q = V * c1 - (self._W1 @ V) * n1 + np.outer(w1, vw1 * (1.0 - c1)) + self._p1p2c
-        q -= np.outer(w2, w2 @ q)
+        q = mul(V, c1)
+        q -= mul(self._W1 @ V, n1)
+        q += mul(w1c, mul(vw1, 1.0 - c1))
+        q += self._p1p2c
+        q -= mul(w2c, self._w2r @ q)
         D2 = np.einsum("ik,ik->k", q, q)
         D = np.sqrt(D2)
         nx, ny = self.nx3, self.ny3
         m3 = np.minimum((nx + ny) - D, D - abs(nx - ny))  # > 0 where the elbow has two
         exc += np.maximum(-m3, 0.0)
-        t3 = self.phi3 + s3 * np.arccos(np.clip((0.5 / self.r3) * (D2 - nx * nx - ny * ny), -1.0, 1.0))
-        c3, n3 = np.cos(t3), np.sin(t3)
-        b3 = np.stack((c3, n3, np.ones_like(c3)))
+        x = (0.5 / self.r3) * (D2 - nx * nx - ny * ny)
+        t3 = self.phi3 + s3 * np.arccos(np.minimum(np.maximum(x, -1.0, out=x), 1.0, out=x))
+        c3, n3 = cos(t3), sin(t3)
+        b3 = np.empty((3, c3.shape[0]))
+        b3[0] = c3
+        b3[1] = n3
+        b3[2] = 1.0
         a = self._Amat @ b3  # R3 (c0 − p3) + (p3 − p2)
-        a -= np.outer(w2, w2 @ a)
+        a -= mul(w2c, self._w2r @ a)
         t2 = np.arctan2(np.einsum("ik,ik->k", q, self._W2 @ a), np.einsum("ik,ik->k", a, q))
-        c2, n2 = np.cos(t2), np.sin(t2)
+        c2, n2 = cos(t2), sin(t2)
         u = self._Umat @ b3  # R3 w4
-        u = u * c2 + (self._W2 @ u) * n2 + np.outer(w2, (w2 @ u) * (1.0 - c2))
-        u = u * c1 + (self._W1 @ u) * n1 + np.outer(w1, (w1 @ u) * (1.0 - c1))
-        f = np.einsum("ik,ik->k", u, G) - self.w45
+        u = add(add(mul(u, c2), mul(self._W2 @ u, n2)), mul(w2c, mul(self._w2r @ u, 1.0 - c2)))
+        u = add(add(mul(u, c1), mul(self._W1 @ u, n1)), mul(w1c, mul(self._w1r @ u, 1.0 - c1)))
+        f = sub(np.einsum("ik,ik->k", u, G), self.w45)
         self._m1, self._m3 = m1, m3
         if full:
             return f, exc, t1, t2, t3
         return f, exc
 
     # ------------------------------------------------------------------ search
-    def candidates(self, R: np.ndarray, p: np.ndarray, hint6: float | None = None):
+    def candidates(self, R: np.ndarray, p: np.ndarray, hint6: float | None = None,
+                   window: tuple[float, float] | None = None, known=None, ref=None):
         """Roots of f: a list of (θ6, branch index 0–3, family flag).
 
         Parameters
@@ -216,6 +243,22 @@ class OffsetScan:
             Target rotation (3, 3) and position (3,) in the base frame.
         hint6 : float, optional
             Preferred θ6 for the representative of a one-parameter family.
+        window : (centre, half_width), optional
+            Search only θ6 within ``half_width`` of ``centre`` (radians): the grid samples
+            of that arc (with two more on each side) are evaluated and searched exactly as
+            the whole turn would be, so every root the full search finds in the arc is
+            found, at a fraction of the cost.  Returns None when the arc holds samples of
+            a one-parameter family (then search the whole turn).
+        known : array_like (6,), optional
+            With ``window``: a solution already known (within the arc).  Its branch is
+            identified from its θ1–θ3 at its own θ6, and the sign-change bracket holding it
+            is left out of the result (``self.known_found`` tells whether it was), so that
+            only the other roots in the arc are refined.
+        ref : array_like (6,), optional
+            With ``window``: keep only roots that may lie within ``half_width`` of ``ref``
+            in joint space.  A bracket is left out when, on all its samples, the branch
+            exists and some joint 1–3 stays farther than ``half_width + FAR_MARGIN`` from
+            ``ref`` while varying by less than ``FAR_SPREAD`` across the bracket.
 
         Notes
         -----
@@ -227,15 +270,67 @@ class OffsetScan:
         consts = self._pose_constants(R, p)
         n = self.grid
         Kmat, Bmat = consts
-        f, exc = self._evaluate(Kmat @ self._grid_basis, Bmat @ self._grid_basis,
-                                self._grid_s1, self._grid_s3, False)
-        F = f.reshape(4, n)
-        th = self.theta
         step = 2.0 * math.pi / n
+        strip = None
+        if window is not None:
+            centre, half = float(window[0]), float(window[1])
+            k0 = math.floor((centre - half + math.pi) / step) - 2
+            k1 = math.ceil((centre + half + math.pi) / step) + 2
+            if k1 - k0 + 1 < n:
+                strip = (k0, k1)
+        kb, kt = -1, 0.0
+        if strip is None:
+            known = ref = None
+            f, exc = self._evaluate(Kmat @ self._grid_basis, Bmat @ self._grid_basis,
+                                    self._grid_s1, self._grid_s3, False)
+            th = self.theta
+        else:
+            # the arc's samples, at the grid's own θ6 values (not wrapped: f is 2π-periodic)
+            th = -math.pi + step * np.arange(strip[0], strip[1] + 1)
+            n = th.shape[0]
+            extra = 0 if known is None else 4  # the known root's θ6 on every branch
+            basis = np.empty((3, 4 * n + extra))
+            basis[0] = 1.0
+            basis[1, :4 * n] = np.tile(np.cos(th), 4)
+            basis[2, :4 * n] = np.tile(np.sin(th), 4)
+            s1 = np.repeat(_SIGNS1, n)
+            s3 = np.repeat(_SIGNS3, n)
+            if extra:
+                known = np.asarray(known, float)
+                basis[1, 4 * n:] = math.cos(known[5])
+                basis[2, 4 * n:] = math.sin(known[5])
+                s1 = np.concatenate((s1, _SIGNS1))
+                s3 = np.concatenate((s3, _SIGNS3))
+            f, exc, t1, t2, t3 = self._evaluate(Kmat @ basis, Bmat @ basis, s1, s3, True)
+            if ref is not None:
+                r = np.asarray(ref, float)[:3, None]
+                T123 = np.stack((t1[:4 * n], t2[:4 * n], t3[:4 * n]))
+                # per sample: the joints' distance (mod 2π) to ref, and their values
+                far_d = np.abs((T123 - r + math.pi) % (2.0 * math.pi) - math.pi).reshape(3, 4, n)
+                far_t = T123.reshape(3, 4, n)
+                far_ok = (exc[:4 * n] == 0.0).reshape(4, n)
+            if extra:
+                # the known root's branch: the one whose joints 1–3 at its θ6 are its own
+                ang = np.stack((t1[4 * n:], t2[4 * n:], t3[4 * n:]), axis=1) - known[:3]
+                ang = np.abs((ang + math.pi) % (2.0 * math.pi) - math.pi).max(axis=1)
+                ok = (ang < 1e-6) & (exc[4 * n:] == 0.0)
+                kb = int(np.argmin(ang)) if ok.any() else -1
+                # θ6 of the known root in the arc's coordinates
+                kt = known[5] + 2.0 * math.pi * round((centre - known[5]) / (2.0 * math.pi))
+                f, exc = f[:4 * n], exc[:4 * n]
+                self._m1, self._m3 = self._m1[:4 * n], self._m3[:4 * n]
+        F = f.reshape(4, n)
+        self.known_found = False
         out = []
         lo_t, hi_t, lo_f, hi_f, br = [], [], [], [], []
         absF = np.abs(F)
         valid = exc.reshape(4, n) <= 1e-12
+        if strip is not None:
+            if bool(np.any((absF < FAMILY_TOL) & valid)):
+                return None  # a family may cross the arc: the whole turn decides
+            # the arc's ends have one neighbour only: nothing is detected there
+            inner = np.ones((4, n), bool)
+            inner[:, 0] = inner[:, -1] = False
         # families: many samples with f ≈ 0 (a singular pose; the branch is a continuum)
         family_branches = set()
         for b in range(4):
@@ -253,12 +348,19 @@ class OffsetScan:
         self.families = len(family_branches)
         Fn = np.roll(F, -1, axis=1)
         sign_change = (F * Fn) < 0.0
+        if strip is not None:
+            sign_change[:, -1] = False
         zero = F == 0.0
         for b, i in zip(*np.nonzero(zero)):
             if b not in family_branches:
                 out.append((float(th[i]), int(b), False))
         for b, i in zip(*np.nonzero(sign_change)):
             if b in family_branches:
+                continue
+            if known is not None and b == kb and th[i] <= kt <= th[i] + step:
+                self.known_found = True
+                continue
+            if ref is not None and _far(far_d, far_t, far_ok, b, i, i + 1, half):
                 continue
             lo_t.append(th[i])
             hi_t.append(th[i] + step)
@@ -275,7 +377,10 @@ class OffsetScan:
         arcs = []
         for d in (1, -1):
             nb = np.roll(valid, -d, axis=1)
-            for b, i in zip(*np.nonzero(valid & ~nb)):
+            ends = valid & ~nb
+            if strip is not None:
+                ends &= inner
+            for b, i in zip(*np.nonzero(ends)):
                 j = (i + d) % n
                 partner = b ^ 2 if M1[b, j] < 0.0 else b ^ 1
                 if partner < b or b in family_branches or partner in family_branches:
@@ -289,7 +394,9 @@ class OffsetScan:
         self.min_excess = float(exc.min())
         # between two samples the wrist centre moves at most step·radius along its circle,
         # so the excess cannot dip to 0 between samples when it exceeds twice that
-        self.unreachable = self.min_excess > 2.0 * step * self._radius + 1e-12
+        # (an arc proves nothing about the rest of the circle)
+        self.unreachable = (strip is None
+                            and self.min_excess > 2.0 * step * self._radius + 1e-12)
         # local minima of |f| with no sign change around them: a root where f only touches
         # zero, or two roots closer than the grid step.  A parabola through the three
         # samples estimates the extremum; only those that may reach zero are searched.
@@ -302,14 +409,20 @@ class OffsetScan:
             # (the parabola can be poor at this scale: a sample closer to zero than the
             # curvature term |f''|·h² is searched whatever the parabola says)
             promising = is_min & ((np.sign(F) * f_est < MIN_MARGIN * absF) | (absF < np.abs(curv)))
+        if strip is not None:
+            promising &= inner
         # (b, i, interval start offset, interval end offset, f at start, f at end)
         mins = [(b, i, -1, 1, Fp[b, i], Fn[b, i]) for b, i in zip(*np.nonzero(promising))
-                if b not in family_branches]
+                if b not in family_branches
+                and not (ref is not None and _far(far_d, far_t, far_ok, b, i - 1, i + 1, half))]
         # at a branch end, |f| decreasing towards the last valid sample: a root pair may
         # hide between it and its valid neighbour (the sample beyond is clamped)
         vn, vp = np.roll(valid, -1, axis=1), np.roll(valid, 1, axis=1)
         end_hi = valid & ~vn & vp & (absF < absP) & (F * Fp > 0) & (absF < MERGE_F)
         end_lo = valid & ~vp & vn & (absF < absN) & (F * Fn > 0) & (absF < MERGE_F)
+        if strip is not None:
+            end_hi &= inner
+            end_lo &= inner
         mins += [(b, i, -1, 0, Fp[b, i], F[b, i]) for b, i in zip(*np.nonzero(end_hi))
                  if b not in family_branches]
         mins += [(b, i, 0, 1, F[b, i], Fn[b, i]) for b, i in zip(*np.nonzero(end_lo))
@@ -537,6 +650,19 @@ class OffsetScan:
         y = _rodrigues(*w4, np.cos(t4), -np.sin(t4), *y)
         t5 = _angle_about(w5, x5, y)
         return np.column_stack([t1, t2, t3, t4, t5, t6]), exc
+
+
+def _far(dist, ang, ok, b, i0, i1, half) -> bool:
+    """Whether no root in samples i0..i1 of branch b can lie within ``half`` of the
+    reference (see ``OffsetScan.candidates``, ``ref``)."""
+    if not ok[b, i0:i1 + 1].all():
+        return False
+    for j in range(3):
+        a = ang[j, b, i0:i1 + 1]
+        spread = abs((float(a.max() - a.min()) + math.pi) % (2.0 * math.pi) - math.pi)
+        if float(dist[j, b, i0:i1 + 1].min()) > half + FAR_MARGIN and spread < FAR_SPREAD:
+            return True
+    return False
 
 
 def _skew(w: np.ndarray) -> np.ndarray:

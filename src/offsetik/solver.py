@@ -433,7 +433,7 @@ class Solver:
                 if viol == 0.0 and dist <= WARM_RADIUS and self.scan is not None:
                     # a nearer solution has |θ6 − q_ref6| < dist: polish only those roots
                     near, _ = self._solve_all(R, p, Rw, pw, qr, tol, max_iter, seed, False,
-                                              window=dist)
+                                              window=dist, known=qw)
                     mine = self._result(qw, it, pe, oe, tol, "q_ref",
                                         singular=self._last_smin < SINGULAR_SIGMA)
                     # (on a singular flat the scan's root may differ from Newton's landing
@@ -643,13 +643,15 @@ class Solver:
             found = self._expand(found)
         return found
 
-    def _solve_all(self, R, p, Rw, pw, qr, tol, max_iter, seed, extra_seeds, window=None):
+    def _solve_all(self, R, p, Rw, pw, qr, tol, max_iter, seed, extra_seeds, window=None,
+                   known=None):
         """All in-limit solutions (sorted by distance to ``qr`` when given) and the
         converged ones that lie outside the limits, as (violation, q, it, pe, oe, label).
 
         With ``window`` (radians, offset wrists only), only the scan's roots whose θ6 lies
         within ``window`` of q_ref's are polished, and no seeds are used: every solution
-        nearer to q_ref than ``window`` is among them.
+        nearer to q_ref than ``window`` is among them.  ``known`` (with ``window``) is a
+        solution already in hand: its own root is not polished again.
         """
         found: list[IKResult] = []
         outside = []
@@ -657,7 +659,13 @@ class Solver:
         starts = []
         scan_pos = []  # for each scan start, its index among the scan's candidates
         if self.scan is not None:
-            cands = self.scan.candidates(R, p, None if qr is None else float(qr[5]))
+            hint6 = None if qr is None else float(qr[5])
+            cands = None
+            if window is not None:
+                cands = self.scan.candidates(R, p, hint6, window=(hint6, window + 1e-9),
+                                             known=known, ref=qr)
+            if cands is None:
+                cands = self.scan.candidates(R, p, hint6)
             if window is not None:
                 keep = [i for i, c in enumerate(cands)
                         if abs((c[0] - qr[5] + math.pi) % _TWO_PI - math.pi) <= window + 1e-9]
