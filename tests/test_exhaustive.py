@@ -20,20 +20,6 @@ HSR_CHAIN = O.Chain.from_mdh(O.HSR_ROWS, O.HSR_LOWER, O.HSR_UPPER)
 OTHER_CHAIN = O.Chain.from_mdh(O.OTHER_ROWS, O.OTHER_LOWER, O.OTHER_UPPER)
 N_STARTS = 600
 
-BUG_SCAN_DROPS = (
-    "ik_all misses real solutions that come in close pairs (1e-4 to 0.14 rad apart in joint "
-    "space): two roots of the theta6 scan's f within about a grid step (2 pi / 256) of each "
-    "other, typically next to a theta6 where a shoulder (theta1) or elbow (theta3) branch "
-    "stops existing (elbow near stretched/folded, wrist centre near the shoulder-offset "
-    "cylinder); only one of the pair is returned, even where the Jacobian is well "
-    "conditioned"
-)
-BUG_LIMIT_TOL_AT_DOUBLE_ROOT = (
-    "a solution exactly on a joint limit at a singular (double-root) pose is dropped: "
-    "along the Jacobian's null direction the root is only determined to ~sqrt(eps), the "
-    "computed theta4 lands 2.3e-8 rad below its -90 deg limit, more than LIMIT_TOL = 1e-9"
-)
-
 
 @pytest.fixture(scope="module")
 def other_arm(tmp_path_factory):
@@ -140,7 +126,6 @@ def test_more_than_eight_solutions_exist_and_are_found(hsr):
 # test_solver.py, of scripts/check_completeness.py and by hypothesis).  Those still failing
 # carry the xfail mark; the others were fixed by the scan's handling of branch merges
 # (commit 3fe70ca) and stay as regressions.
-_XF = pytest.mark.xfail(strict=True, raises=AssertionError, reason=BUG_SCAN_DROPS)
 MISSED = [
     # HSR-BR606: 4 in-limit solutions, the generating configuration (theta6 = -1.9111) is
     # 0.0028 rad in theta6 from another solution (-1.9139); the scan returned 3.
@@ -172,14 +157,23 @@ MISSED = [
     # another solution (cond 3.4e3) (check_completeness.py, seed 20240606, final run).
     pytest.param("ur5", [0.92924849, -0.63888559, -2.20642786, 0.06155132, -1.16211532,
                          0.83759279], id="ur5-pair-6-of-8"),
-    # UR5, elbow 8.5e-5 rad from stretched: 6 solutions, ik_all returns 5 (elbow up/down
-    # pair 1.7e-4 apart, one returned) (check_completeness.py, final run).
+    # UR5, elbow 8.5e-5 rad from stretched (σ_min 5.7e-6): the elbow up/down pair 1.7e-4
+    # apart came back converged to the pose tolerance (error 3.9e-11) but 2.2e-6 rad in θ3
+    # from the exact roots; two more Newton steps (solver.POLISH_BELOW) reach them.
     pytest.param("ur5", [2.15166189, 1.94697473, 8.50899663e-05, 2.06083617, -3.06723735,
-                         -1.69598071], id="ur5-near-stretched-2", marks=_XF),
+                         -1.69598071], id="ur5-near-stretched-2"),
     # UR5: the two shoulder branches almost merge (theta1 = -1.0443 / -1.1350): 8 solutions
     # in 4 close pairs, the scan returned 6 (earlier versions 2).
     pytest.param("ur5", [5.14815436, -3.66801081, -2.95944355, 3.41470443, -4.86329362,
                          -1.67717809], id="ur5-shoulder-merge"),
+    # HSR, q4 0.5 deg from its limit, elbow 0.014 rad of theta6 from a merge: a pair of
+    # roots 0.0043 rad apart in one grid step, the second next to the merge.  The quick
+    # bracket refinement landed between them and Newton polished it onto the merge-side
+    # root, which the merge search also found: the in-limit solution was lost, and ik
+    # reported "violates q4 by 0.0006 rad" (1 in 1e5 random poses).
+    pytest.param("hsr", [2.013355410607859, 1.0395536935028724, -3.5200583137215453,
+                         1.5617625905982924, 0.8018766839400744, -0.47040808070013096],
+                 id="hsr-pair-next-to-merge"),
 ]
 
 
@@ -233,7 +227,9 @@ def test_rectangle_start_pose(hsr):
     """Section 3.2's start pose (0, 90, 0, -90, 0, theta6) deg; theta6 is missing in the
     paper (ERRATA item 6), so several values are tried.  theta5 = 0 aligns axes 4 and 6,
     and at this q the Jacobian is singular (a double root: two solutions merge), with
-    theta4 exactly on its -90 deg limit.  Note: the tool z axis here is horizontal (+X of
+    theta4 exactly on its -90 deg limit (there the root is only known to ~sqrt(eps) along
+    the null direction and lands ~1e-8 rad past the limit: Solver._onto_limits puts it back
+    on the limit and polishes the other joints).  Note: the tool z axis here is horizontal (+X of
     the base), not vertical."""
     failures = []
     for t6 in RECT_T6:
@@ -254,10 +250,6 @@ def test_rectangle_start_pose(hsr):
             failures.append(t6)
     assert not failures, f"generating configuration missing for theta6 = {failures} deg"
 
-
-test_rectangle_start_pose = pytest.mark.xfail(
-    strict=True, raises=AssertionError, reason=BUG_LIMIT_TOL_AT_DOUBLE_ROOT)(
-    test_rectangle_start_pose)
 
 
 def test_rectangle_start_pose_with_q_ref(hsr):

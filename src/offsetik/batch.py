@@ -130,6 +130,9 @@ _SCAN_POOL = 1024
 #: Two representatives of one configuration whose errors (metres + radians) differ by less
 #: than this are ranked by round-off: the per-pose solver decides.
 _SAME_ERR_BAND = 1e-13
+#: The same margin for the tests against POLISH_BELOW·tol (1e-12 by default): the two
+#: kinematics' errors differ by ~1e-15, while 1e-13 would be a tenth of the threshold.
+_POLISH_BAND = 1e-14
 #: Bound on |f| round-off of the fast grid evaluation against OffsetScan._evaluate.
 _GRID_ERR = 1e-10
 
@@ -441,7 +444,7 @@ def _fingerprint(funcs) -> str:
 #: solver changes, the path whose fingerprint no longer matches is switched off (those
 #: poses go to ``arm.ik``, with a BatchReplayWarning) until this module is brought up to
 #: date: ``python -c "import offsetik.batch as b; print(b.replay_fingerprints())"``.
-REPLAY_FINGERPRINTS = {"cold": "3fb7ef8f2bf69052", "warm": "2703131bf38b7867", "scan": "2bd847fa13c899e8"}
+REPLAY_FINGERPRINTS = {"cold": "3fb7ef8f2bf69052", "warm": "2703131bf38b7867", "scan": "c8c00d7f2daec204"}
 _REPLAY_STATE: dict = {}
 
 
@@ -783,10 +786,12 @@ class _Engine:
         return dq.T, unsure
 
     # ------------------------------------------------------------------ Newton
-    def _newton(self, q0, Rt, pt, tol, max_iter, bad):
+    def _newton(self, q0, Rt, pt, tol, max_iter, bad, band=None):
         """``Newton.solve`` for all columns of ``q0`` (6, K) towards base-frame targets
         ``Rt`` (9, K) row-major and ``pt`` (3, K).  Poses whose path the per-pose code could
-        take differently are flagged in ``bad`` (and dropped)."""
+        take differently are flagged in ``bad`` (and dropped); ``band`` is the margin of the
+        convergence test (default ``_ERR_BAND``)."""
+        band = _ERR_BAND if band is None else band
         K = q0.shape[1]
         q_out = q0.copy()
         it_out = np.zeros(K, np.int64)
@@ -808,7 +813,7 @@ class _Engine:
             perr = np.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
             oerr = np.sqrt(rv[0] * rv[0] + rv[1] * rv[1] + rv[2] * rv[2])
             e = perr + oerr
-            flag = np.abs(e - tol) < _ERR_BAND
+            flag = np.abs(e - tol) < band
             stop = (e < tol) | flag
             if not need_j:
                 stop[:] = True
@@ -1115,7 +1120,7 @@ class _Engine:
         again = slow.copy()
         starts_of = np.split(np.arange(sel.size), np.flatnonzero(np.diff(sp)) + 1)
         for ks in starts_of:
-            good = ks[~slow[ks] & inb[ks]]
+            good = ks[conv[ks] & ~slow[ks]]
             if good.size < 2:
                 continue
             d = np.abs(q[:, good][:, :, None] - q[:, good][:, None, :]) % _TWO_PI
@@ -1129,7 +1134,7 @@ class _Engine:
             if same.any():
                 again[good[iu[0][same]]] = True
                 again[good[iu[1][same]]] = True
-        again &= ~route[sp]
+        again &= inb & ~route[sp]
         if again.any():
             g = np.nonzero(again)[0]
             j = sel[g]
@@ -1142,6 +1147,24 @@ class _Engine:
                                              pt3[:, sp[g]], tol, int(max_iter), gb)
             q[:, g], it[g], pe[g], oe[g] = q2, it2, pe2, oe2
             nbad[g] |= gb
+        # --- Solver._solve_all: roots converged to between POLISH_BELOW·tol and tol get two
+        # more steps, kept when they reduce the error
+        pol = getattr(_solver_mod, "POLISH_BELOW", None)
+        if pol is not None:
+            err = pe + oe
+            lim = pol * tol
+            route[sp[np.abs(err - lim) < _POLISH_BAND]] = True
+            g = np.nonzero((err >= lim) & (err < tol) & ~route[sp])[0]
+            if g.size:
+                gb = np.zeros(g.size, bool)
+                q2, it2, pe2, oe2 = self._newton(np.ascontiguousarray(q[:, g]), Rt9[:, sp[g]],
+                                                 pt3[:, sp[g]], lim, 2, gb, _POLISH_BAND)
+                e2 = pe2 + oe2
+                route[sp[g[np.abs(e2 - err[g]) < _POLISH_BAND]]] = True
+                nbad[g] |= gb
+                b = e2 < err[g]
+                gg = g[b]
+                q[:, gg], it[gg], pe[gg], oe[gg] = q2[:, b], it[gg] + it2[b], pe2[b], oe2[b]
         # --- the first start that converged within the limits, replaced (as in
         # Solver._solve_all) by a later start reaching the same configuration more exactly
         route[sp[nbad]] = True
@@ -1158,13 +1181,14 @@ class _Engine:
             for k in np.nonzero(near_lim & (viol <= clip_tol))[0]:
                 pose = sp[k]
                 Rw, pw = solver._to_world(np.ascontiguousarray(T[pose, :3, :3]), T[pose, :3, 3].copy())
-                qc = np.clip(qw[:, k], self.lo, self.hi)
-                pc, oc = solver._pose_error(qc, Rw, pw)
+                qc, pc, oc = solver._onto_limits(qw[:, k], Rw, pw, tol)
                 if abs(pc + oc - tol) < _ERR_BAND:
                     route[pose] = True
                 if pc + oc < tol:
                     qw[:, k], pe[k], oe[k], ok[k] = qc, pc, oc, True
         err = pe + oe
+        margin = getattr(_solver_mod, "REPLACE_MARGIN", 0.0)
+        band = _POLISH_BAND if margin else _SAME_ERR_BAND
         first = np.full(P, -1)
         for ks in starts_of:
             pose = sp[ks[0]]
@@ -1181,10 +1205,11 @@ class _Engine:
                 Rw, pw = solver._to_world(np.ascontiguousarray(T[pose, :3, :3]), T[pose, :3, 3].copy())
                 for k in valid[1:]:
                     if solver._same_solution(qw[:, k], qw[:, rep], Rw, pw, tol):
-                        if abs(err[k] - err[rep]) < _SAME_ERR_BAND:
+                        gain = err[rep] - err[k] - margin
+                        if abs(gain) < band:
                             route[pose] = True  # which one is "more exact" is round-off
                             break
-                        if err[k] < err[rep]:
+                        if gain > 0.0:
                             rep = k
             first[pose] = rep
         done = (first >= 0) & ~route

@@ -47,6 +47,9 @@ __all__ = [
     "NEAR_TOL",
     "ORTHO_REPAIR_TOL",
     "ORTHO_TOL",
+    "PIN_ITERS",
+    "POLISH_BELOW",
+    "REPLACE_MARGIN",
     "SCAN_EXCESS_TOL",
     "SEEDS",
     "SINGULAR_SIGMA",
@@ -92,6 +95,15 @@ SINGULAR_SIGMA = 1e-7
 #: A converged solution this close (radians) outside a limit is clipped onto it and kept
 #: when it still solves the pose (a solution on a limit at a singular pose).
 CLIP_TOL = 1e-6
+#: ``ik_all``: a root polished to an error between POLISH_BELOW·tol and tol gets up to two
+#: more Newton steps (towards POLISH_BELOW·tol), kept when they reduce the error.
+POLISH_BELOW = 1e-2
+#: A later start reaching a configuration already found replaces it when its error is
+#: smaller by more than this (metres + radians): below, "more exact" is round-off.
+REPLACE_MARGIN = 1e-13
+#: Gauss–Newton steps, at most, polishing a solution put onto its limits (see
+#: ``Solver._onto_limits``).
+PIN_ITERS = 4
 #: Refinement passes of the ``"exact"`` seed.
 EXACT_REFINE = 2
 #: ``ik(T, q_ref)`` accepts the Newton result started at q_ref when it is certainly the
@@ -709,15 +721,22 @@ class Solver:
 
         if self.scan is not None and self.scan.bracket_of:
             self._repolish(R, p, Rw, pw, tol, max_iter, starts, polished, scan_pos)
+        for k, (q, it, pe, oe) in enumerate(polished):
+            # converged, but not deeply: at an ill-conditioned root the joints can still be
+            # ~tol/σ_min from it (two more steps reach it; well-conditioned roots overshoot
+            # far below tol and are left alone)
+            if POLISH_BELOW * tol <= pe + oe < tol:
+                q2, it2, pe2, oe2 = self.newton.solve(q, Rw, pw, POLISH_BELOW * tol, 2)
+                if pe2 + oe2 < pe + oe:
+                    polished[k] = (q2, it + it2, pe2, oe2)
         for (q0, label, singular), (q, it, pe, oe) in zip(starts, polished):
             if pe + oe >= tol:
                 continue
             qw, viol = self._wrap_into_limits(q, qr)
             if 0.0 < viol <= CLIP_TOL:
                 # on a limit at a singular pose the root is only known to ~sqrt(eps) along
-                # the null direction: clip it onto the limit and keep it if it still solves
-                qc = np.clip(qw, self._lower, self._upper)
-                pc, oc = self._pose_error(qc, Rw, pw)
+                # the null direction: put it onto the limit and keep it if it still solves
+                qc, pc, oc = self._onto_limits(qw, Rw, pw, tol)
                 if pc + oc < tol:
                     qw, viol, pe, oe = qc, 0.0, pc, oc
             if viol > 0.0:
@@ -728,7 +747,7 @@ class Solver:
             res = self._result(qw, it, pe, oe, tol, label, singular=singular, complete=complete)
             if dup is None:
                 found.append(res)
-            elif pe + oe < found[dup].error:
+            elif pe + oe < found[dup].error - REPLACE_MARGIN:
                 found[dup] = res  # the same configuration, reached more exactly
         if qr is not None:
             found.sort(key=lambda r: float(np.sum((r.q - qr) ** 2)))
@@ -742,17 +761,21 @@ class Solver:
         bad = set()
         good = []  # (start index, q) of converged roots
         for k, ci in enumerate(scan_pos):
-            if ci not in scan.bracket_of:
-                continue
             q, it, pe, oe = polished[k]
-            if pe + oe >= tol or it > SLOW_POLISH:
+            bracketed = ci in scan.bracket_of
+            if bracketed and (pe + oe >= tol or it > SLOW_POLISH):
                 # not polished, or polished slowly (a near-singular root, where a rough θ6
                 # lands on a neighbour of the exact configuration)
                 bad.add(k)
                 continue
+            if pe + oe >= tol:
+                continue
             for other, other_q in good:
-                if _same(q, other_q):  # two roots, one configuration: refine both
-                    bad.update((k, other))
+                # two roots, one configuration: refine the bracketed ones (a quickly
+                # refined bracket root may have landed on a neighbour found by the
+                # merge or minimum search)
+                if _same(q, other_q):
+                    bad.update(x for x in (k, other) if scan_pos[x] in scan.bracket_of)
             good.append((k, q))
         if not bad:
             return
@@ -762,6 +785,48 @@ class Solver:
         Q, _ = scan.joint_angles(R, p, t6, branches)
         for k, q0 in zip(bad, Q):
             polished[k] = self.newton.solve(q0, Rw, pw, tol, max_iter)
+
+    def _onto_limits(self, qw: np.ndarray, Rw, pw, tol: float):
+        """A converged solution just outside its limits (by at most :data:`CLIP_TOL`), put
+        onto them: clipped, and when the clipped q no longer solves the pose to ``tol``,
+        polished by Gauss–Newton on the other joints with the clipped ones held on their
+        limits (:data:`PIN_ITERS` steps at most).
+
+        At a singular pose on a limit (a double root) the root is only determined to about
+        √eps along the Jacobian's null direction; clipping alone can leave a residual of
+        that size, which the pinned polish removes.
+
+        Returns
+        -------
+        q, position_error, orientation_error
+            The clipped (and polished) configuration and its errors; the caller keeps it
+            only when their sum is below ``tol``.
+        """
+        lo, hi = self._lower, self._upper
+        qc = np.clip(qw, lo, hi)
+        pc, oc = self._pose_error(qc, Rw, pw)
+        if pc + oc < tol:
+            return qc, pc, oc
+        free = np.nonzero((qw >= lo) & (qw <= hi))[0]
+        arm = self.arm
+        log3 = self.newton._pin.log3
+        q = qc.copy()
+        dx = np.empty(6)
+        for _ in range(PIN_ITERS):
+            J = _world_jac(arm, q)
+            M = arm.data.oMf[arm._tip_id]
+            dx[:3] = pw - M.translation
+            dx[3:] = M.rotation @ log3(M.rotation.T @ Rw)
+            step = np.linalg.lstsq(J[:, free], dx, rcond=None)[0]
+            if not np.all(np.isfinite(step)):
+                break
+            q[free] += step
+            pe, oe = self._pose_error(q, Rw, pw)
+            if pe + oe < tol:
+                if np.all(q >= lo - LIMIT_TOL) and np.all(q <= hi + LIMIT_TOL):
+                    return np.clip(q, lo, hi), pe, oe
+                break
+        return qc, pc, oc
 
     def _pose_error(self, q: np.ndarray, Rw, pw) -> tuple[float, float]:
         """Position (m) and orientation (rad) error of ``q`` against a world-frame target."""
