@@ -328,15 +328,6 @@ def test_ur5_wrist_singular_family_members_are_exact(ur5, ur5_chain):
     assert len(ora) > 20  # a family: Newton lands on many different members
 
 
-BUG_DOUBLY_SINGULAR = (
-    "UR5 with the elbow stretched (theta3 = 0) and the wrist singular (theta5 = 0), the arm "
-    "level (theta2 = 0, theta4 = -pi/2: Jacobian corank 2): ik_all returns [] and ik "
-    "reports OUT_OF_REACH ('out of reach by 2.8e-06 m') or NO_SOLUTION for a pose the "
-    "generating q reaches exactly; the scan's merge search divides 0/0 "
-    "(exhaustive.py 't = lo - mlo * (hi - lo) / (mhi - mlo)', a RuntimeWarning, an error "
-    "under pytest's filterwarnings=error); nearby poses of the same theta5 = 0 family "
-    "(theta4 = 4.75) return 4-6 results none of which is flagged singular"
-)
 DOUBLY_SINGULAR = [
     pytest.param([0.7, 0.0, 0.0, -math.pi / 2, 0.0, 0.4], id="out-of-reach"),
     pytest.param([0.0, 0.0, 0.0, -math.pi / 2, 0.0, 0.0], id="no-solution-0-over-0"),
@@ -345,9 +336,14 @@ DOUBLY_SINGULAR = [
 ]
 
 
-@pytest.mark.xfail(strict=True, raises=(AssertionError, RuntimeWarning), reason=BUG_DOUBLY_SINGULAR)
 @pytest.mark.parametrize("q", DOUBLY_SINGULAR)
 def test_ur5_stretched_elbow_and_wrist_singular(ur5, ur5_chain, q):
+    """UR5 with the elbow stretched (theta3 = 0) and the wrist singular (theta5 = 0), the arm
+    level (theta2 = 0): the Jacobian has corank 2.  On the elbow's branches f vanishes for
+    every theta6 (the theta5 = 0 family) while the wrist centre is out of reach everywhere
+    but where the reach excess touches zero; that point represents the family.  Before,
+    the clamped samples gave hundreds of spurious roots and ik_all returned [] ("out of
+    reach by 2.8e-06 m") or unflagged members."""
     q = np.array(q)
     T = ur5_chain.fk(q)
     r = ur5.ik(T)
@@ -357,6 +353,12 @@ def test_ur5_stretched_elbow_and_wrist_singular(ur5, ur5_chain, q):
     verified(ur5_chain, T, res)
     assert len(res) <= 8
     assert any(x.singular for x in res)  # a pose with theta5 = 0 is a family on the UR5
+    ora = O.dedup(O.in_limit_solutions(ur5_chain, T, n_starts=N_STARTS, rng=3), 1e-3)
+    # every isolated solution of the oracle is returned (the family's members are many)
+    for o in ora:
+        J, _ = ur5_chain.jacobian(o[None])
+        if np.linalg.svd(J[0], compute_uv=False)[-1] > 1e-6:
+            assert any(O.same_mod_2pi(x.q, o, 1e-6) for x in res), o
 
 
 @pytest.mark.parametrize("theta3", [0.0, math.pi, -math.pi])

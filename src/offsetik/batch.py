@@ -444,7 +444,7 @@ def _fingerprint(funcs) -> str:
 #: solver changes, the path whose fingerprint no longer matches is switched off (those
 #: poses go to ``arm.ik``, with a BatchReplayWarning) until this module is brought up to
 #: date: ``python -c "import offsetik.batch as b; print(b.replay_fingerprints())"``.
-REPLAY_FINGERPRINTS = {"cold": "3fb7ef8f2bf69052", "warm": "2703131bf38b7867", "scan": "c8c00d7f2daec204"}
+REPLAY_FINGERPRINTS = {"cold": "3fb7ef8f2bf69052", "warm": "2703131bf38b7867", "scan": "100d694f7250763b"}
 _REPLAY_STATE: dict = {}
 
 
@@ -1359,7 +1359,7 @@ class _Engine:
             # left to the per-pose scan: a family or exact zeros on the grid, the unreachable
             # certificate (then nothing is polished)
             rt = E.min(axis=(1, 2)) > 2.0 * step * sc._radius + 1e-12
-            rt |= (((absF < X.FAMILY_TOL) & valid).sum(axis=2) >= X.FAMILY_MIN).any(axis=1)
+            rt |= ((absF < X.FAMILY_TOL).sum(axis=2) >= X.FAMILY_MIN).any(axis=1)
             rt |= (F == 0.0).any(axis=(1, 2))
             route[a:b] |= rt
             ok = ~rt[:, None, None]

@@ -63,6 +63,10 @@ TOUCH_TOL = 1e-7
 #: family (a singular pose, e.g. a UR arm with θ5 = 0).
 FAMILY_TOL = 1e-9
 FAMILY_MIN = 8
+#: A branch on which f vanishes (a family) but the wrist centre is out of reach on the
+#: samples is represented by its point of least reach excess when that is below this
+#: (metres), i.e. where the excess touches zero.
+TOUCH_EXC = 1e-9
 #: ``candidates(ref=...)``: a bracket whose joint 1–3 stays this much (radians) beyond the
 #: window's half width from the reference at every sample is not searched ...
 FAR_MARGIN = 0.2
@@ -326,7 +330,7 @@ class OffsetScan:
         absF = np.abs(F)
         valid = exc.reshape(4, n) <= 1e-12
         if strip is not None:
-            if bool(np.any((absF < FAMILY_TOL) & valid)):
+            if bool(np.any(absF < FAMILY_TOL)):
                 return None  # a family may cross the arc: the whole turn decides
             # the arc's ends have one neighbour only: nothing is detected there
             inner = np.ones((4, n), bool)
@@ -345,6 +349,23 @@ class OffsetScan:
                     i = int(idx[np.argmin(dd)])
                 t_rep = float(th[i]) if hint6 is None or dd.min() > step else float(hint6)
                 out.append((t_rep, b, True))
+            elif (absF[b] < FAMILY_TOL).sum() >= FAMILY_MIN:
+                # f vanishes along the branch, but the wrist centre is out of reach at
+                # (nearly) every sample: the family shrinks to where the reach excess
+                # touches zero (a UR arm with θ5 = 0 and the elbow stretched).  Its
+                # representative is that point, searched on the samples' best interval.
+                family_branches.add(b)
+                Eb = exc.reshape(4, n)[b]
+                i = int(np.argmin(Eb))
+                sb = np.array([b])
+                m13 = (self._m1, self._m3)  # (the grid's margins, used below)
+                t_min, e_min = self._extremum(
+                    lambda x: self.evaluate(consts, np.cos(x), np.sin(x), _SIGNS1[sb],
+                                            _SIGNS3[sb])[1],
+                    np.array([th[i] - step]), np.array([th[i] + step]), np.ones(1))
+                self._m1, self._m3 = m13
+                if float(e_min[0]) < TOUCH_EXC:
+                    out.append((float(t_min[0]), b, True))
         self.families = len(family_branches)
         Fn = np.roll(F, -1, axis=1)
         sign_change = (F * Fn) < 0.0
