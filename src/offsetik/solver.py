@@ -729,6 +729,7 @@ class Solver:
                 q2, it2, pe2, oe2 = self.newton.solve(q, Rw, pw, POLISH_BELOW * tol, 2)
                 if pe2 + oe2 < pe + oe:
                     polished[k] = (q2, it + it2, pe2, oe2)
+        found_q = np.empty((len(starts), 6))
         for (q0, label, singular), (q, it, pe, oe) in zip(starts, polished):
             if pe + oe >= tol:
                 continue
@@ -742,13 +743,21 @@ class Solver:
             if viol > 0.0:
                 outside.append((viol, qw, it, pe, oe, label))
                 continue
-            dup = next((k for k, r in enumerate(found)
-                        if self._same_solution(qw, r.q, Rw, pw, tol)), None)
+            dup = None
+            if found:
+                # (Solver._same_solution against every found one, its first test vectorised)
+                dmax = _max_angle_diff(found_q[:len(found)], qw)
+                for k in np.nonzero(dmax <= NEAR_TOL)[0]:
+                    if dmax[k] < DEDUP_TOL or self._same_solution(qw, found[k].q, Rw, pw, tol):
+                        dup = int(k)
+                        break
             res = self._result(qw, it, pe, oe, tol, label, singular=singular, complete=complete)
             if dup is None:
+                found_q[len(found)] = qw
                 found.append(res)
             elif pe + oe < found[dup].error - REPLACE_MARGIN:
                 found[dup] = res  # the same configuration, reached more exactly
+                found_q[dup] = qw
         if qr is not None:
             found.sort(key=lambda r: float(np.sum((r.q - qr) ** 2)))
         return found, outside
@@ -759,7 +768,8 @@ class Solver:
         resolves): refine their θ6 to full precision and polish again, in place."""
         scan = self.scan
         bad = set()
-        good = []  # (start index, q) of converged roots
+        good = []  # start index of converged roots
+        good_q = np.empty((len(scan_pos), 6))
         for k, ci in enumerate(scan_pos):
             q, it, pe, oe = polished[k]
             bracketed = ci in scan.bracket_of
@@ -770,13 +780,15 @@ class Solver:
                 continue
             if pe + oe >= tol:
                 continue
-            for other, other_q in good:
+            if good:
                 # two roots, one configuration: refine the bracketed ones (a quickly
                 # refined bracket root may have landed on a neighbour found by the
                 # merge or minimum search)
-                if _same(q, other_q):
+                for j in np.nonzero(_max_angle_diff(good_q[:len(good)], q) < DEDUP_TOL)[0]:
+                    other = good[j]
                     bad.update(x for x in (k, other) if scan_pos[x] in scan.bracket_of)
-            good.append((k, q))
+            good_q[len(good)] = q
+            good.append(k)
         if not bad:
             return
         bad = sorted(bad)
@@ -884,6 +896,13 @@ def _ro(q: np.ndarray) -> np.ndarray:
 def _same(a: np.ndarray, b: np.ndarray) -> bool:
     d = np.abs(a - b) % _TWO_PI
     return bool(np.all(np.minimum(d, _TWO_PI - d) < DEDUP_TOL))
+
+
+def _max_angle_diff(Q: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """For each row of ``Q`` (k, 6), the largest joint difference to ``q`` modulo 2π
+    (the quantity :func:`_same` compares with DEDUP_TOL)."""
+    d = np.abs(Q - q) % _TWO_PI
+    return np.minimum(d, _TWO_PI - d).max(axis=1)
 
 
 def _reach_detail(excess: float, pe: float, oe: float) -> str:
