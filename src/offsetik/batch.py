@@ -444,7 +444,7 @@ def _fingerprint(funcs) -> str:
 #: solver changes, the path whose fingerprint no longer matches is switched off (those
 #: poses go to ``arm.ik``, with a BatchReplayWarning) until this module is brought up to
 #: date: ``python -c "import offsetik.batch as b; print(b.replay_fingerprints())"``.
-REPLAY_FINGERPRINTS = {"cold": "3fb7ef8f2bf69052", "warm": "2703131bf38b7867", "scan": "2b40d0089f527d74"}
+REPLAY_FINGERPRINTS = {"cold": "3fb7ef8f2bf69052", "warm": "2703131bf38b7867", "scan": "bc6b05ebbf552a91"}
 _REPLAY_STATE: dict = {}
 
 

@@ -337,8 +337,9 @@ class OffsetScan:
             inner[:, 0] = inner[:, -1] = False
         # families: many samples with f ≈ 0 (a singular pose; the branch is a continuum)
         family_branches = set()
-        for b in range(4):
-            flat = (absF[b] < FAMILY_TOL) & valid[b]
+        tiny = absF < FAMILY_TOL
+        for b in np.nonzero(tiny.sum(axis=1) >= FAMILY_MIN)[0].tolist():
+            flat = tiny[b] & valid[b]
             if flat.sum() >= FAMILY_MIN:
                 family_branches.add(b)
                 idx = np.nonzero(flat)[0]
@@ -349,7 +350,7 @@ class OffsetScan:
                     i = int(idx[np.argmin(dd)])
                 t_rep = float(th[i]) if hint6 is None or dd.min() > step else float(hint6)
                 out.append((t_rep, b, True))
-            elif (absF[b] < FAMILY_TOL).sum() >= FAMILY_MIN:
+            else:
                 # f vanishes along the branch, but the wrist centre is out of reach at
                 # (nearly) every sample: the family shrinks to where the reach excess
                 # touches zero (a UR arm with θ5 = 0 and the elbow stretched).  Its
@@ -367,7 +368,7 @@ class OffsetScan:
                 if float(e_min[0]) < TOUCH_EXC:
                     out.append((float(t_min[0]), b, True))
         self.families = len(family_branches)
-        Fn = np.roll(F, -1, axis=1)
+        Fn = _roll(F, -1)
         sign_change = (F * Fn) < 0.0
         if strip is not None:
             sign_change[:, -1] = False
@@ -397,7 +398,7 @@ class OffsetScan:
         M3 = self._m3.reshape(4, n)
         arcs = []
         for d in (1, -1):
-            nb = np.roll(valid, -d, axis=1)
+            nb = _roll(valid, -d)
             ends = valid & ~nb
             if strip is not None:
                 ends &= inner
@@ -409,6 +410,8 @@ class OffsetScan:
                 if not valid[partner, i]:
                     continue
                 fb, fp = F[b, i], F[partner, i]
+                if ref is not None and _far_arc(far_d, far_t, b, partner, i, j, half):
+                    continue
                 if fb * fp < 0.0 or min(abs(fb), abs(fp)) < MERGE_F:
                     arcs.append((b, partner, i, j, d, partner == b ^ 2))
         merges = self._merge_roots(consts, th, F, M1, M3, arcs) if arcs else []
@@ -421,7 +424,7 @@ class OffsetScan:
         # local minima of |f| with no sign change around them: a root where f only touches
         # zero, or two roots closer than the grid step.  A parabola through the three
         # samples estimates the extremum; only those that may reach zero are searched.
-        Fp = np.roll(F, 1, axis=1)
+        Fp = _roll(F, 1)
         absP, absN = np.abs(Fp), np.abs(Fn)
         is_min = (absF <= absP) & (absF <= absN) & (F * Fp > 0) & (F * Fn > 0)
         curv = Fp - 2.0 * F + Fn
@@ -438,16 +441,18 @@ class OffsetScan:
                 and not (ref is not None and _far(far_d, far_t, far_ok, b, i - 1, i + 1, half))]
         # at a branch end, |f| decreasing towards the last valid sample: a root pair may
         # hide between it and its valid neighbour (the sample beyond is clamped)
-        vn, vp = np.roll(valid, -1, axis=1), np.roll(valid, 1, axis=1)
+        vn, vp = _roll(valid, -1), _roll(valid, 1)
         end_hi = valid & ~vn & vp & (absF < absP) & (F * Fp > 0) & (absF < MERGE_F)
         end_lo = valid & ~vp & vn & (absF < absN) & (F * Fn > 0) & (absF < MERGE_F)
         if strip is not None:
             end_hi &= inner
             end_lo &= inner
         mins += [(b, i, -1, 0, Fp[b, i], F[b, i]) for b, i in zip(*np.nonzero(end_hi))
-                 if b not in family_branches]
+                 if b not in family_branches
+                 and not (ref is not None and _far(far_d, far_t, far_ok, b, i - 1, i, half))]
         mins += [(b, i, 0, 1, F[b, i], Fn[b, i]) for b, i in zip(*np.nonzero(end_lo))
-                 if b not in family_branches]
+                 if b not in family_branches
+                 and not (ref is not None and _far(far_d, far_t, far_ok, b, i, i + 1, half))]
         if mins:
             mb = np.array([m[0] for m in mins])
             mi = np.array([m[1] for m in mins])
@@ -673,6 +678,13 @@ class OffsetScan:
         return np.column_stack([t1, t2, t3, t4, t5, t6]), exc
 
 
+def _roll(A: np.ndarray, shift: int) -> np.ndarray:
+    """``np.roll(A, shift, axis=1)`` for shift ±1, without np.roll's Python overhead."""
+    if shift == -1:
+        return np.concatenate((A[:, 1:], A[:, :1]), axis=1)
+    return np.concatenate((A[:, -1:], A[:, :-1]), axis=1)
+
+
 def _far(dist, ang, ok, b, i0, i1, half) -> bool:
     """Whether no root in samples i0..i1 of branch b can lie within ``half`` of the
     reference (see ``OffsetScan.candidates``, ``ref``)."""
@@ -682,6 +694,22 @@ def _far(dist, ang, ok, b, i0, i1, half) -> bool:
         a = ang[j, b, i0:i1 + 1]
         spread = abs((float(a.max() - a.min()) + math.pi) % (2.0 * math.pi) - math.pi)
         if float(dist[j, b, i0:i1 + 1].min()) > half + FAR_MARGIN and spread < FAR_SPREAD:
+            return True
+    return False
+
+
+def _far_arc(dist, ang, b, partner, i, j, half) -> bool:
+    """Whether no root on the arc through the merge of branches b and ``partner`` (valid
+    sample i, clamped sample j) can lie within ``half`` of the reference.  Towards a merge
+    each joint moves monotonically to its value there, which the clamped sample j takes,
+    so its values on the arc lie between those at i on both branches and at j."""
+    for k in range(3):
+        d = (dist[k, b, i], dist[k, partner, i], dist[k, b, j], dist[k, partner, j])
+        if min(d) <= half + FAR_MARGIN:
+            continue
+        a = np.array((ang[k, b, i], ang[k, partner, i], ang[k, b, j], ang[k, partner, j]))
+        a = (a - a[0] + math.pi) % (2.0 * math.pi) - math.pi
+        if float(a.max() - a.min()) < FAR_SPREAD:
             return True
     return False
 
