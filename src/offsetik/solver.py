@@ -20,6 +20,14 @@ Default branch of :meth:`Solver.ik` without ``q_ref``: the seeds are tried in br
 the first Newton result that converges within the limits is returned.  On offset wrists,
 after :data:`COLD_TRIES` seeds the complete search of :meth:`Solver.ik_all` takes over and
 its first solution (scan order) is returned.
+
+With ``q_ref``: Newton from q_ref; when it converges within the limits at a joint-space
+distance ``d`` (≤ :data:`WARM_RADIUS`), every nearer solution has its θ6 within ``d`` of
+q_ref's, so on offset wrists only that arc of the θ6 search is run
+(``OffsetScan.candidates(window=..., known=..., ref=...)``): the Newton result's own root
+is not refined again, and brackets whose joints 1–3 stay well away from q_ref are skipped.
+When the Jacobian certifies that no other solution can be nearer (``Solver._isolated``)
+even the arc is skipped.  Otherwise all solutions are searched and the nearest returned.
 """
 
 from __future__ import annotations
