@@ -433,3 +433,31 @@ def test_poses_at_joint_limits(hsr, label):
     assert any(O.same_mod_2pi(r.q, q, 1e-6) for r in res), label
     r = hsr.ik(T, q)
     assert r.success and np.max(np.abs(r.q - q)) < 1e-6
+
+
+# ----------------------------------------------------------------------------- windowed scan
+@pytest.mark.parametrize("robot", ["hsr", "ur5"])
+def test_windowed_scan_finds_every_root_of_the_full_scan_in_its_arc(robot, hsr, ur5):
+    """``OffsetScan.candidates(window=...)`` evaluates only the arc's grid samples: every
+    root the whole-turn search returns strictly inside the arc must be among its roots
+    (same branch, same θ6 to 1e-9)."""
+    from offsetik.solver import parse_pose
+
+    arm = hsr if robot == "hsr" else ur5
+    scan = arm._solver().scan
+    rng = np.random.default_rng(95)
+    checked = 0
+    for q in arm.random_q(120, rng):
+        R, p = parse_pose(arm.fk(q))
+        full = scan.candidates(R, p)
+        centre, half = rng.uniform(-math.pi, math.pi), rng.uniform(0.02, 0.6)
+        part = scan.candidates(R, p, window=(centre, half))
+        if part is None:  # a family crosses the arc: the caller searches the whole turn
+            continue
+        for t, b, _ in full:
+            off = (t - centre + math.pi) % (2 * math.pi) - math.pi
+            if abs(off) < half - 1e-6:
+                checked += 1
+                assert any(b2 == b and abs((t2 - t + math.pi) % (2 * math.pi) - math.pi) < 1e-9
+                           for t2, b2, _ in part), (q.tolist(), centre, half, t, b)
+    assert checked > 20

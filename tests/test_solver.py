@@ -216,6 +216,26 @@ def test_ik_with_far_q_ref_is_nearest_by_the_oracle(robot, noise, hsr, ur5, ur5_
     assert not bad, bad
 
 
+@pytest.mark.parametrize("robot", ["hsr", "ur5"])
+def test_ik_with_q_ref_window_agrees_with_the_full_search(robot, hsr, ur5):
+    """The warm path searches only the θ6 arc a nearer solution could lie on and skips
+    brackets whose joints 1–3 stay far from q_ref: over many poses its answer must be as
+    near to q_ref as the nearest of all solutions from ``ik_all`` (the whole turn)."""
+    arm = hsr if robot == "hsr" else ur5
+    rng = np.random.default_rng(91 if robot == "hsr" else 92)
+    bad = []
+    for q in arm.random_q(150, rng):
+        T = arm.fk(q)
+        q_ref = np.clip(q + rng.uniform(-0.2, 0.2, 6), arm.lower, arm.upper)
+        r = arm.ik(T, q_ref)
+        every = arm.ik_all(T, q_ref)
+        assert r.success and every
+        d, best = np.linalg.norm(r.q - q_ref), np.linalg.norm(every[0].q - q_ref)
+        if d > best + 1e-9:
+            bad.append((q.tolist(), q_ref.tolist(), d, best))
+    assert not bad, bad[:3]
+
+
 # ----------------------------------------------------------------------------- the paper's trajectory
 def _trajectory(chain):
     Q = O.quintic(POSE_A, POSE_B, 1000)
