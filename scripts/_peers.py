@@ -223,6 +223,27 @@ class OffsetikIK(Entry):
         return np.asarray(raw.q, dtype=float), bool(raw.success)
 
 
+class OffsetikIKFast(Entry):
+    key = "offsetik_fast"
+    label = "offsetik `ik(nearest=False)`"
+    library = "offsetik"
+    modes = ("warm",)
+    ours = True
+
+    def setup(self, ctx):
+        self.arm = ctx.arm
+        self._fast = functools.partial(self.arm.ik, nearest=False)
+        self.note = ("`arm.ik(T, q_ref, nearest=False)`: Newton from the guess, returned when "
+                     "it converges within the limits and 0.5 rad of it (no proof that it is "
+                     "the nearest solution, like the damped-Newton peers)")
+
+    def bind(self, mode, T, guess, rng):
+        return self._fast, (T, guess)
+
+    def extract(self, raw):
+        return np.asarray(raw.q, dtype=float), bool(raw.success)
+
+
 class OffsetikAll(Entry):
     key = "offsetik_all"
     label = "offsetik `ik_all`"
@@ -714,6 +735,6 @@ class CRX:
 
 
 # ---------------------------------------------------------------------------- registry
-OURS = (OffsetikIK, OffsetikAll, OffsetikTrack, OffsetikBatch)
+OURS = (OffsetikIK, OffsetikIKFast, OffsetikAll, OffsetikTrack, OffsetikBatch)
 PEERS = (RtbIkLM, RtbIkineLM, TracIK, PinocchioCLIK, IKPy, SSIK, SSIKFromURDF)
 PEER_KEYS = tuple(p.key for p in PEERS) + ("crx",)

@@ -96,7 +96,11 @@ TARGETS = (
     ("1", "random", "cold", "rtb_lm", "offsetik", 2.0,
      "`ik` cold vs RTB `ik_LM` cold: ≥ 2× faster, with our success within limits 100 %"),
     ("2", "random", "warm", "rtb_lm", "offsetik", 1.0,
-     "`ik` warm vs RTB `ik_LM` warm: no slower (ratio ≥ 1)"),
+     "`ik` warm vs RTB `ik_LM` warm: no slower (ratio ≥ 1); ours proves its answer is the "
+     "nearest solution"),
+    ("2b", "random", "warm", "rtb_lm", "offsetik_fast", 1.0,
+     "the same with `ik(T, q_ref, nearest=False)`: Newton from the guess, like `ik_LM` "
+     "(no proof of nearest)"),
     ("3", "random", "all", "ssik", "offsetik_all", 5.0,
      "`ik_all` vs ssik: ≥ 5× faster while finding every solution"),
 )
@@ -850,7 +854,7 @@ def render(info, args, status, results, crx) -> str:
     a("")
 
     # ------------------------------------------------------------------ targets
-    a("## The three target ratios (random poses)")
+    a("## The target ratios (random poses)")
     a("")
     a("| # | target | offsetik median | peer median | ratio (peer ÷ offsetik) | needed | "
       "verdict |")

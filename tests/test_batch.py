@@ -122,6 +122,20 @@ def test_ik_batch_q_ref_per_pose(arms, name):
         assert not res.per_pose[:40].all()  # the near ones are solved on the vectorised path
 
 
+@pytest.mark.parametrize("name", ["hsr", "ur5"])
+def test_ik_batch_q_ref_not_nearest(arms, name):
+    """nearest=False: pose by pose what arm.ik(..., nearest=False) returns, most of it on
+    the vectorised warm path (Newton from q_ref, accepted when it converges in limits)."""
+    arm = arms[name]
+    Q, T = random_poses(arm, 90, 12)
+    rng = np.random.default_rng(13)
+    Qr = Q + rng.uniform(-0.2, 0.2, Q.shape)
+    Qr[60:] = arm.random_q(30, rng)
+    res = check_batch(arm, T, Qr, nearest=False)
+    if replay_current("warm"):
+        assert res.per_pose[:60].mean() < 0.2
+
+
 def test_ik_batch_q_ref_single(hsr):
     Q, T = random_poses(hsr, 60, 4)
     check_batch(hsr, T, Q[7] + 0.01)

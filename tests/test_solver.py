@@ -236,6 +236,32 @@ def test_ik_with_q_ref_window_agrees_with_the_full_search(robot, hsr, ur5):
     assert not bad, bad[:3]
 
 
+@pytest.mark.parametrize("robot", ["hsr", "ur5"])
+def test_ik_with_q_ref_not_nearest(robot, hsr, ur5, ur5_chain):
+    """nearest=False returns Newton's solution from q_ref when it converges within limits
+    and within WARM_RADIUS: verified by the test's own FK, within limits, near q_ref, and
+    never nearer than the certified nearest (which it equals most of the time)."""
+    from offsetik.solver import WARM_RADIUS
+
+    arm, chain = (hsr, HSR_CHAIN) if robot == "hsr" else (ur5, ur5_chain)
+    rng = np.random.default_rng(97 if robot == "hsr" else 98)
+    same = 0
+    for q in arm.random_q(60, rng):
+        T = chain.fk(q)
+        q_ref = np.clip(q + rng.uniform(-0.2, 0.2, 6), arm.lower, arm.upper)
+        fast, best = arm.ik(T, q_ref, nearest=False), arm.ik(T, q_ref)
+        assert not problems(chain, T, [fast]), problems(chain, T, [fast])
+        assert O.in_limits(fast.q, chain.lower, chain.upper)
+        d_fast, d_best = np.linalg.norm(fast.q - q_ref), np.linalg.norm(best.q - q_ref)
+        assert d_fast >= d_best - 1e-9
+        if fast.branch == "q_ref":
+            assert d_fast <= WARM_RADIUS + 1e-12
+        same += bool(np.max(np.abs(fast.q - best.q)) < 1e-9)
+    assert same >= 50, same
+    with pytest.raises(offsetik.InvalidInputError, match="nearest"):
+        arm.ik(T, q_ref, nearest="yes")
+
+
 # ----------------------------------------------------------------------------- the paper's trajectory
 def _trajectory(chain):
     Q = O.quintic(POSE_A, POSE_B, 1000)

@@ -444,7 +444,7 @@ def _fingerprint(funcs) -> str:
 #: solver changes, the path whose fingerprint no longer matches is switched off (those
 #: poses go to ``arm.ik``, with a BatchReplayWarning) until this module is brought up to
 #: date: ``python -c "import offsetik.batch as b; print(b.replay_fingerprints())"``.
-REPLAY_FINGERPRINTS = {"cold": "3fb7ef8f2bf69052", "warm": "2703131bf38b7867", "scan": "bc6b05ebbf552a91"}
+REPLAY_FINGERPRINTS = {"cold": "e3dd241999fcd3c2", "warm": "7613e52224e49e81", "scan": "e2e2077f568ae370"}
 _REPLAY_STATE: dict = {}
 
 
@@ -1004,8 +1004,11 @@ class _Engine:
         return None
 
     # ------------------------------------------------------------------ warm
-    def warm(self, T, Qr, tol, max_iter, out, rows):
-        """The q_ref path of ``Solver.ik`` on arrays; returns the mask left to ``arm.ik``."""
+    def warm(self, T, Qr, tol, max_iter, out, rows, nearest=True):
+        """The q_ref path of ``Solver.ik`` on arrays; returns the mask left to ``arm.ik``.
+
+        With ``nearest`` only results certified nearest by ``Solver._isolated`` are
+        accepted here; without, every converged in-limit result within WARM_RADIUS."""
         K = T.shape[0]
         if not self.warm_ok:
             return np.ones(K, bool)
@@ -1029,13 +1032,18 @@ class _Engine:
             smin = np.linalg.svd(J, compute_uv=False)[:, -1]
             lim = 0.5 * smin / self.hess
             d = dist[rest]
-            near = (d != 0.0) & (np.abs(d - lim) <= 1e-9 * np.maximum(lim, 1e-12))
+            if nearest:
+                near = (d != 0.0) & (np.abs(d - lim) <= 1e-9 * np.maximum(lim, 1e-12))
+                take = d <= lim
+            else:
+                near = np.zeros(rest.size, bool)
+                take = np.ones(rest.size, bool)
             sig = getattr(_solver_mod, "SINGULAR_SIGMA", None)
             if sig is not None:
                 near |= np.abs(smin - sig) <= 1e-9 * sig + 1e-15
                 singular[rest] = smin < sig
             bad[rest[near]] = True
-            accept[rest[(d <= lim) & ~near]] = True
+            accept[rest[take & ~near]] = True
         if accept.any():
             r = rows[accept]
             out["q"][r] = qw[:, accept].T
@@ -1855,7 +1863,7 @@ def _store(out, details, others, i: int, r: IKResult) -> None:
 
 
 def _solve_serial(arm, T, repair, Qr, tol, max_iter, seed, best_effort, progress, offset=0,
-                  total=None, vectorise=True):
+                  total=None, vectorise=True, nearest=True):
     n = T.shape[0]
     out = _empty_out(n)
     details: dict = {}
@@ -1888,7 +1896,7 @@ def _solve_serial(arm, T, repair, Qr, tol, max_iter, seed, best_effort, progress
                     flush()
                     n_pending = 0
         else:
-            left = eng.warm(T[a:b], Qr[a:b], tol, max_iter, out, rows)
+            left = eng.warm(T[a:b], Qr[a:b], tol, max_iter, out, rows, nearest)
         left |= repair[a:b]
         per_pose.append(rows[left])
         if progress is not None and b < n:
@@ -1897,7 +1905,7 @@ def _solve_serial(arm, T, repair, Qr, tol, max_iter, seed, best_effort, progress
         flush()
     for i in np.sort(np.concatenate(per_pose)) if per_pose else ():
         r = arm.ik(T[i], None if Qr is None else Qr[i], tol=tol, max_iter=max_iter,
-                   seed=seed, best_effort=best_effort)
+                   seed=seed, best_effort=best_effort, nearest=nearest)
         _store(out, details, others, int(i), r)
     if progress is not None and n:
         progress(offset + n, total)
@@ -1906,7 +1914,7 @@ def _solve_serial(arm, T, repair, Qr, tol, max_iter, seed, best_effort, progress
 
 def ik_batch(arm, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
              seed: str = "exact", best_effort: bool = False, workers: int | None = None,
-             chunk: int | None = None, progress=None) -> BatchIKResult:
+             chunk: int | None = None, progress=None, nearest: bool = True) -> BatchIKResult:
     """Solve many poses; pose by pose the same result as ``arm.ik``.
 
     Parameters
@@ -1916,7 +1924,7 @@ def ik_batch(arm, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
         Target poses of the tip in the base frame (metres).
     q_ref : array_like (6,) or (N, 6), optional
         Reference configuration(s), as for ``arm.ik``.
-    tol, max_iter, seed, best_effort :
+    tol, max_iter, seed, best_effort, nearest :
         As for :meth:`offsetik.solver.Solver.ik`.
     workers : int, optional
         Solve in this many worker processes (each loads the arm from its URDF once; they
@@ -1938,14 +1946,17 @@ def ik_batch(arm, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
     """
     T, repair = validate_poses(poses)
     _check_options(tol, max_iter, seed)
+    if not isinstance(nearest, (bool, np.bool_)):
+        raise InvalidInputError(f"nearest must be True or False, got {nearest!r}")
     Qr = _check_qref(arm, q_ref, T.shape[0])
     tol = float(tol)
     if workers is not None and int(workers) > 1 and T.shape[0] > 0:
         return _parallel(arm, "ik", T, repair, Qr,
                          {"tol": tol, "max_iter": int(max_iter), "seed": seed,
-                          "best_effort": best_effort},
+                          "best_effort": best_effort, "nearest": bool(nearest)},
                          int(workers), chunk, progress)
-    return _solve_serial(arm, T, repair, Qr, tol, int(max_iter), seed, best_effort, progress)
+    return _solve_serial(arm, T, repair, Qr, tol, int(max_iter), seed, best_effort, progress,
+                         nearest=bool(nearest))
 
 
 def _all_serial(arm, T, Qr, tol, max_iter, seed, progress, offset=0, total=None):
@@ -2043,7 +2054,7 @@ def _worker_task(task):
     arm = _WORKER_ARM
     if kind == "ik":
         return _solve_serial(arm, T, repair, Qr, opts["tol"], opts["max_iter"], opts["seed"],
-                             opts["best_effort"], None)
+                             opts["best_effort"], None, nearest=opts.get("nearest", True))
     return _all_serial(arm, T, Qr, opts["tol"], opts["max_iter"], opts["seed"], None)
 
 

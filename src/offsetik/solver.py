@@ -410,7 +410,7 @@ class Solver:
 
     # ----------------------------------------------------------------- API
     def ik(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
-           seed: str = "exact", best_effort: bool = False) -> IKResult:
+           seed: str = "exact", best_effort: bool = False, nearest: bool = True) -> IKResult:
         """Solve one pose.
 
         Parameters
@@ -429,6 +429,15 @@ class Solver:
         best_effort : bool
             When no exact solution exists, return the least-squares nearest configuration
             (``success=False``, reason BEST_EFFORT) instead of the best failed attempt.
+        nearest : bool
+            With ``q_ref``: ``True`` (default) returns the in-limit solution nearest to
+            q_ref, proven by searching the θ6 arc a nearer one could lie on.  ``False``
+            returns Newton's answer from q_ref as soon as it converges within the limits
+            and within :data:`WARM_RADIUS` of q_ref (what damped-Newton solvers such as
+            ``ik_LM`` or TRAC-IK return: a nearby solution, usually but not always the
+            nearest; for control loops that continue from the current configuration).
+            Otherwise, or when Newton fails, the nearest solution is searched as with
+            ``True``.
 
         Returns
         -------
@@ -437,6 +446,8 @@ class Solver:
         """
         R, p = parse_pose(T)
         check_options(tol, max_iter, seed)
+        if not isinstance(nearest, (bool, np.bool_)):
+            raise InvalidInputError(f"nearest must be True or False, got {nearest!r}")
         Rw, pw = self._to_world(R, p)
         newton = self.newton
         best = None
@@ -447,7 +458,8 @@ class Solver:
             if pe + oe < tol:
                 qw, viol = self._wrap_into_limits(q, qr)
                 dist = float(np.linalg.norm(qw - qr))
-                if viol == 0.0 and self._isolated(q, dist):
+                if viol == 0.0 and (self._isolated(q, dist)
+                                    or (not nearest and dist <= WARM_RADIUS)):
                     return self._result(qw, it, pe, oe, tol, "q_ref",
                                         singular=self._last_smin < SINGULAR_SIGMA)
                 if viol == 0.0 and dist <= WARM_RADIUS and self.scan is not None:
