@@ -223,15 +223,13 @@ class OffsetikIK(Entry):
         return np.asarray(raw.q, dtype=float), bool(raw.success)
 
 
-class OffsetikIKFast(Entry):
+class OffsetikIKFast(OffsetikIK):
     key = "offsetik_fast"
     label = "offsetik `ik(nearest=False)`"
-    library = "offsetik"
     modes = ("warm",)
-    ours = True
 
     def setup(self, ctx):
-        self.arm = ctx.arm
+        super().setup(ctx)
         self._fast = functools.partial(self.arm.ik, nearest=False)
         self.note = ("`arm.ik(T, q_ref, nearest=False)`: Newton from the guess, returned when "
                      "it converges within the limits and 0.5 rad of it (no proof that it is "
@@ -239,9 +237,6 @@ class OffsetikIKFast(Entry):
 
     def bind(self, mode, T, guess, rng):
         return self._fast, (T, guess)
-
-    def extract(self, raw):
-        return np.asarray(raw.q, dtype=float), bool(raw.success)
 
 
 class OffsetikAll(Entry):
