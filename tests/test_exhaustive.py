@@ -174,6 +174,25 @@ MISSED = [
     pytest.param("hsr", [2.013355410607859, 1.0395536935028724, -3.5200583137215453,
                          1.5617625905982924, 0.8018766839400744, -0.47040808070013096],
                  id="hsr-pair-next-to-merge"),
+    # HSR, a root pair 0.008-0.04 rad apart between a shoulder merge and the first grid
+    # sample past it (shoulder margin 3e-5 to 3.5e-4 m): f bulges to within ~1e-5 of zero
+    # there, with the same sign at the merge and at the sample, so neither a sign change
+    # nor the merge's own extremum test saw it; one of the pair was returned (4 in 30 000
+    # random poses, arm.random_q(15000, 101/102)).  Found now among the ARC_SUB samples.
+    pytest.param("hsr", [-1.256907829451439, 0.9012619935795189, -3.218768270139875,
+                         0.751204941507559, -1.2910901259222485, -0.6565025015976196],
+                 id="hsr-pair-in-arc-1"),
+    pytest.param("hsr", [1.327122057562692, 2.632475663051647, -1.0549295377546213,
+                         1.2211855876124154, -1.5913936882074755, -2.542619101997354],
+                 id="hsr-pair-in-arc-2"),
+    pytest.param("hsr", [0.4563366176134904, 0.6412173596062941, -1.7703011189927058,
+                         0.49017945021626597, 0.391965320282313, 2.027899491321608],
+                 id="hsr-pair-in-arc-3"),
+    pytest.param("hsr", [-0.4567113010007118, 2.5876510365509406, -0.9756298160333499,
+                         -1.2300046496046009, -0.8872818689972277, 1.0196662552874471],
+                 id="hsr-pair-in-arc-4"),
+    pytest.param("hsr", [-0.858346805588, 2.581312168383, -1.008582726159, -1.012192196289,
+                         0.187649400068, 3.084042885508], id="hsr-pair-in-arc-5"),
 ]
 
 

@@ -52,6 +52,9 @@ ROOT_TOL = 1e-12
 MERGE_F = 0.1
 #: Illinois steps, at most, for a root on an arc through a merge.
 ARC_ITERS = 12
+#: Extra samples (values of |u|) on each half of an arc through a merge that has no sign
+#: change at its ends and merge point: a root pair there shows among them.
+ARC_SUB = np.array([0.25, 0.5, 0.75])
 #: Regula-falsi steps locating a merge point.
 MERGE_ITERS = 5
 #: A local minimum of |f| is searched when the parabola through its samples comes within
@@ -556,6 +559,53 @@ class OffsetScan:
                     u = float(u_star[m])
                     out.append((float(tm[k] + (ti[k] - tm[k]) * u * u),
                                 int(bs[k] if u >= 0.0 else ps[k]), False))
+        # A close pair of roots inside one half of an arc (f bulging towards zero between
+        # the merge and the last sample, with no sign change at the three points looked at
+        # so far) is found among ARC_SUB more samples of every half without a crossing.
+        flat_set = set(flat)
+        halves = [(k, side) for k in range(len(arcs)) if k not in flat_set
+                  for side, crossed in ((-1.0, f_neg[k] * f0[k] <= 0.0),
+                                        (1.0, f0[k] * f_pos[k] < 0.0)) if not crossed]
+        if halves:
+            hk = np.array([h[0] for h in halves])
+            side = np.array([h[1] for h in halves])
+            U = np.concatenate((np.zeros((len(halves), 1)), side[:, None] * ARC_SUB[None, :],
+                                side[:, None]), axis=1)  # from the merge outwards
+            kk, uu = np.repeat(hk, len(ARC_SUB)), U[:, 1:-1].ravel()
+            t = tm[kk] + (ti[kk] - tm[kk]) * uu * uu
+            b = np.where(uu >= 0.0, bs[kk], ps[kk])
+            V = np.empty(U.shape)
+            V[:, 0] = f0[hk]
+            V[:, 1:-1] = self.evaluate(consts, np.cos(t), np.sin(t), _SIGNS1[b],
+                                       _SIGNS3[b])[0].reshape(len(halves), -1)
+            V[:, -1] = np.where(side > 0.0, f_pos[hk], f_neg[hk])
+            changes, minima = _half_tests(V)
+            for h, m in zip(*np.nonzero(changes)):
+                lo_, hi_ = sorted(((U[h, m], V[h, m]), (U[h, m + 1], V[h, m + 1])))
+                bracket(int(hk[h]), lo_[0], hi_[0], lo_[1], hi_[1])
+            mh, mm = np.nonzero(minima)
+            if mh.size:
+                k_ = hk[mh]
+                ua, ub = U[mh, mm], U[mh, mm + 2]  # the minimum's neighbours
+                a0, b0 = np.minimum(ua, ub), np.maximum(ua, ub)
+                sgn = np.sign(V[mh, mm + 1])
+
+                def f_half(u):
+                    t = tm[k_] + (ti[k_] - tm[k_]) * u * u
+                    b = np.where(u >= 0.0, bs[k_], ps[k_])
+                    return self.evaluate(consts, np.cos(t), np.sin(t), _SIGNS1[b], _SIGNS3[b])[0]
+
+                u_star, f_star = self._extremum(f_half, a0, b0, sgn)
+                for m, k in enumerate(k_.tolist()):
+                    fa_ = V[mh[m], mm[m]] if ua[m] < ub[m] else V[mh[m], mm[m] + 2]
+                    fb_ = V[mh[m], mm[m] + 2] if ua[m] < ub[m] else V[mh[m], mm[m]]
+                    if sgn[m] * f_star[m] <= 0.0:
+                        bracket(k, float(a0[m]), float(u_star[m]), fa_, f_star[m])
+                        bracket(k, float(u_star[m]), float(b0[m]), f_star[m], fb_)
+                    elif abs(f_star[m]) < TOUCH_TOL:
+                        u = float(u_star[m])
+                        out.append((float(tm[k] + (ti[k] - tm[k]) * u * u),
+                                    int(bs[k] if u >= 0.0 else ps[k]), False))
         if not lo_u:
             return out
         a_ = np.array(lo_u)
@@ -676,6 +726,30 @@ class OffsetScan:
         y = _rodrigues(*w4, np.cos(t4), -np.sin(t4), *y)
         t5 = _angle_about(w5, x5, y)
         return np.column_stack([t1, t2, t3, t4, t5, t6]), exc
+
+
+def _half_tests(V: np.ndarray, margin: float = None, slack: float = 0.0):
+    """Sign changes and promising minima among the samples of arc halves.
+
+    ``V`` (H, n): f at equally spaced u along each half, from the merge outwards.  Returns
+    ``changes`` (H, n − 1), a sign change between samples m and m + 1, and ``minima``
+    (H, n − 2), an interior sample m + 1 whose |f| is a local minimum without a sign change
+    and whose parabola through it and its neighbours comes within ``margin`` (default
+    :data:`MIN_MARGIN`) of its value from zero — the tests the θ6 grid applies.  ``slack``
+    widens the minimum test relatively (for a caller that must catch every case the exact
+    test could take, under round-off).
+    """
+    margin = MIN_MARGIN if margin is None else margin
+    changes = V[:, :-1] * V[:, 1:] < 0.0
+    P, C, N = V[:, :-2], V[:, 1:-1], V[:, 2:]
+    aC = np.abs(C)
+    is_min = ((aC <= np.abs(P) * (1.0 + slack)) & (aC <= np.abs(N) * (1.0 + slack))
+              & (C * P > 0.0) & (C * N > 0.0))
+    curv = P - 2.0 * C + N
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        f_est = C - (N - P) ** 2 / (8.0 * curv)
+        minima = is_min & (np.sign(C) * f_est < margin * aC)
+    return changes, minima
 
 
 def _roll(A: np.ndarray, shift: int) -> np.ndarray:
