@@ -193,6 +193,22 @@ MISSED = [
                  id="hsr-pair-in-arc-4"),
     pytest.param("hsr", [-0.858346805588, 2.581312168383, -1.008582726159, -1.012192196289,
                          0.187649400068, 3.084042885508], id="hsr-pair-in-arc-5"),
+    # UR5, elbow 4e-6 to 3e-5 rad from stretched: the elbow pair (theta3 = +-eps, 1e-5 to
+    # 6e-5 rad apart, both solved to 1e-16) was merged into one result because their
+    # midpoint solves the pose to 1e-10; it is kept apart now that the midpoint must also
+    # be no worse than the two (4 in 50 000 random poses, arm.random_q(50000, 202)).
+    pytest.param("ur5", [5.943971144768309, -3.906577633034178, -2.8215502936745906e-05,
+                         -3.1112723384085825, 4.849074526954334, 4.096461478939581],
+                 id="ur5-elbow-pair-1"),
+    pytest.param("ur5", [2.2797294396582455, -5.5892176282906, -4.361219303028463e-06,
+                         5.732251580081311, 2.4088777955899054, -4.110538497800867],
+                 id="ur5-elbow-pair-2"),
+    pytest.param("ur5", [2.127490147762705, -0.24105400652518227, -1.8683495682569884e-05,
+                         5.205209869672334, 3.732847502988264, 2.6362174334877793],
+                 id="ur5-elbow-pair-3"),
+    pytest.param("ur5", [-0.7758018735460332, -1.6238144656515097, -2.8240855786787478e-05,
+                         2.74409624914108, 1.3956680741535505, 1.6376325553857294],
+                 id="ur5-elbow-pair-4"),
 ]
 
 

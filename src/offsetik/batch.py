@@ -444,7 +444,7 @@ def _fingerprint(funcs) -> str:
 #: solver changes, the path whose fingerprint no longer matches is switched off (those
 #: poses go to ``arm.ik``, with a BatchReplayWarning) until this module is brought up to
 #: date: ``python -c "import offsetik.batch as b; print(b.replay_fingerprints())"``.
-REPLAY_FINGERPRINTS = {"cold": "e3dd241999fcd3c2", "warm": "7613e52224e49e81", "scan": "3c3d6893a5246369"}
+REPLAY_FINGERPRINTS = {"cold": "e3dd241999fcd3c2", "warm": "7613e52224e49e81", "scan": "808bb06595ea9a57"}
 _REPLAY_STATE: dict = {}
 
 

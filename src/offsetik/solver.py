@@ -50,6 +50,8 @@ __all__ = [
     "DEDUP_TOL",
     "EXACT_REFINE",
     "LIMIT_TOL",
+    "MID_FACTOR",
+    "MID_FLOOR",
     "MERGE_EXCESS",
     "NEAR_SOLUTION",
     "NEAR_TOL",
@@ -98,6 +100,10 @@ SLOW_POLISH = 4
 #: Two converged solutions closer than this (radians) are one when their midpoint also
 #: solves the pose (a near-singular configuration reached twice).
 NEAR_TOL = 1e-3
+#: Two such solutions are one only when the midpoint's error is at most MID_FACTOR times
+#: the larger of theirs, plus MID_FLOOR (metres + radians, round-off).
+MID_FACTOR = 4.0
+MID_FLOOR = 1e-14
 #: A solution whose Jacobian's smallest singular value is below this is flagged singular.
 SINGULAR_SIGMA = 1e-7
 #: A converged solution this close (radians) outside a limit is clipped onto it and kept
@@ -869,7 +875,14 @@ class Solver:
 
     def _same_solution(self, a: np.ndarray, b: np.ndarray, Rw, pw, tol: float) -> bool:
         """Same configuration: equal modulo 2π (DEDUP_TOL), or so close on a flat, singular
-        part of the solution set that their midpoint also solves the pose."""
+        part of the solution set that their midpoint also solves the pose, no worse than
+        they do (up to a factor :data:`MID_FACTOR`, or round-off).
+
+        The second condition tells one double root reached twice (the pose error is convex
+        along the line through it, so the midpoint is at least as good as the ends) from two
+        distinct roots a few 1e-5 rad apart next to a merge (the error rises between them,
+        e.g. 8e-11 at the midpoint of two roots solved to 1e-16, UR5 with the elbow 3e-5 rad
+        from stretched)."""
         if _same(a, b):
             return True
         d = np.abs(a - b) % _TWO_PI
@@ -878,7 +891,10 @@ class Solver:
             return False
         mid = a + 0.5 * ((b - a + math.pi) % _TWO_PI - math.pi)
         pe, oe = self._pose_error(mid, Rw, pw)
-        return pe + oe < tol
+        if pe + oe >= tol:
+            return False
+        ends = max(sum(self._pose_error(a, Rw, pw)), sum(self._pose_error(b, Rw, pw)))
+        return pe + oe <= MID_FACTOR * ends + MID_FLOOR
 
     def _expand(self, results: list[IKResult]) -> list[IKResult]:
         out = []
