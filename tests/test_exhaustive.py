@@ -193,6 +193,13 @@ MISSED = [
                  id="hsr-pair-in-arc-4"),
     pytest.param("hsr", [-0.858346805588, 2.581312168383, -1.008582726159, -1.012192196289,
                          0.187649400068, 3.084042885508], id="hsr-pair-in-arc-5"),
+    # HSR, three roots within 0.008 rad of theta6 next to a shoulder merge: one at the
+    # merge and a pair 7.5e-4 apart (f rises to ~1e-7 between them) in the same half of
+    # the arc; the half's ends differ in sign, so its single bracket found only one
+    # (1 in 40 000, arm.random_q(40000, 204)[35183]).
+    pytest.param("hsr", [-2.38541954975761, 2.5149430696609407, -0.660688727937877,
+                         -1.1965125024671697, 0.016175834404029477, 0.9666159916642387],
+                 id="hsr-triple-in-arc"),
     # UR5, elbow 4e-6 to 3e-5 rad from stretched: the elbow pair (theta3 = +-eps, 1e-5 to
     # 6e-5 rad apart, both solved to 1e-16) was merged into one result because their
     # midpoint solves the pose to 1e-10; it is kept apart now that the midpoint must also

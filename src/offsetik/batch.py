@@ -444,7 +444,7 @@ def _fingerprint(funcs) -> str:
 #: solver changes, the path whose fingerprint no longer matches is switched off (those
 #: poses go to ``arm.ik``, with a BatchReplayWarning) until this module is brought up to
 #: date: ``python -c "import offsetik.batch as b; print(b.replay_fingerprints())"``.
-REPLAY_FINGERPRINTS = {"cold": "e3dd241999fcd3c2", "warm": "7613e52224e49e81", "scan": "808bb06595ea9a57"}
+REPLAY_FINGERPRINTS = {"cold": "e3dd241999fcd3c2", "warm": "7613e52224e49e81", "scan": "e3acb73330548e97"}
 _REPLAY_STATE: dict = {}
 
 
@@ -1605,22 +1605,25 @@ class _Engine:
                 crossed = True
             if not crossed and abs(f0[k]) < lims[k]:
                 flat.append(k)
-        # OffsetScan._merge_roots then samples the halves without a crossing more densely
-        # (ARC_SUB): the poses where that could add a root go to the per-pose scan
+        # OffsetScan._merge_roots samples every half of the arcs (but the flat ones) at
+        # ARC_SUB more points and brackets differently where they show more than the ends
+        # do: those poses go to the per-pose scan
         sub = getattr(X, "ARC_SUB", None)
         if sub is not None:
             is_flat = np.zeros(aq.size, bool)
             is_flat[flat] = True
-            for side, open_, fend in ((-1.0, ~(f_neg * f0 <= 0.0), f_neg),
-                                      (1.0, ~(f0 * f_pos < 0.0), f_pos)):
-                k = np.nonzero(open_ & ~is_flat)[0]
+            for side, crossed, fend in ((-1.0, f_neg * f0 <= 0.0, f_neg),
+                                        (1.0, f0 * f_pos < 0.0, f_pos)):
+                k = np.nonzero(~is_flat)[0]
                 if k.size == 0:
                     continue
                 kk = np.repeat(k, sub.size)
                 fs = f_arc(aq[kk], np.tile(side * sub, k.size), kk).reshape(k.size, sub.size)
                 V = np.column_stack([f0[k], fs, fend[k]])
                 changes, minima = X._half_tests(V, 1.2 * X.MIN_MARGIN, 1e-9)
-                hit = changes.any(axis=1) | minima.any(axis=1) | (np.abs(V) < 1e-12).any(axis=1)
+                nch = changes.sum(axis=1)
+                more = np.where(crossed[k], nch > 1, nch > 0) | minima.any(axis=1)
+                hit = more | (np.abs(V) < 1e-12).any(axis=1)
                 route[aq[k[hit]]] = True
         touch_out = []
         if flat:

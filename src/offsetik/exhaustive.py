@@ -52,9 +52,9 @@ ROOT_TOL = 1e-12
 MERGE_F = 0.1
 #: Illinois steps, at most, for a root on an arc through a merge.
 ARC_ITERS = 12
-#: Extra samples (values of |u|) on each half of an arc through a merge that has no sign
-#: change at its ends and merge point: a root pair there shows among them.
-ARC_SUB = np.array([0.25, 0.5, 0.75])
+#: Extra samples (values of |u|) on each half of an arc through a merge: a root pair inside
+#: a half shows among them (one evaluation for all, so more samples cost little).
+ARC_SUB = np.arange(1, 8) / 8.0
 #: Regula-falsi steps locating a merge point.
 MERGE_ITERS = 5
 #: A local minimum of |f| is searched when the parabola through its samples comes within
@@ -530,17 +530,45 @@ class OffsetScan:
             fhi.append(fb_)
             idx.append(k)
 
-        flat = []
-        for k in range(len(arcs)):
-            crossed = False
-            if f_neg[k] * f0[k] <= 0.0:
-                bracket(k, -1.0, 0.0, f_neg[k], f0[k])
-                crossed = True
-            if f0[k] * f_pos[k] < 0.0:
-                bracket(k, 0.0, 1.0, f0[k], f_pos[k])
-                crossed = True
-            if not crossed and abs(f0[k]) < MIN_MARGIN * min(abs(f_neg[k]), abs(f_pos[k])):
-                flat.append(k)  # f dips towards zero at the merge: search its extremum
+        # Each half of an arc (u < 0: the partner branch, u > 0: branch b) is sampled at
+        # ARC_SUB more points: a root pair inside a half (f bulging towards zero between
+        # the merge and the last grid sample) shows there as sign changes or a promising
+        # minimum.  A half whose ends differ in sign and that shows nothing more keeps the
+        # single bracket over the whole half.
+        cross_neg = f_neg * f0 <= 0.0
+        cross_pos = f0 * f_pos < 0.0
+        flat = [k for k in range(len(arcs)) if not (cross_neg[k] or cross_pos[k])
+                and abs(f0[k]) < MIN_MARGIN * min(abs(f_neg[k]), abs(f_pos[k]))]
+        flat_set = set(flat)  # f dips towards zero at the merge: search its extremum
+        halves = [(k, side) for k in range(len(arcs)) if k not in flat_set
+                  for side in (-1.0, 1.0)]
+        ext = []  # (half, sample) of the halves' promising minima
+        if halves:
+            hk = np.array([h[0] for h in halves])
+            side = np.array([h[1] for h in halves])
+            U = np.concatenate((np.zeros((len(halves), 1)), side[:, None] * ARC_SUB[None, :],
+                                side[:, None]), axis=1)  # from the merge outwards
+            kk, uu = np.repeat(hk, len(ARC_SUB)), U[:, 1:-1].ravel()
+            t = tm[kk] + (ti[kk] - tm[kk]) * uu * uu
+            b = np.where(uu >= 0.0, bs[kk], ps[kk])
+            V = np.empty(U.shape)
+            V[:, 0] = f0[hk]
+            V[:, 1:-1] = self.evaluate(consts, np.cos(t), np.sin(t), _SIGNS1[b],
+                                       _SIGNS3[b])[0].reshape(len(halves), -1)
+            V[:, -1] = np.where(side > 0.0, f_pos[hk], f_neg[hk])
+            changes, minima = _half_tests(V)
+            for h, (k, sd) in enumerate(halves):
+                crossed = cross_neg[k] if sd < 0.0 else cross_pos[k]
+                if crossed and changes[h].sum() == 1 and not minima[h].any():
+                    if sd < 0.0:
+                        bracket(k, -1.0, 0.0, f_neg[k], f0[k])
+                    else:
+                        bracket(k, 0.0, 1.0, f0[k], f_pos[k])
+                    continue
+                for m in np.nonzero(changes[h])[0]:
+                    lo_, hi_ = sorted(((U[h, m], V[h, m]), (U[h, m + 1], V[h, m + 1])))
+                    bracket(k, lo_[0], hi_[0], lo_[1], hi_[1])
+                ext += [(h, m) for m in np.nonzero(minima[h])[0]]
         if flat:
             fl = np.array(flat)
             sgn = np.sign(f0[fl])
@@ -559,53 +587,31 @@ class OffsetScan:
                     u = float(u_star[m])
                     out.append((float(tm[k] + (ti[k] - tm[k]) * u * u),
                                 int(bs[k] if u >= 0.0 else ps[k]), False))
-        # A close pair of roots inside one half of an arc (f bulging towards zero between
-        # the merge and the last sample, with no sign change at the three points looked at
-        # so far) is found among ARC_SUB more samples of every half without a crossing.
-        flat_set = set(flat)
-        halves = [(k, side) for k in range(len(arcs)) if k not in flat_set
-                  for side, crossed in ((-1.0, f_neg[k] * f0[k] <= 0.0),
-                                        (1.0, f0[k] * f_pos[k] < 0.0)) if not crossed]
-        if halves:
-            hk = np.array([h[0] for h in halves])
-            side = np.array([h[1] for h in halves])
-            U = np.concatenate((np.zeros((len(halves), 1)), side[:, None] * ARC_SUB[None, :],
-                                side[:, None]), axis=1)  # from the merge outwards
-            kk, uu = np.repeat(hk, len(ARC_SUB)), U[:, 1:-1].ravel()
-            t = tm[kk] + (ti[kk] - tm[kk]) * uu * uu
-            b = np.where(uu >= 0.0, bs[kk], ps[kk])
-            V = np.empty(U.shape)
-            V[:, 0] = f0[hk]
-            V[:, 1:-1] = self.evaluate(consts, np.cos(t), np.sin(t), _SIGNS1[b],
-                                       _SIGNS3[b])[0].reshape(len(halves), -1)
-            V[:, -1] = np.where(side > 0.0, f_pos[hk], f_neg[hk])
-            changes, minima = _half_tests(V)
-            for h, m in zip(*np.nonzero(changes)):
-                lo_, hi_ = sorted(((U[h, m], V[h, m]), (U[h, m + 1], V[h, m + 1])))
-                bracket(int(hk[h]), lo_[0], hi_[0], lo_[1], hi_[1])
-            mh, mm = np.nonzero(minima)
-            if mh.size:
-                k_ = hk[mh]
-                ua, ub = U[mh, mm], U[mh, mm + 2]  # the minimum's neighbours
-                a0, b0 = np.minimum(ua, ub), np.maximum(ua, ub)
-                sgn = np.sign(V[mh, mm + 1])
+        if ext:
+            mh = np.array([x[0] for x in ext])
+            mm = np.array([x[1] for x in ext])
+            k_ = hk[mh]
+            ua, ub = U[mh, mm], U[mh, mm + 2]  # the minimum's neighbours
+            fa_, fb_ = V[mh, mm], V[mh, mm + 2]
+            swap = ua > ub
+            a0, b0 = np.where(swap, ub, ua), np.where(swap, ua, ub)
+            fa0, fb0 = np.where(swap, fb_, fa_), np.where(swap, fa_, fb_)
+            sgn = np.sign(V[mh, mm + 1])
 
-                def f_half(u):
-                    t = tm[k_] + (ti[k_] - tm[k_]) * u * u
-                    b = np.where(u >= 0.0, bs[k_], ps[k_])
-                    return self.evaluate(consts, np.cos(t), np.sin(t), _SIGNS1[b], _SIGNS3[b])[0]
+            def f_half(u):
+                t = tm[k_] + (ti[k_] - tm[k_]) * u * u
+                b = np.where(u >= 0.0, bs[k_], ps[k_])
+                return self.evaluate(consts, np.cos(t), np.sin(t), _SIGNS1[b], _SIGNS3[b])[0]
 
-                u_star, f_star = self._extremum(f_half, a0, b0, sgn)
-                for m, k in enumerate(k_.tolist()):
-                    fa_ = V[mh[m], mm[m]] if ua[m] < ub[m] else V[mh[m], mm[m] + 2]
-                    fb_ = V[mh[m], mm[m] + 2] if ua[m] < ub[m] else V[mh[m], mm[m]]
-                    if sgn[m] * f_star[m] <= 0.0:
-                        bracket(k, float(a0[m]), float(u_star[m]), fa_, f_star[m])
-                        bracket(k, float(u_star[m]), float(b0[m]), f_star[m], fb_)
-                    elif abs(f_star[m]) < TOUCH_TOL:
-                        u = float(u_star[m])
-                        out.append((float(tm[k] + (ti[k] - tm[k]) * u * u),
-                                    int(bs[k] if u >= 0.0 else ps[k]), False))
+            u_star, f_star = self._extremum(f_half, a0, b0, sgn)
+            for m, k in enumerate(k_.tolist()):
+                if sgn[m] * f_star[m] <= 0.0:
+                    bracket(k, float(a0[m]), float(u_star[m]), fa0[m], f_star[m])
+                    bracket(k, float(u_star[m]), float(b0[m]), f_star[m], fb0[m])
+                elif abs(f_star[m]) < TOUCH_TOL:
+                    u = float(u_star[m])
+                    out.append((float(tm[k] + (ti[k] - tm[k]) * u * u),
+                                int(bs[k] if u >= 0.0 else ps[k]), False))
         if not lo_u:
             return out
         a_ = np.array(lo_u)
