@@ -200,6 +200,12 @@ MISSED = [
     pytest.param("hsr", [-2.38541954975761, 2.5149430696609407, -0.660688727937877,
                          -1.1965125024671697, 0.016175834404029477, 0.9666159916642387],
                  id="hsr-triple-in-arc"),
+    # HSR, wrist centre 1.3e-7 m inside the shoulder merge: two solutions 1.25e-4 rad apart
+    # (sigma_min 9e-6), both polished slowly; refined and polished again, one landed on
+    # the other and was lost (1 in 40 000, arm.random_q(40000, 205)[20206]).
+    pytest.param("hsr", [2.53876695179958, 0.9554852805403066, -3.3705744413523413,
+                         1.2979620326504824, -1.4590041429407914, 0.7141468877734267],
+                 id="hsr-pair-at-shoulder-merge"),
     # UR5, elbow 4e-6 to 3e-5 rad from stretched: the elbow pair (theta3 = +-eps, 1e-5 to
     # 6e-5 rad apart, both solved to 1e-16) was merged into one result because their
     # midpoint solves the pose to 1e-10; it is kept apart now that the midpoint must also

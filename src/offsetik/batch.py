@@ -444,7 +444,7 @@ def _fingerprint(funcs) -> str:
 #: solver changes, the path whose fingerprint no longer matches is switched off (those
 #: poses go to ``arm.ik``, with a BatchReplayWarning) until this module is brought up to
 #: date: ``python -c "import offsetik.batch as b; print(b.replay_fingerprints())"``.
-REPLAY_FINGERPRINTS = {"cold": "e3dd241999fcd3c2", "warm": "7613e52224e49e81", "scan": "e3acb73330548e97"}
+REPLAY_FINGERPRINTS = {"cold": "e3dd241999fcd3c2", "warm": "7613e52224e49e81", "scan": "a0fae06976e84b1f"}
 _REPLAY_STATE: dict = {}
 
 
@@ -1127,6 +1127,7 @@ class _Engine:
         slow = (~conv | (it > _solver_mod.SLOW_POLISH)) & inb
         again = slow.copy()
         starts_of = np.split(np.arange(sel.size), np.flatnonzero(np.diff(sp)) + 1)
+        starts_of_pose = {int(sp[ks[0]]): ks for ks in starts_of}
         for ks in starts_of:
             good = ks[conv[ks] & ~slow[ks]]
             if good.size < 2:
@@ -1153,8 +1154,26 @@ class _Engine:
             gb = np.zeros(g.size, bool)
             q2, it2, pe2, oe2 = self._newton(np.ascontiguousarray(Qg.T), Rt9[:, sp[g]],
                                              pt3[:, sp[g]], tol, int(max_iter), gb)
+            # (Solver._repolish keeps a converged first result when the second polish lands
+            # on another start's configuration: such poses go to the per-pose scan)
+            q_old, conv_old = q[:, g].copy(), conv[g]
             q[:, g], it[g], pe[g], oe[g] = q2, it2, pe2, oe2
             nbad[g] |= gb
+            conv_new = pe + oe < tol
+            for m_, s_ in enumerate(g.tolist()):
+                if not conv_old[m_] or route[sp[s_]]:
+                    continue
+                ks = starts_of_pose[sp[s_]]
+                others = [x for x in ks if x != s_ and conv_new[x]]
+                if others:
+                    tol_d = _solver_mod.DEDUP_TOL
+                    d = np.abs(q[:, others] - q[:, [s_]]) % _TWO_PI
+                    d = np.minimum(d, _TWO_PI - d).max(axis=0)
+                    d0 = np.abs(q[:, others] - q_old[:, [m_]]) % _TWO_PI
+                    d0 = np.minimum(d0, _TWO_PI - d0).max(axis=0)
+                    # (the first result already a duplicate: it is not restored)
+                    if (d < 2.0 * tol_d).any() and not (d0 < 0.5 * tol_d).any():
+                        route[sp[s_]] = True
         # --- Solver._solve_all: roots converged to between POLISH_BELOW·tol and tol get two
         # more steps, kept when they reduce the error
         pol = getattr(_solver_mod, "POLISH_BELOW", None)

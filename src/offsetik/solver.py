@@ -821,8 +821,24 @@ class Solver:
         t6 = scan.refine([scan_pos[k] for k in bad])
         branches = [int(starts[k][1].split(":")[1]) for k in bad]
         Q, _ = scan.joint_angles(R, p, t6, branches)
+        old = {k: polished[k] for k in bad}
         for k, q0 in zip(bad, Q):
             polished[k] = self.newton.solve(q0, Rw, pw, tol, max_iter)
+        # a root that had converged (slowly) to a configuration of its own and now lands on
+        # another start's keeps its first result (two roots ~1e-4 apart at a near-singular
+        # pose, where the basins are tiny)
+        conv = [j for j, r in enumerate(polished) if r[2] + r[3] < tol]
+        back = []
+        for k in bad:
+            qo, _, po, oo = old[k]
+            if po + oo >= tol:
+                continue
+            others = [polished[j][0] for j in conv if j != k]
+            if (any(_same(polished[k][0], x) for x in others)
+                    and not any(_same(qo, x) for x in others)):
+                back.append(k)
+        for k in back:
+            polished[k] = old[k]
 
     def _onto_limits(self, qw: np.ndarray, Rw, pw, tol: float):
         """A converged solution just outside its limits (by at most :data:`CLIP_TOL`), put
