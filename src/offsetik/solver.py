@@ -878,7 +878,7 @@ class Solver:
             pe, oe = self._pose_error(q, Rw, pw)
             if pe + oe < tol:
                 if np.all(q >= lo - LIMIT_TOL) and np.all(q <= hi + LIMIT_TOL):
-                    return np.clip(q, lo, hi), pe, oe
+                    return q, pe, oe  # (within LIMIT_TOL, as every result may be)
                 break
         return qc, pc, oc
 
