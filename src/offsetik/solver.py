@@ -92,7 +92,7 @@ COLD_ITER = 12
 #: lies on the clamped continuation of a branch: it is refined to full precision first.
 SCAN_EXCESS_TOL = 1e-7
 #: Such roots within this reach excess (metres) of a branch merge are still polished by
-#: Newton (at most COLD_ITER iterations); farther ones are dropped.
+#: Newton (with the caller's max_iter, like every start); farther ones are dropped.
 MERGE_EXCESS = 0.02
 #: A scan root that Newton needs more iterations than this to polish is refined to full
 #: precision and polished again.
