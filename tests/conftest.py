@@ -9,6 +9,7 @@ computations.
 from __future__ import annotations
 
 import math
+import socket
 from pathlib import Path
 
 import numpy as np
@@ -244,3 +245,23 @@ def odd_arm():
 def rng():
     """A seeded random generator (each test gets the same stream)."""
     return np.random.default_rng(20240606)
+
+
+# ----------------------------------------------------------------------------- viewer
+def free_port() -> int:
+    """A TCP port free on localhost now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def server():
+    """A meshcat server of the module's own, on free ports, stopped afterwards."""
+    import offsetik.viewer as viewer_mod
+
+    srv = viewer_mod.start_server(zmq_port=free_port(), web_port=free_port(), timeout=20)
+    try:
+        yield srv
+    finally:
+        srv.stop()

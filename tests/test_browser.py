@@ -15,7 +15,6 @@ from __future__ import annotations
 import os
 import shutil
 import signal
-import socket
 import subprocess
 
 import numpy as np
@@ -38,12 +37,6 @@ SIZE = (1024, 768)
 #: the paper's rectangle start (Section 3.2; ERRATA 6: joint 6 taken as 0)
 Q_RECT_START = np.radians([0.0, 90.0, 0.0, 0.0, -90.0, 0.0])
 Q_MOVED = np.array([1.1, 1.3, -0.3, 0.0, 0.6, 0.0])
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def screenshot(url: str, out, profile, budget_ms: int = 5000, timeout: float = 60.0) -> np.ndarray:
@@ -79,13 +72,6 @@ def assert_rendered(img: np.ndarray, what: str) -> None:
     assert flat.std(axis=0).max() > 10 and colours > 100, f"{what}: the page looks blank"
 
 
-@pytest.fixture(scope="module")
-def server():
-    srv = viewer_mod.start_server(zmq_port=free_port(), web_port=free_port(), timeout=20)
-    try:
-        yield srv
-    finally:
-        srv.stop()
 
 
 def test_rectangle_renders_in_chromium_and_follows_show(hsr, server, tmp_path):

@@ -22,16 +22,9 @@ from conftest import (
     mdh_fk,
     sdh_fk,
 )
+from _oracle import UR5_SDH  # (a_i, alpha_i, d_i), metres: Universal Robots' UR5 table
 from offsetik.description import DHRow, DHTable, load_dh_table
 
-UR5_SDH = (  # (a_i, alpha_i, d_i), metres: Universal Robots' published UR5 table
-    (0.0, math.pi / 2, 0.089159),
-    (-0.425, 0.0, 0.0),
-    (-0.39225, 0.0, 0.0),
-    (0.0, math.pi / 2, 0.10915),
-    (0.0, -math.pi / 2, 0.09465),
-    (0.0, 0.0, 0.0823),
-)
 
 UR5_SDH_YAML = """\
 name: ur5_dh

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import offsetik
+from _oracle import UR5_SDH
 from conftest import (
     HSR_LOWER_DEG,
     HSR_MDH_M,
@@ -246,14 +247,7 @@ def test_ur5_fk_matches_yourdfpy(ur5, rng):
 def test_ur5_fk_matches_standard_dh(ur5, rng):
     """The UR5's published standard-DH table reaches the same tool point (the URDF's
     tool0 and the DH frame 6 share their origin; their axes differ by a fixed rotation)."""
-    rows = [
-        (0.0, math.pi / 2, 0.089159),
-        (-0.425, 0.0, 0.0),
-        (-0.39225, 0.0, 0.0),
-        (0.0, math.pi / 2, 0.10915),
-        (0.0, -math.pi / 2, 0.09465),
-        (0.0, 0.0, 0.0823),
-    ]
+    rows = UR5_SDH
     # the URDF's base is rotated by pi about z with respect to the DH base frame
     Rz = np.diag([-1.0, -1.0, 1.0, 1.0])
     fixed = None

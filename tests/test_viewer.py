@@ -9,7 +9,6 @@ stopped in fixtures' teardown; subprocesses have timeouts and are killed in ``fi
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
 import time
@@ -22,7 +21,7 @@ import pytest
 import offsetik
 from offsetik.errors import InvalidInputError, MissingDependencyError, OffsetIKError, ViewerError
 
-from conftest import ODD_FRAMES_URDF, ROBOTS, assert_transforms_close, serial_urdf
+from conftest import ODD_FRAMES_URDF, ROBOTS, assert_transforms_close, free_port, serial_urdf
 
 import offsetik.viewer as viewer_mod  # noqa: E402
 Viewer = viewer_mod.Viewer
@@ -30,12 +29,6 @@ Viewer = viewer_mod.Viewer
 M = "/meshcat/offsetik"
 Q_A = np.array([0.3, 1.2, -0.5, 0.2, 0.8, 0.1])
 Q_B = np.array([-0.4, 0.9, -1.1, -0.3, -0.6, 1.0])
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def quintic(a, b, n):
@@ -85,13 +78,6 @@ def urdf_visual_nodes(urdf_path) -> set[str]:
 
 
 # ----------------------------------------------------------------------------- fixtures
-@pytest.fixture(scope="module")
-def server():
-    srv = viewer_mod.start_server(zmq_port=free_port(), web_port=free_port(), timeout=20)
-    try:
-        yield srv
-    finally:
-        srv.stop()
 
 
 @pytest.fixture(scope="module")
