@@ -144,30 +144,44 @@ class VirtualArm:
         list of (θ1, θ2, θ3, excess)
             Four branches (shoulder × elbow); ``excess`` in metres, 0 when reachable.
         """
-        w1, w2, w3 = self.w[:3]
-        p1, p2 = self.p[0], self.p[1]
-        v = sub(ct, p1)
-        t1a, t1b, e1 = angles_for_dot(w1, w2, v, self._delta1)
+        v, t1a, t1b, e1 = self._shoulder(ct, hint1)
+        out = []
+        for t1 in (t1a, t1b):
+            q, t3a, t3b, e3 = self._elbow(v, t1)
+            for t3 in (t3a, t3b):
+                out.append((t1, self._theta2(q, t3), t3, e1 + e3))
+        return out
+
+    def _shoulder(self, ct: tuple, hint1: float):
+        """v = c_t − p1 and the two θ1 of the shoulder subproblem (with its excess)."""
+        w1 = self.w[0]
+        v = sub(ct, self.p[0])
+        t1a, t1b, e1 = angles_for_dot(w1, self.w[1], v, self._delta1)
         vp = perp(v, w1)
         if dot(vp, vp) < 1e-24:
             t1a = t1b = hint1  # wrist centre on axis 1: shoulder singular, θ1 is free
-        out = []
-        for t1 in (t1a, t1b):
-            q = _rv(w1, math.cos(t1), -math.sin(t1), v)
-            q = (q[0] + p1[0] - p2[0], q[1] + p1[1] - p2[1], q[2] + p1[2] - p2[2])  # q − p2
-            qp = perp(q, w2)
-            D = math.sqrt(dot(qp, qp))
-            e3 = max(0.0, D - (self._nx3 + self._ny3), abs(self._nx3 - self._ny3) - D)
-            t3a, t3b, _ = angles_for_dot(
-                w3, self._x3, self._y3,
-                0.5 * (D * D - self._nx3 * self._nx3 - self._ny3 * self._ny3),
-            )
-            for t3 in (t3a, t3b):
-                a = _rv(w3, math.cos(t3), math.sin(t3), self._c0_p3)
-                a = (a[0] + self._p3_p2[0], a[1] + self._p3_p2[1], a[2] + self._p3_p2[2])
-                t2, _ = rotate_onto(w2, a, q)
-                out.append((t1, t2, t3, e1 + e3))
-        return out
+        return v, t1a, t1b, e1
+
+    def _elbow(self, v: tuple, t1: float):
+        """For one θ1: q = R1ᵀ v + p1 − p2 and the two θ3 of the elbow (with its excess)."""
+        w1, w2, w3 = self.w[:3]
+        p1, p2 = self.p[0], self.p[1]
+        q = _rv(w1, math.cos(t1), -math.sin(t1), v)
+        q = (q[0] + p1[0] - p2[0], q[1] + p1[1] - p2[1], q[2] + p1[2] - p2[2])  # q − p2
+        qp = perp(q, w2)
+        D = math.sqrt(dot(qp, qp))
+        e3 = max(0.0, D - (self._nx3 + self._ny3), abs(self._nx3 - self._ny3) - D)
+        t3a, t3b, _ = angles_for_dot(
+            w3, self._x3, self._y3,
+            0.5 * (D * D - self._nx3 * self._nx3 - self._ny3 * self._ny3),
+        )
+        return q, t3a, t3b, e3
+
+    def _theta2(self, q: tuple, t3: float) -> float:
+        """θ2 turning R3 (c0 − p3) + (p3 − p2) onto q."""
+        a = _rv(self.w[2], math.cos(t3), math.sin(t3), self._c0_p3)
+        a = (a[0] + self._p3_p2[0], a[1] + self._p3_p2[1], a[2] + self._p3_p2[2])
+        return rotate_onto(self.w[1], a, q)[0]
 
     # ---------------------------------------------------------------- orientation
     def orientation(self, Rw: tuple, hint4: float = 0.0):
@@ -243,28 +257,11 @@ class VirtualArm:
 
     def position_branch(self, ct: tuple, i1: int, i3: int, hint1: float = 0.0):
         """Joints 1–3 of one (shoulder ``i1``, elbow ``i3``) branch: (θ1, θ2, θ3, excess)."""
-        w1, w2, w3 = self.w[:3]
-        p1, p2 = self.p[0], self.p[1]
-        v = sub(ct, p1)
-        t1a, t1b, e1 = angles_for_dot(w1, w2, v, self._delta1)
-        vp = perp(v, w1)
-        if dot(vp, vp) < 1e-24:
-            t1a = t1b = hint1
+        v, t1a, t1b, e1 = self._shoulder(ct, hint1)
         t1 = t1b if i1 else t1a
-        q = _rv(w1, math.cos(t1), -math.sin(t1), v)
-        q = (q[0] + p1[0] - p2[0], q[1] + p1[1] - p2[1], q[2] + p1[2] - p2[2])
-        qp = perp(q, w2)
-        D = math.sqrt(dot(qp, qp))
-        e3 = max(0.0, D - (self._nx3 + self._ny3), abs(self._nx3 - self._ny3) - D)
-        t3a, t3b, _ = angles_for_dot(
-            w3, self._x3, self._y3,
-            0.5 * (D * D - self._nx3 * self._nx3 - self._ny3 * self._ny3),
-        )
+        q, t3a, t3b, e3 = self._elbow(v, t1)
         t3 = t3b if i3 else t3a
-        a = _rv(w3, math.cos(t3), math.sin(t3), self._c0_p3)
-        a = (a[0] + self._p3_p2[0], a[1] + self._p3_p2[1], a[2] + self._p3_p2[2])
-        t2, _ = rotate_onto(w2, a, q)
-        return t1, t2, t3, e1 + e3
+        return t1, self._theta2(q, t3), t3, e1 + e3
 
     def _wrist(self, RG, t1, t2, t3, exc, h4, base_branch, flips):
         w1, w2, w3 = self.w[:3]

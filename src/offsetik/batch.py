@@ -406,7 +406,7 @@ def _replay_sources():
             _solver_mod._parse_fast)
     cold = base + (S._ordered_seeds, S._refine, S._paper_target, S.seed_branch, S._fits3,
                    S._seed_fits, _solver_mod._rot_T_tool, V.position, V.position_branch,
-                   V._wrist, V._wrist_angles, V.wrist_centre, V.solve_branch) + sub
+                   V._shoulder, V._elbow, V._theta2, V._wrist, V._wrist_angles, V.wrist_centre, V.solve_branch) + sub
     warm = base + (S._isolated,)
     scan = cold + (S._solve_all, S._repolish, S._same_solution, _solver_mod._same,
                    O.candidates, O._merge_roots, O._illinois, O._extremum, O.refine, O._f,
@@ -444,7 +444,7 @@ def _fingerprint(funcs) -> str:
 #: solver changes, the path whose fingerprint no longer matches is switched off (those
 #: poses go to ``arm.ik``, with a BatchReplayWarning) until this module is brought up to
 #: date: ``python -c "import offsetik.batch as b; print(b.replay_fingerprints())"``.
-REPLAY_FINGERPRINTS = {"cold": "e3dd241999fcd3c2", "warm": "7613e52224e49e81", "scan": "a0fae06976e84b1f"}
+REPLAY_FINGERPRINTS = {"cold": "753005c0f27ccffe", "warm": "7613e52224e49e81", "scan": "c91afc10e570851e"}
 _REPLAY_STATE: dict = {}
 
 
