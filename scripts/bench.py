@@ -350,17 +350,24 @@ def run_pointwise(wl: Workload, jobs: list[Job], args, log):
             gc.enable()
 
 
-def run_path(wl: Workload, job: Job, args):
-    """offsetik's ``track`` on a whole trajectory, ``--repeat`` times (after a warm-up)."""
-    fn, a = job.entry.bind("path", wl.poses, wl.q_start, None)
-    fn(*a)
-    for _ in range(args.repeat):
+def timed_repeats(fn, a, repeat: int):
+    """``repeat`` single timed calls of ``fn(*a)``, each after a collection and with the
+    collector off; yields (result, nanoseconds)."""
+    for _ in range(repeat):
         gc.collect()
         gc.disable()
         try:
             raw, ns = call_timed(fn, a, 1)
         finally:
             gc.enable()
+        yield raw, ns
+
+
+def run_path(wl: Workload, job: Job, args):
+    """offsetik's ``track`` on a whole trajectory, ``--repeat`` times (after a warm-up)."""
+    fn, a = job.entry.bind("path", wl.poses, wl.q_start, None)
+    fn(*a)
+    for raw, ns in timed_repeats(fn, a, args.repeat):
         Q, ok = job.entry.extract(raw)
         job.times.append(ns)
         job.q.append(Q)
@@ -376,13 +383,7 @@ def run_batch(wl: Workload, job: Job, args):
     guesses = wl.guesses
     fn, a = job.entry.bind(job.mode, poses, guesses, None)
     fn(*(x[: max(1, args.warmup)] for x in a))  # warm-up on the first poses
-    for _ in range(args.repeat):
-        gc.collect()
-        gc.disable()
-        try:
-            raw, ns = call_timed(fn, a, 1)
-        finally:
-            gc.enable()
+    for raw, ns in timed_repeats(fn, a, args.repeat):
         per = job.entry.extract_batch(raw, len(poses), job.mode)
         for i, (got, claimed) in enumerate(per):
             job.times.append(ns / len(poses))
