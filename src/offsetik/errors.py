@@ -91,3 +91,7 @@ class MissingDependencyError(OffsetIKError, ImportError):
 
 class ViewerError(OffsetIKError, RuntimeError):
     """The meshcat viewer's server did not start, or does not answer."""
+
+
+class KernelError(OffsetIKError, RuntimeError):
+    """The compiled kernel refused its input or failed (a bug in offsetik: please report it)."""

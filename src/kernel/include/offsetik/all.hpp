@@ -1,0 +1,59 @@
+// Every in-limit solution of one pose (the port of the former Solver._solve_all and its
+// helpers _repolish, _onto_limits, _same_solution): the θ6 scan's roots (offset wrists) or
+// the virtual-wrist seeds (other kinds) polished by Newton, put into the limits,
+// deduplicated.
+#pragma once
+
+#include <vector>
+
+#include "offsetik/arm.hpp"
+#include "offsetik/scan.hpp"
+#include "offsetik/seed.hpp"
+
+namespace offsetik {
+
+// Where a solution came from: "scan:<b>" (θ6 root on branch b, 0-3) or "virtual:<b>" (seed b, 0-7).
+enum class Origin : int { Scan = 0, Virtual = 1 };
+
+struct Solution {
+    double q[6];
+    int iterations;
+    double pe, oe;  // m, rad
+    Origin origin;
+    int branch;
+    bool singular;
+    double err() const { return pe + oe; }
+};
+
+struct OutsideSolution {  // converged but outside the limits
+    double violation;      // rad
+    double q[6];
+    int iterations;
+    double pe, oe;
+    Origin origin;
+    int branch;
+};
+
+struct AllWork {  // per-call / per-thread workspace, reused
+    ScanWork scan;
+    std::vector<Solution> found;
+    std::vector<OutsideSolution> outside;
+    std::vector<double> buf;
+    std::vector<int> ibuf;
+};
+
+struct AllOptions {
+    double tol = 1e-10;
+    int max_iter = 30;
+    SeedKind seed = SeedKind::Exact;
+    bool extra_seeds = false;
+};
+
+// Fills w.found (in-limit, sorted by distance to qr when given) and w.outside.
+// scan is null for non-offset wrists.  window (with qr): only θ6 roots within window of
+// qr[5] are polished and no seeds are used; known: a solution already in hand (its root is
+// not polished again).
+void solve_all(const ArmConstants& arm, const Scan* scan, const Mat3& R, const Vec3& p, const double* qr,
+               const AllOptions& opt, const double* window, const double* known, AllWork& w);
+
+}  // namespace offsetik

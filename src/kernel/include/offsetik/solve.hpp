@@ -1,0 +1,57 @@
+// One pose, first stage of offsetik's ik: the analytic seeds polished by Newton (no
+// q_ref), or Newton from q_ref with the nearest-solution certificate.  When this stage
+// cannot conclude (no seed converged within limits, or the warm result is not certified),
+// status says so and the caller runs the complete θ6 search.  The batch loop and the
+// single-pose call both run exactly this function.
+#pragma once
+
+#include "offsetik/arm.hpp"
+#include "offsetik/newton.hpp"
+#include "offsetik/seed.hpp"
+
+namespace offsetik {
+
+enum class Status : int { Solved = 0, NeedSearch = 1 };
+enum class ReasonCode : int { Converged = 0, Analytic = 1 };
+
+struct Attempt {  // the best (or nearly converged) attempt, for the failure diagnosis
+    bool valid = false;
+    double err = 0.0;
+    double q[6] = {0, 0, 0, 0, 0, 0};
+    int iterations = 0;
+    double pe = 0.0, oe = 0.0;
+    int branch = -1;  // virtual branch 0-7, or -1 for q_ref
+};
+
+struct PoseResult {
+    Status status = Status::NeedSearch;
+    double q[6] = {0, 0, 0, 0, 0, 0};
+    int iterations = 0;
+    double pe = 0.0, oe = 0.0;
+    int branch = -1;  // virtual branch 0-7; -1: q_ref
+    ReasonCode reason = ReasonCode::Converged;
+    bool singular = false;
+    Attempt best, near;
+    // warm start (q_ref given): Newton's raw result and its measures
+    bool warm_converged = false;
+    double warm_q[6] = {0, 0, 0, 0, 0, 0};  // wrapped towards q_ref
+    double warm_dist = 0.0;                  // rad, Euclidean from q_ref
+    double warm_viol = 0.0;                  // rad, left outside the limits
+    double warm_smin = 0.0;                  // σ_min of J at the result
+};
+
+struct SolveOptions {
+    double tol = 1e-10;
+    int max_iter = 30;
+    SeedKind seed = SeedKind::Exact;
+    bool nearest = true;
+};
+
+// Shift angles by turns into the limits (near ref, or the middle of the range); returns the
+// largest violation left (0 when within limits up to LIMIT_TOL).
+double wrap_into_limits(const ArmConstants& arm, const double* q, const double* ref, double* out);
+
+void solve_pose(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_ref,
+                const SolveOptions& opt, PoseResult& res);
+
+}  // namespace offsetik

@@ -1,0 +1,166 @@
+#include "offsetik/solve.hpp"
+
+#include <algorithm>
+
+#include "offsetik/config.hpp"
+
+namespace offsetik {
+
+double wrap_into_limits(const ArmConstants& arm, const double* q, const double* ref, double* x) {
+    const double tol = config::LIMIT_TOL;
+    bool outside = false;
+    for (int i = 0; i < 6; ++i) {
+        const double c = ref ? ref[i] : arm.mid[i];
+        x[i] = q[i] + std::nearbyint((c - q[i]) / kTwoPi) * kTwoPi;
+        if (x[i] < arm.lower[i] - tol || x[i] > arm.upper[i] + tol) outside = true;
+    }
+    if (!outside) return 0.0;
+    double worst = -1e300;
+    for (int i = 0; i < 6; ++i) {
+        const double up = x[i] + kTwoPi, down = x[i] - kTwoPi;
+        if (x[i] < arm.lower[i] - tol && up <= arm.upper[i] + tol) x[i] = up;
+        else if (x[i] > arm.upper[i] + tol && down >= arm.lower[i] - tol) x[i] = down;
+        worst = std::max(worst, std::max(arm.lower[i] - x[i], x[i] - arm.upper[i]));
+    }
+    return worst > tol ? worst : 0.0;
+}
+
+namespace {
+bool angle_fits(const ArmConstants& arm, int i, double x) {
+    const double lo = arm.lower[i], hi = arm.upper[i];
+    return (lo <= x && x <= hi) || (lo <= x + kTwoPi && x + kTwoPi <= hi) || (lo <= x - kTwoPi && x - kTwoPi <= hi);
+}
+bool fits3(const ArmConstants& arm, const Position& p) {
+    return angle_fits(arm, 0, p.t1) && angle_fits(arm, 1, p.t2) && angle_fits(arm, 2, p.t3);
+}
+bool seed_fits(const ArmConstants& arm, const double* q) {
+    for (int i = 0; i < 6; ++i)
+        if (!angle_fits(arm, i, q[i])) return false;
+    return true;
+}
+void copy6(const double* a, double* b) {
+    for (int i = 0; i < 6; ++i) b[i] = a[i];
+}
+void set_attempt(Attempt& a, const double* q, const NewtonResult& n, int branch) {
+    a.valid = true;
+    a.err = n.pe + n.oe;
+    copy6(q, a.q);
+    a.iterations = n.iterations;
+    a.pe = n.pe;
+    a.oe = n.oe;
+    a.branch = branch;
+}
+
+// ik without q_ref: seeds in the order "fits the limits first, then branch order", each
+// polished by Newton (COLD_ITER at most); the first in-limit convergence wins.
+void cold(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const SolveOptions& opt, PoseResult& res) {
+    const VirtualArmConsts& va = arm.va;
+    const Vec3 target = arm.has_offset ? paper_target(arm, Rt, pt) : pt;
+    Mat3 RG;
+    Vec3 ct;
+    wrist_centre(va, Rt, target, RG, ct);
+    Position pos[4];
+    position(va, ct, 0.0, pos);
+    int rank[4] = {0, 1, 2, 3};
+    std::stable_sort(rank, rank + 4, [&](int a, int b) { return fits3(arm, pos[a]) && !fits3(arm, pos[b]); });
+    AnalyticSolution later[8];
+    int nlater = 0, tried = 0;
+    const int tries = arm.kind == WristKind::Offset ? config::COLD_TRIES : 8;
+    const bool refine = arm.has_offset && opt.seed == SeedKind::Exact && arm.kind == WristKind::Offset;
+    const int iters = std::min(opt.max_iter, config::COLD_ITER);
+    auto attempt = [&](AnalyticSolution s) -> bool {
+        if (refine) s = refine_seed(arm, Rt, pt, s, nullptr);
+        const NewtonResult n = newton(arm, s.q, Rt, pt, opt.tol, iters);
+        if (n.err() < opt.tol) {
+            double qw[6];
+            if (wrap_into_limits(arm, n.q, nullptr, qw) == 0.0) {
+                res.status = Status::Solved;
+                copy6(qw, res.q);
+                res.iterations = n.iterations;
+                res.pe = n.pe;
+                res.oe = n.oe;
+                res.branch = s.branch;
+                res.reason = (n.iterations == 0 && arm.kind == WristKind::Spherical) ? ReasonCode::Analytic
+                                                                                     : ReasonCode::Converged;
+                res.singular = s.singular;
+                return true;
+            }
+        }
+        if (!res.best.valid || n.err() < res.best.err) set_attempt(res.best, n.q, n, s.branch);
+        if (n.err() < config::NEAR_SOLUTION && (!res.near.valid || n.err() < res.near.err)) {
+            double qn[6];
+            if (wrap_into_limits(arm, n.q, nullptr, qn) == 0.0) set_attempt(res.near, qn, n, s.branch);
+        }
+        return false;
+    };
+    static const int both[2] = {0, 1};
+    for (int k : rank) {
+        AnalyticSolution sols[2];
+        wrist(va, RG, pos[k], 0.0, 2 * k, both, 2, sols);
+        for (const AnalyticSolution& s : sols) {
+            if (seed_fits(arm, s.q)) {
+                if (tried++ >= tries) return;
+                if (attempt(s)) return;
+            } else {
+                later[nlater++] = s;
+            }
+        }
+    }
+    std::stable_sort(later, later + nlater, [](const AnalyticSolution& a, const AnalyticSolution& b) {
+        return a.branch < b.branch;
+    });
+    for (int k = 0; k < nlater; ++k) {
+        if (tried++ >= tries) return;
+        if (attempt(later[k])) return;
+    }
+}
+
+// ik with q_ref: Newton from q_ref, accepted when certainly the nearest solution.
+void warm(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* qr, const SolveOptions& opt,
+          PoseResult& res) {
+    const NewtonResult n = newton(arm, qr, Rt, pt, opt.tol, opt.max_iter);
+    set_attempt(res.best, n.q, n, -1);
+    if (n.err() < opt.tol) {
+        double qw[6];
+        const double viol = wrap_into_limits(arm, n.q, qr, qw);
+        double d2 = 0.0;
+        for (int i = 0; i < 6; ++i) d2 += (qw[i] - qr[i]) * (qw[i] - qr[i]);
+        const double dist = std::sqrt(d2);
+        res.warm_converged = true;
+        copy6(qw, res.warm_q);
+        res.warm_dist = dist;
+        res.warm_viol = viol;
+        if (viol == 0.0) {
+            // Two distinct solutions q, q' satisfy 0 = J Δ + ½ H[Δ, Δ], so ‖Δ‖ ≥ 2 σ_min / ‖H‖:
+            // no other solution lies within σ_min / hess_bound of q, and q is the nearest
+            // to q_ref when dist ≤ half that (and within WARM_RADIUS).
+            const double smin = jacobian_sigma_min(arm, n.q);
+            res.warm_smin = smin;
+            const bool isolated = dist <= config::WARM_RADIUS && dist <= 0.5 * smin / arm.hess_bound;
+            if (isolated || (!opt.nearest && dist <= config::WARM_RADIUS)) {
+                res.status = Status::Solved;
+                copy6(qw, res.q);
+                res.iterations = n.iterations;
+                res.pe = n.pe;
+                res.oe = n.oe;
+                res.branch = -1;
+                res.singular = smin < config::SINGULAR_SIGMA;
+                return;
+            }
+        }
+    }
+    if (n.err() < config::NEAR_SOLUTION) {
+        double qn[6];
+        if (wrap_into_limits(arm, n.q, qr, qn) == 0.0) set_attempt(res.near, n.q, n, -1);
+    }
+}
+}  // namespace
+
+void solve_pose(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_ref,
+                const SolveOptions& opt, PoseResult& res) {
+    res = PoseResult{};
+    if (q_ref) warm(arm, Rt, pt, q_ref, opt, res);
+    else cold(arm, Rt, pt, opt, res);
+}
+
+}  // namespace offsetik
