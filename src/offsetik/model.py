@@ -487,6 +487,34 @@ class Arm:
             self._wrist = classify_wrist(self)
         return self._wrist
 
+    @property
+    def _kernel(self):
+        """The compiled kernel's constants for this arm (offsetik._core.Kernel), built once.
+
+        Read-only after construction: one Arm (and its kernel) may be shared by threads."""
+        k = getattr(self, "_kernel_obj", None)
+        if k is None:
+            from . import _core
+
+            W = self.wrist
+            S = self.screw_axes
+            if W.kind == "general":
+                shifts = [_shift_to(S, i, W.center) for i in (3, 4, 5)]
+            else:
+                shifts = [np.zeros(3), -W.offset, -W.offset]
+            # bound on the second derivative of FK (metres + radians): reach + 1
+            pts = [j.point for j in self.joints] + [self.fk(np.zeros(6))[:3, 3]]
+            hess = 1.0 + sum(float(np.linalg.norm(b - a)) for a, b in zip(pts, pts[1:])) \
+                + float(np.linalg.norm(pts[0]))
+            kind = {"spherical": 0, "offset": 1, "general": 2}[W.kind]
+            k = _core.Kernel(np.ascontiguousarray(S, dtype=float), np.ascontiguousarray(self.fk(np.zeros(6))),
+                             np.ascontiguousarray(self.lower, dtype=float),
+                             np.ascontiguousarray(self.upper, dtype=float), kind,
+                             np.ascontiguousarray(W.center, dtype=float),
+                             np.ascontiguousarray(shifts, dtype=float), hess)
+            self._kernel_obj = k
+        return k
+
     def _solver(self):
         if getattr(self, "_solver_obj", None) is None:
             from .solver import Solver
@@ -557,3 +585,11 @@ class Arm:
 
     def __repr__(self) -> str:
         return f"Arm({self.name!r}, base={self.base!r}, tip={self.tip!r}, joints={list(self.joint_names)})"
+
+
+def _shift_to(S: np.ndarray, i: int, c: np.ndarray) -> np.ndarray:
+    """Translation that moves axis i (screw column) to pass through point c."""
+    w = S[3:, i]
+    p = np.cross(w, S[:3, i])
+    r = c - p
+    return r - np.dot(r, w) * w

@@ -37,11 +37,11 @@ import warnings
 
 import numpy as np
 
-from .analytic import VirtualArm
+from dataclasses import dataclass
+
+from . import _core
 from .errors import InvalidInputError
-from .newton import Newton
 from .results import IKResult, Reason
-from .subproblems import matmul, matTmul, matvec, rot
 
 __all__ = [
     "CLIP_TOL",
@@ -126,7 +126,38 @@ EXACT_REFINE = 2
 #: otherwise it searches all solutions for the nearest.
 WARM_RADIUS = 0.5
 SEEDS = ("exact", "paper")
+_SEED_CODE = {"exact": 0, "paper": 1}
 _TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class AnalyticSolution:
+    """One branch of the virtual arm's closed-form IK (computed by the kernel).
+
+    Attributes
+    ----------
+    q : tuple of float
+        Six joint angles (radians, wrapped into (−π, π]).
+    branch : int
+        0–7: bit 2 = shoulder (θ1) choice, bit 1 = elbow (θ3), bit 0 = wrist flip (θ5).
+    excess : float
+        How far (metres) the wrist centre is out of reach of joints 1–3 (0 when reachable).
+    singular : bool
+        Axes 4 and 6 are aligned: θ4 and θ6 are a one-parameter family (θ4 from the hint).
+    """
+
+    q: tuple
+    branch: int
+    excess: float
+    singular: bool
+
+
+def _pose44(R: np.ndarray, p: np.ndarray) -> np.ndarray:
+    T = np.empty((4, 4))
+    T[:3, :3] = R
+    T[:3, 3] = p
+    T[3] = (0.0, 0.0, 0.0, 1.0)
+    return T
 
 
 class OrthonormalizationWarning(UserWarning):
@@ -251,84 +282,37 @@ class Solver:
     def __init__(self, arm):
         self.arm = arm
         self.wrist = arm.wrist
-        S = arm.screw_axes
-        self._home = arm.fk(np.zeros(6))
-        W = self.wrist
-        if W.kind == "general":
-            shifts = [_shift_to(S, i, W.center) for i in (3, 4, 5)]
-        else:
-            shifts = [np.zeros(3), -W.offset, -W.offset]
-        self._shift6 = shifts[2]
-        self.virtual = VirtualArm(S, self._home, W.center, shifts)
-        self.newton = Newton(arm)
+        self._k = arm._kernel
         self.scan = None
-        if W.kind == "offset":
+        if self.wrist.kind == "offset":
             from .exhaustive import OffsetScan
 
-            self.scan = OffsetScan(S, self._home, W.center)
-        RM = self._home[:3, :3]
-        # the offset, in the tool frame at θ6 = 0: RMᵀ·(O5 − O4)
-        self._off_tool = tuple(float(x) for x in RM.T @ (-self._shift6))
-        self._w6 = self.virtual.w[5]
+            self.scan = OffsetScan(arm.screw_axes, arm.fk(np.zeros(6)), self.wrist.center)
         self._lower = np.asarray(arm.lower)
         self._upper = np.asarray(arm.upper)
         self._mid = 0.5 * (self._lower + self._upper)
-        self._lo_list = self._lower.tolist()
-        # bound on the second derivative of FK (metres + radians): reach + 1
-        pts = [j.point for j in arm.joints] + [self._home[:3, 3]]
-        self._hess_bound = 1.0 + sum(float(np.linalg.norm(b - a)) for a, b in zip(pts, pts[1:])) \
-            + float(np.linalg.norm(pts[0]))
-        self._hi_list = self._upper.tolist()
-        self._world = arm._world_is_base
-        if not self._world:
-            Tb = arm._base_inv.inverse()
-            self._Rwb = Tb.rotation.copy()
-            self._pwb = Tb.translation.copy()
 
-    # ----------------------------------------------------------------- seeds
+    # ----------------------------------------------------------------- kernel calls
     def seeds(self, R: np.ndarray, p: np.ndarray, seed: str = "exact", hint=None):
-        """The 8 analytic seeds for a base-frame target (list of AnalyticSolution)."""
+        """The 8 analytic seeds for a base-frame target (list of :class:`AnalyticSolution`)."""
         if seed not in SEEDS:
             raise InvalidInputError(f"seed must be one of {SEEDS}, got {seed!r}")
-        Rt = tuple(R.ravel().tolist())
-        pt = tuple(p.tolist())
-        if not any(self._off_tool):
-            return self.virtual.solve(Rt, pt, hint)
-        sols = self.virtual.solve(Rt, self._paper_target(Rt, pt), hint)
-        if seed == "paper" or self.wrist.kind != "offset":
-            return sols
-        return [self._refine(Rt, pt, s, hint) for s in sols]
+        h = None if hint is None else np.ascontiguousarray(hint, dtype=float)
+        q, exc, sing = _core.seeds(self._k, _pose44(R, p), _SEED_CODE[seed], h)
+        return [AnalyticSolution(tuple(q[b].tolist()), b, float(exc[b]), bool(sing[b])) for b in range(8)]
 
-    def seed_branch(self, Rt: tuple, pt: tuple, branch: int, seed: str = "exact", hint=None):
-        """One analytic seed (branch 0–7) for a target given as tuples."""
-        va = self.virtual
-        if not any(self._off_tool):
-            return va.solve_branch(Rt, pt, branch, hint)
-        s = va.solve_branch(Rt, self._paper_target(Rt, pt), branch, hint)
-        if seed == "paper" or self.wrist.kind != "offset":
-            return s
-        return self._refine(Rt, pt, s, hint)
+    def _newton(self, q0, T: np.ndarray, tol: float, max_iter: int):
+        """Newton on the real arm from ``q0`` (kernel): (q, iterations, pe, oe)."""
+        q, it, pe, oe = _core.newton_many(self._k, np.ascontiguousarray(q0, dtype=float).reshape(1, 6), T,
+                                          tol, max_iter)
+        return q[0], int(it[0]), float(pe[0]), float(oe[0])
 
-    def _paper_target(self, Rt: tuple, pt: tuple) -> tuple:
-        sh = matvec(Rt, self._off_tool)
-        return (pt[0] - sh[0], pt[1] - sh[1], pt[2] - sh[2])
-
-    def _refine(self, Rt: tuple, pt: tuple, s, hint):
-        """Re-solve one branch with the offset rotated by that branch's own θ6."""
-        va = self.virtual
-        for _ in range(EXACT_REFINE):
-            o = matvec(_rot_T_tool(va.RM, self._w6, s.q[5]), self._off_tool)
-            sh = matvec(Rt, o)
-            s = va.solve_branch(Rt, (pt[0] - sh[0], pt[1] - sh[1], pt[2] - sh[2]), s.branch,
-                                s.q if hint is None else hint)
-        return s
+    def _fk_jac(self, q):
+        """Tip pose (4, 4) and Jacobian (6, 6) at ``q`` from the kernel, base frame."""
+        T, J = _core.fk_many(self._k, np.ascontiguousarray(q, dtype=float).reshape(1, 6), True)
+        return T[0], J[0]
 
     # ----------------------------------------------------------------- helpers
-    def _to_world(self, R, p):
-        if self._world:
-            return R, p
-        return self._Rwb @ R, self._Rwb @ p + self._pwb
-
     def _wrap_into_limits(self, q: np.ndarray, ref=None) -> tuple[np.ndarray, float]:
         """Shift angles by multiples of 2π into the limits (near ``ref`` when given).
 
@@ -351,54 +335,6 @@ class Solver:
             worst = float(np.max(np.maximum(lo - x, x - hi)))
             return x, (worst if worst > LIMIT_TOL else 0.0)
         return x, 0.0
-
-    def _ordered_seeds(self, Rt: tuple, pt: tuple):
-        """Virtual-wrist seeds for a (shifted) target, lazily: those whose angles fit the
-        limits first, each group in branch order.  Only the wrist branches that are needed
-        are computed."""
-        va = self.virtual
-        RG, ct = va.wrist_centre(Rt, pt)
-        pos = va.position(ct)
-        later = []
-        rank = sorted(range(4), key=lambda k: (not self._fits3(pos[k]), k))
-        for k in rank:
-            t1, t2, t3, exc = pos[k]
-            for sol in va._wrist(RG, t1, t2, t3, exc, 0.0, 2 * k, (0, 1)):
-                if self._seed_fits(sol.q):
-                    yield sol
-                else:
-                    later.append(sol)
-        later.sort(key=lambda sol: sol.branch)
-        yield from later
-
-    def _fits3(self, pos) -> bool:
-        for x, lo, hi in zip(pos[:3], self._lo_list, self._hi_list):
-            if not (lo <= x <= hi or lo <= x + _TWO_PI <= hi or lo <= x - _TWO_PI <= hi):
-                return False
-        return True
-
-    def _isolated(self, q: np.ndarray, dist: float) -> bool:
-        """Whether the solution ``q`` reached at ``dist`` (radians, Euclidean) from q_ref is
-        certainly the nearest one to q_ref.
-
-        Two distinct solutions q and q' satisfy 0 = J(q)·Δ + ½·H[Δ, Δ], so
-        ‖Δ‖ ≥ 2·σ_min(J)/‖H‖; with ‖H‖ bounded by 2·(reach + 1) (metres + radians), no other
-        solution lies within ρ = σ_min/(reach + 1) of q, and q is the nearest to q_ref when
-        dist ≤ ρ/2 (and within WARM_RADIUS).
-        """
-        J = _world_jac(self.arm, q)
-        smin = float(np.linalg.svd(J, compute_uv=False)[-1])
-        self._last_smin = smin
-        if dist > WARM_RADIUS:
-            return False
-        return dist <= 0.5 * smin / self._hess_bound
-
-    def _seed_fits(self, q) -> bool:
-        """Whether every angle of a seed can be put within its limits by a turn (cheap)."""
-        for x, lo, hi in zip(q, self._lo_list, self._hi_list):
-            if not (lo <= x <= hi or lo <= x + _TWO_PI <= hi or lo <= x - _TWO_PI <= hi):
-                return False
-        return True
 
     def _violation(self, q: np.ndarray) -> tuple[int, float]:
         lo, hi = self._lower, self._upper
@@ -454,67 +390,39 @@ class Solver:
         check_options(tol, max_iter, seed)
         if not isinstance(nearest, (bool, np.bool_)):
             raise InvalidInputError(f"nearest must be True or False, got {nearest!r}")
-        Rw, pw = self._to_world(R, p)
-        newton = self.newton
-        best = None
-        near = None  # an in-limit attempt that nearly converged (for Reason.MAX_ITER)
-        if q_ref is not None:
-            qr = self.arm.check_q(q_ref, "q_ref")
-            q, it, pe, oe = newton.solve(qr, Rw, pw, tol, max_iter)
-            if pe + oe < tol:
-                qw, viol = self._wrap_into_limits(q, qr)
-                dist = float(np.linalg.norm(qw - qr))
-                if viol == 0.0 and (self._isolated(q, dist)
-                                    or (not nearest and dist <= WARM_RADIUS)):
-                    return self._result(qw, it, pe, oe, tol, "q_ref",
-                                        singular=self._last_smin < SINGULAR_SIGMA)
-                if viol == 0.0 and dist <= WARM_RADIUS and self.scan is not None:
-                    # a nearer solution has |θ6 − q_ref6| < dist: polish only those roots
-                    near, _ = self._solve_all(R, p, Rw, pw, qr, tol, max_iter, seed, False,
-                                              window=dist, known=qw)
-                    mine = self._result(qw, it, pe, oe, tol, "q_ref",
-                                        singular=self._last_smin < SINGULAR_SIGMA)
-                    # (on a singular flat the scan's root may differ from Newton's landing
-                    # point by ~1e-6 without being a different configuration)
-                    if not near or float(np.linalg.norm(near[0].q - qr)) > dist - DEDUP_TOL:
-                        return mine
-                    return near[0]
-            best = (pe + oe, q, it, pe, oe, "q_ref")
-            if pe + oe < NEAR_SOLUTION and self._wrap_into_limits(q, qr)[1] == 0.0:
-                near = best
-            sols, outside = self._solve_all(R, p, Rw, pw, qr, tol, max_iter, seed, False)
-            if sols:
-                return sols[0]
-        else:
-            Rt = tuple(R.ravel().tolist())
-            pt = tuple(p.tolist())
-            offset = any(self._off_tool)
-            tries = COLD_TRIES if self.scan is not None else 8
-            order = self._ordered_seeds(Rt, self._paper_target(Rt, pt) if offset else pt)
-            for k, s in enumerate(order):
-                if k >= tries:
-                    break
-                if offset and seed == "exact" and self.wrist.kind == "offset":
-                    s = self._refine(Rt, pt, s, None)
-                q, it, pe, oe = newton.solve(np.array(s.q), Rw, pw, tol, min(max_iter, COLD_ITER))
-                if pe + oe < tol:
-                    qw, viol = self._wrap_into_limits(q)
-                    if viol == 0.0:
-                        reason = (Reason.ANALYTIC if it == 0 and self.wrist.kind == "spherical"
-                                  else Reason.CONVERGED)
-                        return self._result(qw, it, pe, oe, tol, f"virtual:{s.branch}", reason,
-                                            singular=s.singular)
-                if best is None or pe + oe < best[0]:
-                    best = (pe + oe, q, it, pe, oe, f"virtual:{s.branch}")
-                if pe + oe < NEAR_SOLUTION and (near is None or pe + oe < near[0]):
-                    qn, vn = self._wrap_into_limits(q)
-                    if vn == 0.0:
-                        near = (pe + oe, qn, it, pe, oe, f"virtual:{s.branch}")
-            sols, outside = self._solve_all(R, p, Rw, pw, None, tol, max_iter, seed, False)
-            if sols:
-                return sols[0]
-        return self._failure(R, p, Rw, pw, best, outside, tol, max_iter, seed, best_effort,
-                             near)
+        qr = None if q_ref is None else self.arm.check_q(q_ref, "q_ref")
+        Tt = _pose44(R, p)
+        # the kernel's first stage: seeds + Newton (cold) or Newton from q_ref + certificate
+        st = _core.ik_one(self._k, Tt, qr, float(tol), int(max_iter), _SEED_CODE[seed], bool(nearest))
+        return self._finish(R, p, Tt, qr, st, tol, max_iter, seed, best_effort)
+
+    def _finish(self, R, p, Tt, qr, st, tol, max_iter, seed, best_effort) -> IKResult:
+        """The result of one pose from the kernel's first stage ``st`` (see ``ik_one``),
+        running the complete search where that stage could not conclude."""
+        status, q, it, pe, oe, branch, reason, singular, best, near, warm = st
+        if status == 0:
+            label = "q_ref" if branch < 0 else f"virtual:{branch}"
+            rs = Reason.ANALYTIC if reason == 1 else Reason.CONVERGED
+            return self._result(np.array(q), it, pe, oe, tol, label, rs, singular=singular)
+        best = None if best is None else (best[0], np.array(best[1]), *best[2:5], _label(best[5]))
+        near = None if near is None else (near[0], np.array(near[1]), *near[2:5], _label(near[5]))
+        if qr is not None:
+            converged, qw, dist, viol, smin = warm
+            if converged and viol == 0.0 and dist <= WARM_RADIUS and self.scan is not None:
+                qw = np.array(qw)
+                # a nearer solution has |θ6 − q_ref6| < dist: polish only those roots
+                found, _ = self._solve_all(R, p, R, p, qr, tol, max_iter, seed, False, window=dist, known=qw)
+                mine = self._result(qw, best[2], best[3], best[4], tol, "q_ref",
+                                    singular=smin < SINGULAR_SIGMA)
+                # (on a singular flat the scan's root may differ from Newton's landing
+                # point by ~1e-6 without being a different configuration)
+                if not found or float(np.linalg.norm(found[0].q - qr)) > dist - DEDUP_TOL:
+                    return mine
+                return found[0]
+        sols, outside = self._solve_all(R, p, R, p, qr, tol, max_iter, seed, False)
+        if sols:
+            return sols[0]
+        return self._failure(R, p, R, p, best, outside, tol, max_iter, seed, best_effort, near)
 
     def follow(self, T, q_prev, max_step: float, *, tol: float = 1e-10,
                max_iter: int = 30) -> IKResult | None:
@@ -529,15 +437,13 @@ class Solver:
         R, p = parse_pose(T)
         check_options(tol, max_iter, "exact")
         qr = self.arm.check_q(q_prev, "q_prev")
-        Rw, pw = self._to_world(R, p)
-        q, it, pe, oe = self.newton.solve(qr, Rw, pw, tol, max_iter)
+        q, it, pe, oe = self._newton(qr, _pose44(R, p), tol, max_iter)
         if pe + oe >= tol:
             return None
         qw, viol = self._wrap_into_limits(q, qr)
         if viol > 0.0 or float(np.max(np.abs(qw - qr))) > max_step:
             return None
-        J = _world_jac(self.arm, q)
-        smin = float(np.linalg.svd(J, compute_uv=False)[-1])
+        smin = _core.sigma_min(self._k, np.ascontiguousarray(q))
         return self._result(qw, it, pe, oe, tol, "continuation", singular=smin < SINGULAR_SIGMA)
 
     def _failure(self, R, p, Rw, pw, best, outside, tol, max_iter, seed,
@@ -549,7 +455,7 @@ class Solver:
         """
         if not outside and self.scan is None:
             for s in self.seeds(R, p, seed):
-                q, it, pe, oe = self.newton.solve(np.array(s.q), Rw, pw, tol, max_iter)
+                q, it, pe, oe = self._newton(np.array(s.q), _pose44(Rw, pw), tol, max_iter)
                 if pe + oe < tol:
                     qw, viol = self._wrap_into_limits(q)
                     outside.append((viol, qw, it, pe, oe, f"virtual:{s.branch}"))
@@ -604,15 +510,12 @@ class Solver:
         """Box-constrained Levenberg–Marquardt from several starts: the in-limit
         configuration nearest (least squares on [dP; dAng], metres and radians) to a pose
         that cannot be reached exactly."""
-        import pinocchio as pin
-
-        arm = self.arm
         lo, hi = self._lower, self._upper
 
         def residual(q):
-            J = _world_jac(arm, q)
-            M = arm.data.oMf[arm._tip_id]
-            dx = np.concatenate([pw - M.translation, M.rotation @ pin.log3(M.rotation.T @ Rw)])
+            Tq, J = self._fk_jac(q)
+            Rq = Tq[:3, :3]
+            dx = np.concatenate([pw - Tq[:3, 3], Rq @ _log3(Rq.T @ Rw)])
             return J, dx, float(dx @ dx)
 
         best = None
@@ -640,10 +543,7 @@ class Solver:
             if best is None or err < best[0]:
                 best = (err, q, it)
         _, q, it = best
-        _world_jac(arm, q)
-        M = arm.data.oMf[arm._tip_id]
-        pe = float(np.linalg.norm(pw - M.translation))
-        oe = angle_of(M.rotation.T @ Rw)
+        pe, oe = self._pose_error(q, Rw, pw)
         return q, it, pe, oe
 
     def ik_all(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
@@ -675,7 +575,7 @@ class Solver:
         R, p = parse_pose(T)
         check_options(tol, max_iter, seed)
         qr = self.arm.check_q(q_ref, "q_ref") if q_ref is not None else None
-        Rw, pw = self._to_world(R, p)
+        Rw, pw = R, p
         found, _ = self._solve_all(R, p, Rw, pw, qr, tol, max_iter, seed, extra_seeds)
         if expand_turns:
             found = self._expand(found)
@@ -743,7 +643,7 @@ class Solver:
                 if s.singular and families:
                     continue  # a member of a family the scan already represents
                 starts.append((np.array(s.q), f"virtual:{s.branch}", s.singular))
-        polished = [self.newton.solve(q0, Rw, pw, tol, max_iter) for q0, _, _ in starts]
+        polished = [self._newton(q0, _pose44(Rw, pw), tol, max_iter) for q0, _, _ in starts]
 
         if self.scan is not None and self.scan.bracket_of:
             self._repolish(R, p, Rw, pw, tol, max_iter, starts, polished, scan_pos)
@@ -752,7 +652,7 @@ class Solver:
             # ~tol/σ_min from it (two more steps reach it; well-conditioned roots overshoot
             # far below tol and are left alone)
             if POLISH_BELOW * tol <= pe + oe < tol:
-                q2, it2, pe2, oe2 = self.newton.solve(q, Rw, pw, POLISH_BELOW * tol, 2)
+                q2, it2, pe2, oe2 = self._newton(q, _pose44(Rw, pw), POLISH_BELOW * tol, 2)
                 if pe2 + oe2 < pe + oe:
                     polished[k] = (q2, it + it2, pe2, oe2)
         found_q = np.empty((len(starts), 6))
@@ -823,7 +723,7 @@ class Solver:
         Q, _ = scan.joint_angles(R, p, t6, branches)
         old = {k: polished[k] for k in bad}
         for k, q0 in zip(bad, Q):
-            polished[k] = self.newton.solve(q0, Rw, pw, tol, max_iter)
+            polished[k] = self._newton(q0, _pose44(Rw, pw), tol, max_iter)
         # a root that had converged (slowly) to a configuration of its own and now lands on
         # another start's keeps its first result (two roots ~1e-4 apart at a near-singular
         # pose, where the basins are tiny)
@@ -862,15 +762,13 @@ class Solver:
         if pc + oc < tol:
             return qc, pc, oc
         free = np.nonzero((qw >= lo) & (qw <= hi))[0]
-        arm = self.arm
-        log3 = self.newton._pin.log3
         q = qc.copy()
         dx = np.empty(6)
         for _ in range(PIN_ITERS):
-            J = _world_jac(arm, q)
-            M = arm.data.oMf[arm._tip_id]
-            dx[:3] = pw - M.translation
-            dx[3:] = M.rotation @ log3(M.rotation.T @ Rw)
+            Tq, J = self._fk_jac(q)
+            Rq = Tq[:3, :3]
+            dx[:3] = pw - Tq[:3, 3]
+            dx[3:] = Rq @ _log3(Rq.T @ Rw)
             step = np.linalg.lstsq(J[:, free], dx, rcond=None)[0]
             if not np.all(np.isfinite(step)):
                 break
@@ -884,10 +782,8 @@ class Solver:
 
     def _pose_error(self, q: np.ndarray, Rw, pw) -> tuple[float, float]:
         """Position (m) and orientation (rad) error of ``q`` against a world-frame target."""
-        arm = self.arm
-        _world_jac(arm, q)
-        M = arm.data.oMf[arm._tip_id]
-        return float(np.linalg.norm(pw - M.translation)), angle_of(M.rotation.T @ Rw)
+        Tq, _ = self._fk_jac(q)
+        return float(np.linalg.norm(pw - Tq[:3, 3])), angle_of(Tq[:3, :3].T @ Rw)
 
     def _same_solution(self, a: np.ndarray, b: np.ndarray, Rw, pw, tol: float) -> bool:
         """Same configuration: equal modulo 2π (DEDUP_TOL), or so close on a flat, singular
@@ -963,26 +859,11 @@ def _reach_detail(excess: float, pe: float, oe: float) -> str:
     return f"best residual {pe:.3g} m, {oe:.3g} rad"
 
 
-def _world_jac(arm, q):
+def _label(branch: int) -> str:
+    return "q_ref" if branch < 0 else f"virtual:{branch}"
+
+
+def _log3(R: np.ndarray) -> np.ndarray:
     import pinocchio as pin
 
-    J = pin.computeFrameJacobian(arm.model, arm.data, arm._to_pin(q), arm._tip_id,
-                                 pin.LOCAL_WORLD_ALIGNED)
-    return J[:, arm._idx_v] if not arm._plain else J
-
-
-def _shift_to(S: np.ndarray, i: int, c: np.ndarray) -> np.ndarray:
-    """Translation that moves axis i (screw column) to pass through point c."""
-    w = S[3:, i]
-    p = np.cross(w, S[:3, i])
-    r = c - p
-    return r - np.dot(r, w) * w
-
-
-def _rot_T_tool(RM: tuple, w6: tuple, t6: float) -> tuple:
-    """RMᵀ·R6(θ6)ᵀ·RM: rotates the tool-frame offset at θ6 = 0 to its value at θ6."""
-    return matTmul(RM, matmul(_transpose(rot(w6, t6)), RM))
-
-
-def _transpose(A: tuple) -> tuple:
-    return (A[0], A[3], A[6], A[1], A[4], A[7], A[2], A[5], A[8])
+    return pin.log3(R)
