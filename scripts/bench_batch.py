@@ -29,7 +29,7 @@ import time
 import numpy as np
 
 import offsetik
-from offsetik import poe
+from offsetik import batch as _batch  # noqa: F401
 from offsetik.batch import ik_batch
 
 
@@ -56,7 +56,7 @@ def main(argv=None) -> int:
     arm = offsetik.load(args.robot)
     rng = np.random.default_rng(args.seed)
     Q = arm.random_q(args.n, rng)
-    T = poe.fk(arm, Q)
+    T = arm.fk_batch(Q)
     ik_batch(arm, T[:2000])  # warm-up: builds the solver and compiles the kinematics
 
     times = []

@@ -265,3 +265,20 @@ def server():
         yield srv
     finally:
         srv.stop()
+
+
+def offset_hsr_urdf(directory) -> Path:
+    """The HSR-BR606 under a new root link ``world``, joined to ``base_link`` by a fixed
+    joint with an offset and a rotation."""
+    text = (ROBOTS / "hsr_br606.urdf").read_text()
+    head = '<robot name="hsr_br606">'
+    assert head in text
+    extra = (
+        '\n  <link name="world"/>\n'
+        '  <joint name="world_to_base" type="fixed">\n'
+        '    <parent link="world"/>\n    <child link="base_link"/>\n'
+        '    <origin xyz="0.4 -0.3 0.2" rpy="0.2 -0.1 0.8"/>\n  </joint>\n'
+    )
+    path = Path(directory) / "hsr_offset_root.urdf"
+    path.write_text(text.replace(head, head + extra, 1))
+    return path

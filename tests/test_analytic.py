@@ -1,4 +1,5 @@
-"""The virtual arm (``offsetik.analytic.VirtualArm``): closed-form IK with the offset removed.
+"""The virtual arm (the kernel's closed form, ``offsetik._core.virtual_solve``): closed-form IK
+with the offset removed.
 
 Checked on the HSR-BR606 with d5 = 0 (a Pieper arm whose FK the test writes from Table I):
 the closed form must return the 8 branches, one of them the generating configuration,
@@ -14,7 +15,8 @@ import numpy as np
 import pytest
 
 import offsetik
-from offsetik.analytic import VirtualArm
+from offsetik import _core
+from offsetik.solver import AnalyticSolution
 
 SPH = O.Chain.from_mdh(O.HSR_SPHERICAL_ROWS, O.HSR_LOWER, O.HSR_UPPER)
 D2, A2, D3, D4, D6 = 0.096, 0.726, 0.1265, 0.6305, 0.122
@@ -27,17 +29,42 @@ def spherical_arm(tmp_path_factory):
     return offsetik.Arm.from_urdf(path)
 
 
-def virtual_of(arm, shifts=None) -> VirtualArm:
-    """The VirtualArm of an arm, with the wrist centre computed by the test (axis 4 ∩ 5)."""
-    S = arm.screw_axes
-    home = arm.fk(np.zeros(6))
+class VirtualArm:
+    """The kernel's virtual arm of ``arm`` seen as the former Python class."""
+
+    def __init__(self, arm):
+        self._k = arm._kernel
+
+    @staticmethod
+    def _pose(Rt, pt):
+        T = np.eye(4)
+        T[:3, :3] = np.reshape(Rt, (3, 3))
+        T[:3, 3] = pt
+        return T
+
+    def _sols(self, out):
+        q, exc, sing, br = out
+        return [AnalyticSolution(tuple(q[k].tolist()), int(br[k]), float(exc[k]), bool(sing[k]))
+                for k in range(len(br))]
+
+    def solve(self, Rt, pt, hint=None):
+        h = None if hint is None else np.asarray(hint, float)
+        return self._sols(_core.virtual_solve(self._k, self._pose(Rt, pt), -1, h))
+
+    def solve_branch(self, Rt, pt, branch, hint=None):
+        h = None if hint is None else np.asarray(hint, float)
+        return self._sols(_core.virtual_solve(self._k, self._pose(Rt, pt), branch, h))[0]
+
+
+def virtual_of(arm) -> VirtualArm:
+    """The virtual arm of ``arm``; its wrist centre (axis 4 ∩ 5) is checked against the one
+    the test computes from the URDF's frames."""
     chain = O.Chain.from_urdf(arm.urdf_path)
     frames, _ = chain.frames(np.zeros((1, 6)))
     # MDH-generated URDFs: frame i's origin lies on axis i; O4 = origin of frame 4
     o4 = frames[3][0, :3, 3]
-    if shifts is None:
-        shifts = [np.zeros(3)] * 3
-    return VirtualArm(S, home, o4, shifts)
+    np.testing.assert_allclose(arm.wrist.center, o4, atol=1e-12)
+    return VirtualArm(arm)
 
 
 def tup(T):
@@ -85,7 +112,9 @@ def test_virtual_arm_of_the_real_hsr_is_the_d5_zero_arm(hsr):
     o5 = frames[4][0, :3, 3]
     off = o5 - o4
     assert np.linalg.norm(off) == pytest.approx(0.091, abs=1e-12)
-    va = VirtualArm(hsr.screw_axes, hsr.fk(np.zeros(6)), o4, [np.zeros(3), -off, -off])
+    np.testing.assert_allclose(hsr.wrist.center, o4, atol=1e-12)
+    np.testing.assert_allclose(hsr.wrist.offset, off, atol=1e-12)
+    va = VirtualArm(hsr)  # the kernel moves axes 5, 6 and the tool by O4 - O5
     rng = np.random.default_rng(103)
     for q in hsr.random_q(50, rng):
         T = SPH.fk(q)

@@ -1,4 +1,5 @@
-"""ik_batch / ik_all_batch (offsetik.batch) return, pose by pose, what ik / ik_all return."""
+"""ik_batch / ik_all_batch (offsetik.batch) return, pose by pose, exactly what ik / ik_all
+return: one compiled kernel serves both, so the tests compare bit for bit."""
 
 from __future__ import annotations
 
@@ -7,18 +8,10 @@ import warnings
 
 import numpy as np
 import pytest
-from test_poe import offset_hsr_urdf
-
-# A stale replay (the solver changed, see test_vectorised_replay_is_current) must not hide
-# the equality checks: its poses are solved per pose, with a BatchReplayWarning.
-pytestmark = pytest.mark.filterwarnings("ignore::offsetik.batch.BatchReplayWarning")
-
-
-def replay_current(path: str) -> bool:
-    return batch.replay_status()[path]
+from conftest import offset_hsr_urdf
 
 import offsetik
-from offsetik import batch, poe
+from offsetik import batch
 from offsetik.batch import BatchAllResult, BatchIKResult, ik_all_batch, ik_batch
 from offsetik.errors import InvalidInputError
 from offsetik.results import Reason
@@ -26,12 +19,11 @@ from offsetik.solver import OrthonormalizationWarning
 
 
 def assert_same(got, ref, what=""):
-    """Two IKResults agree: q to 1e-10 and every other field exactly."""
-    assert np.max(np.abs(np.asarray(got.q) - np.asarray(ref.q))) < 1e-10, (what, got.q, ref.q)
-    for f in ("success", "reason", "branch", "iterations", "singular", "complete", "detail"):
+    """Two IKResults are identical: every field, q bit for bit."""
+    assert np.array_equal(np.asarray(got.q), np.asarray(ref.q)), (what, got.q, ref.q)
+    for f in ("success", "reason", "branch", "iterations", "singular", "complete", "detail",
+              "position_error", "orientation_error"):
         assert getattr(got, f) == getattr(ref, f), (what, f, getattr(got, f), getattr(ref, f))
-    assert abs(got.position_error - ref.position_error) < 1e-10, what
-    assert abs(got.orientation_error - ref.orientation_error) < 1e-10, what
 
 
 def check_batch(arm, T, q_ref=None, **opts):
@@ -57,7 +49,7 @@ def special_poses(arm, name):
             q[4] = 0.0  # θ5 = 0: axes 4 and 6 aligned
             qs.append(q)
         qs.append(np.zeros(6))
-    T = poe.fk(arm, np.array(qs))
+    T = arm.fk_batch(np.array(qs))
     far = np.repeat(T[:1], 3, axis=0)
     far[:, :3, 3] += np.array([[3.0, 0.0, 0.0], [0.0, -3.0, 0.0], [2.0, 2.0, 1.0]])  # ~3 m away
     return np.concatenate([T, far])
@@ -76,7 +68,7 @@ def arms(hsr, ur5, offset_arm):
 
 def random_poses(arm, n, seed):
     Q = arm.random_q(n, np.random.default_rng(seed))
-    return Q, poe.fk(arm, Q)
+    return Q, arm.fk_batch(Q)
 
 
 # ----------------------------------------------------------------------------- ik_batch
@@ -86,9 +78,8 @@ def test_ik_batch_equals_ik_cold(arms, name):
     _, T = random_poses(arm, 250, 1)
     T = np.concatenate([T, special_poses(arm, "hsr" if name == "offset" else name)])
     res = check_batch(arm, T)
-    # the vectorised path does most of the work
-    if replay_current("cold"):
-        assert res.per_pose.mean() < 0.35
+    # the kernel's loop does most of the work
+    assert res.per_pose.mean() < 0.35
     assert not res.success[-3:].any()  # the unreachable ones
     assert {res.result(i).reason for i in range(len(T) - 3, len(T))} <= {
         Reason.OUT_OF_REACH, Reason.NO_SOLUTION}
@@ -118,8 +109,7 @@ def test_ik_batch_q_ref_per_pose(arms, name):
     T = np.concatenate([T, special_poses(arm, name)])
     Qr = np.concatenate([Qr, arm.random_q(len(T) - len(Qr), rng)])
     res = check_batch(arm, T, Qr)
-    if replay_current("warm"):
-        assert not res.per_pose[:40].all()  # the near ones are solved on the vectorised path
+    assert not res.per_pose[:40].any()  # the near ones are certified by the kernel's loop
 
 
 @pytest.mark.parametrize("name", ["hsr", "ur5"])
@@ -132,8 +122,7 @@ def test_ik_batch_q_ref_not_nearest(arms, name):
     Qr = Q + rng.uniform(-0.2, 0.2, Q.shape)
     Qr[60:] = arm.random_q(30, rng)
     res = check_batch(arm, T, Qr, nearest=False)
-    if replay_current("warm"):
-        assert res.per_pose[:60].mean() < 0.2
+    assert res.per_pose[:60].mean() < 0.2
 
 
 def test_ik_batch_q_ref_single(hsr):
@@ -283,7 +272,7 @@ def test_concat_roundtrip(hsr):
 @pytest.mark.parametrize("name", ["hsr", "ur5"])
 def test_poses_that_need_the_complete_search(arms, name):
     """Poses on which every first-pass seed fails: arm.ik returns the first solution of the
-    θ6 scan, and so does ik_batch (on its vectorised replay of the scan)."""
+    θ6 scan, and so does ik_batch."""
     arm = arms[name]
     _, T = random_poses(arm, 1500 if name == "hsr" else 2500, 21)
     ref = [arm.ik(t) for t in T]
@@ -292,32 +281,3 @@ def test_poses_that_need_the_complete_search(arms, name):
     res = ik_batch(arm, T[pick])
     for k, i in enumerate(pick):
         assert_same(res.result(k), ref[i], f"pose {i}")
-    if replay_current("scan"):
-        assert res.per_pose.mean() < 0.5  # most of them on the vectorised scan
-
-
-# ----------------------------------------------------------------------------- replay guard
-def test_vectorised_replay_is_current():
-    """The per-pose code that batch.py replays is the code it was written against.
-
-    If this fails, offsetik/solver.py, analytic.py, exhaustive.py, newton.py or
-    subproblems.py changed: ik_batch still returns what ik returns (the stale path hands its
-    poses to arm.ik), but it is slower until batch.py follows the change and
-    REPLAY_FINGERPRINTS is updated (see batch.replay_fingerprints())."""
-    now = batch.replay_fingerprints()
-    stale = {k: v for k, v in now.items() if v != batch.REPLAY_FINGERPRINTS[k]}
-    assert not stale, f"vectorised replay out of date for {sorted(stale)}: {now}"
-
-
-def test_stale_replay_falls_back_to_per_pose(hsr, monkeypatch):
-    Q, T = random_poses(hsr, 12, 22)
-    monkeypatch.setattr(batch, "REPLAY_FINGERPRINTS", {"cold": "x", "warm": "x", "scan": "x"})
-    monkeypatch.setattr(batch, "_REPLAY_STATE", {})
-    monkeypatch.setattr(batch, "_ENGINES", type(batch._ENGINES)())
-    with pytest.warns(batch.BatchReplayWarning):
-        res = ik_batch(hsr, T)
-    assert res.per_pose.all()
-    for i in range(len(T)):
-        assert_same(res.result(i), hsr.ik(T[i]))
-    res = ik_batch(hsr, T, Q + 1e-4)
-    assert res.per_pose.all()

@@ -8,16 +8,14 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from offsetik import poe
 from offsetik.batch import BRANCHES, REASONS
 from offsetik.cli import main
 
-pytestmark = pytest.mark.filterwarnings("ignore::offsetik.batch.BatchReplayWarning")
 
 
 def _poses(arm, n, seed):
     Q = arm.random_q(n, np.random.default_rng(seed))
-    T = poe.fk(arm, Q)
+    T = arm.fk_batch(Q)
     T[3, :3, 3] += 3.0  # one unreachable pose
     return T
 

@@ -34,13 +34,13 @@ ArmConstants::ArmConstants(const double* S, const double* home, const double* lo
         a.p[i] = i >= 3 ? add(p[i], shifts[i - 3]) : p[i];
     }
     if (norm(cross(w[1], w[2])) > config::PARALLEL)
-        throw GeometryError{"the analytic seed needs axes 2 and 3 parallel (as on HSR, UR, FANUC CRX and most "
+        unsupported = GeometryError{"the analytic seed needs axes 2 and 3 parallel (as on HSR, UR, FANUC CRX and most "
                             "industrial arms); this arm's axes 2 and 3 are not"};
-    if (norm(cross(w[0], w[1])) < config::PARALLEL)
-        throw GeometryError{"the analytic seed needs axis 1 not parallel to axes 2 and 3 (a shoulder); this arm "
+    else if (norm(cross(w[0], w[1])) < config::PARALLEL)
+        unsupported = GeometryError{"the analytic seed needs axis 1 not parallel to axes 2 and 3 (a shoulder); this arm "
                             "has axes 1, 2, 3 all parallel (a planar 3R position structure)"};
-    if (norm(cross(w[3], w[4])) < config::PARALLEL || norm(cross(w[4], w[5])) < config::PARALLEL)
-        throw GeometryError{"two consecutive wrist axes are parallel: not a wrist the virtual-wrist method can "
+    else if (norm(cross(w[3], w[4])) < config::PARALLEL || norm(cross(w[4], w[5])) < config::PARALLEL)
+        unsupported = GeometryError{"two consecutive wrist axes are parallel: not a wrist the virtual-wrist method can "
                             "decouple"};
     a.c0 = center;
     a.RM = RM;

@@ -111,6 +111,47 @@ nb::tuple fk_many(const Kernel& k, In Q, bool with_jacobian) {
     return nb::make_tuple(T, J);
 }
 
+nb::tuple solutions_tuple(const AnalyticSolution* s, int n) {
+    auto q = empty<double>({static_cast<size_t>(n), 6});
+    auto exc = empty<double>({static_cast<size_t>(n)});
+    auto sing = empty<bool>({static_cast<size_t>(n)});
+    auto br = empty<int>({static_cast<size_t>(n)});
+    for (int b = 0; b < n; ++b) {
+        std::memcpy(q.data() + 6 * b, s[b].q, sizeof(double) * 6);
+        exc.data()[b] = s[b].excess;
+        sing.data()[b] = s[b].singular;
+        br.data()[b] = s[b].branch;
+    }
+    return nb::make_tuple(q, exc, sing, br);
+}
+
+const double* read_hint(nb::object hint, double* h) {
+    if (hint.is_none()) return nullptr;
+    In H = nb::cast<In>(hint);
+    check_shape(H, {6}, "hint");
+    std::memcpy(h, H.data(), sizeof(double) * 6);
+    return h;
+}
+
+// The virtual arm's closed form for a tool pose of the virtual arm (all 8 branches, or one).
+nb::tuple virtual_solve(const Kernel& k, In T, int branch, nb::object hint) {
+    check_shape(T, {4, 4}, "pose");
+    Mat3 R;
+    Vec3 p;
+    to_pose(T.data(), R, p);
+    double h[6];
+    const double* hp = read_hint(hint, h);
+    k.arm().require_analytic();
+    AnalyticSolution s[8];
+    if (branch < 0) {
+        solve_virtual(k.arm().va, R, p, hp, s);
+        return solutions_tuple(s, 8);
+    }
+    if (branch > 7) throw std::invalid_argument("kernel: branch must be 0-7");
+    s[0] = solve_virtual_branch(k.arm().va, R, p, branch, hp);
+    return solutions_tuple(s, 1);
+}
+
 nb::tuple seeds_of(const Kernel& k, In T, int seed, nb::object hint) {
     check_shape(T, {4, 4}, "pose");
     Mat3 R;
@@ -124,6 +165,7 @@ nb::tuple seeds_of(const Kernel& k, In T, int seed, nb::object hint) {
         std::memcpy(h, H.data(), sizeof h);
         hp = h;
     }
+    k.arm().require_analytic();
     AnalyticSolution s[8];
     seeds(k.arm(), R, p, static_cast<SeedKind>(seed), hp, s);
     auto q = empty<double>({8, 6});
@@ -213,6 +255,7 @@ nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
     auto reason = empty<int8_t>({n});
     auto singular = empty<bool>({n});
     const SolveOptions opt = options(tol, max_iter, seed, nearest);
+    k.arm().require_analytic();
     {
         nb::gil_scoped_release release;
         const ArmConstants& arm = k.arm();
@@ -242,6 +285,20 @@ nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
     d["reason"] = reason;
     d["singular"] = singular;
     return d;
+}
+
+// The kernel's SO(3) logarithm of many rotations (N, 3, 3) -> (N, 3), for the tests.
+Out<double> log3_many(In R) {
+    check_shape(R, {-1, 3, 3}, "rotations");
+    const size_t n = R.shape(0);
+    auto out = empty<double>({n, 3});
+    for (size_t i = 0; i < n; ++i) {
+        Mat3 M;
+        std::memcpy(M.data(), R.data() + 9 * i, sizeof(double) * 9);
+        const Vec3 v = log3(M);
+        std::memcpy(out.data() + 3 * i, v.data(), sizeof(double) * 3);
+    }
+    return out;
 }
 
 double sigma_min(const Kernel& k, In q) {
@@ -294,10 +351,12 @@ NB_MODULE(_core, m) {
         .def(nb::init<In, In, In, In, int, In, In, double>(), "screws"_a, "home"_a, "lower"_a, "upper"_a,
              "kind"_a, "center"_a, "shifts"_a, "hess_bound"_a);
     m.def("fk_many", &fk_many, "kernel"_a, "q"_a, "jacobian"_a = false);
+    m.def("virtual_solve", &virtual_solve, "kernel"_a, "pose"_a, "branch"_a = -1, "hint"_a.none() = nb::none());
     m.def("seeds", &seeds_of, "kernel"_a, "pose"_a, "seed"_a, "hint"_a.none() = nb::none());
     m.def("newton_many", &newton_many, "kernel"_a, "q0"_a, "pose"_a, "tol"_a, "max_iter"_a);
     m.def("ik_one", &ik_one, "kernel"_a, "pose"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a, "nearest"_a);
     m.def("ik_many", &ik_many, "kernel"_a, "poses"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a, "nearest"_a);
     m.def("sigma_min", &sigma_min, "kernel"_a, "q"_a);
+    m.def("log3_many", &log3_many, "rotations"_a);
     m.def("constants", &constants);
 }

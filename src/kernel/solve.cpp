@@ -158,6 +158,7 @@ void warm(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double*
 
 void solve_pose(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_ref,
                 const SolveOptions& opt, PoseResult& res) {
+    arm.require_analytic();
     res = PoseResult{};
     if (q_ref) warm(arm, Rt, pt, q_ref, opt, res);
     else cold(arm, Rt, pt, opt, res);

@@ -402,6 +402,32 @@ class Arm:
         """
         return self._fk_se3(self.check_q(q)).homogeneous
 
+    def fk_batch(self, Q) -> np.ndarray:
+        """Poses of ``tip`` for many configurations at once (the compiled kernel).
+
+        Parameters
+        ----------
+        Q : array_like, shape (N, 6)
+            Joint angles in radians.
+
+        Returns
+        -------
+        ndarray, shape (N, 4, 4)
+            Homogeneous transforms in the ``base`` frame (metres); equal to :meth:`fk` row
+            by row to round-off (the tests check 1e-12).
+        """
+        from . import _core
+
+        try:
+            A = np.asarray(Q, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError(f"Q must be an (N, 6) array of joint angles, got {type(Q).__name__}") from exc
+        if A.ndim != 2 or A.shape[1] != 6:
+            raise InvalidInputError(f"Q must have shape (N, 6), got {A.shape}")
+        if not np.isfinite(A).all():
+            raise InvalidInputError("Q contains NaN or inf")
+        return _core.fk_many(self._kernel, np.ascontiguousarray(A), False)[0]
+
     def _fk_se3(self, q: np.ndarray):
         import pinocchio as pin
 

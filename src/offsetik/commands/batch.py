@@ -85,7 +85,7 @@ def register(parser) -> None:
     parser.add_argument("--all", action="store_true",
                         help="every in-limit solution of each pose (ik_all) instead of one (ik)")
     parser.add_argument("--workers", type=int, default=1,
-                        help="worker processes (each loads the robot once; default 1: this process)")
+                        help="threads (each loads the robot once; default 1: this process)")
     parser.add_argument("--chunk", type=int, default=DEFAULT_CHUNK,
                         help=f"poses read and solved at a time (default {DEFAULT_CHUNK})")
     parser.add_argument("--tol", type=float, default=1e-10,
@@ -266,25 +266,13 @@ def _solve_chunks(arm, path, n, layout, args, writer, bar):
                 raise PoseFileError(f"{path}: poses {a}..{b - 1}: {exc}") from exc
             yield T, repair
 
-    if args.workers > 1:
-        from collections import deque
-
-        with B.worker_pool(arm, args.workers) as pool:
-            pending: deque = deque()
-            for T, repair in chunks():
-                pending.append(pool.apply_async(B._worker_task, ((kind, T, repair, None, opts),)))
-                while len(pending) > args.workers:  # bounded: memory stays flat
-                    consume(pending.popleft().get())
-            while pending:
-                consume(pending.popleft().get())
-    else:
-        for T, repair in chunks():
-            if kind == "ik":
-                res = B._solve_serial(arm, T, repair, None, args.tol, args.max_iter, args.seed,
-                                      False, None)
-            else:
-                res = B._all_serial(arm, T, None, args.tol, args.max_iter, args.seed, None)
-            consume(res)
+    for T, repair in chunks():
+        if kind == "ik":
+            res = B._solve_serial(arm, T, repair, None, args.tol, args.max_iter, args.seed,
+                                  False, None, workers=args.workers)
+        else:
+            res = B._all_serial(arm, T, None, args.tol, args.max_iter, args.seed, None)
+        consume(res)
     stats["failed"] = n - stats["solved"]
     return stats
 

@@ -44,7 +44,7 @@ def register(parser) -> None:
     parser.add_argument("--rng", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--tol", type=float, default=1e-10,
                         help="tolerance, metres + radians (default 1e-10)")
-    parser.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument("--workers", type=int, default=1, help="threads (default 1)")
     parser.add_argument("--out", metavar="FILE.npz", default=None,
                         help="save points, counts and rotations (.npz)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -54,10 +54,8 @@ def register(parser) -> None:
 def workspace_box(arm, samples: int = 4000, margin: float = 0.05, rng=0) -> np.ndarray:
     """Bounding box (2, 3) of tip positions of random in-limit configurations, grown by
     ``margin`` times its size on each side."""
-    from ..poe import fk
-
     Q = arm.random_q(samples, np.random.default_rng(rng))
-    P = fk(arm, Q)[:, :3, 3]
+    P = arm.fk_batch(Q)[:, :3, 3]
     lo, hi = P.min(axis=0), P.max(axis=0)
     pad = margin * (hi - lo)
     return np.stack([lo - pad, hi + pad])

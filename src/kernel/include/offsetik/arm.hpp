@@ -42,6 +42,13 @@ struct ArmConstants {
     Vec3 off_tool;   // RMᵀ (O5 − O4): the offset in the tool frame at θ6 = 0
     bool has_offset;
     double hess_bound;  // bound on FK's second derivative (reach + 1, m + rad)
+    // Set when joints 1-3 or the wrist are not of the structure the analytic seed handles:
+    // FK and Jacobian still work, the solvers raise it (require_analytic).
+    GeometryError unsupported{nullptr};
+
+    void require_analytic() const {
+        if (unsupported.what) throw unsupported;
+    }
 
     // screws: 6x6 row-major with rows (v; ω) and one column per joint; home: 4x4 row-major.
     ArmConstants(const double* screws, const double* home, const double* lower_, const double* upper_,

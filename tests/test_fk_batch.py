@@ -1,4 +1,5 @@
-"""Vectorised product-of-exponentials FK and Jacobian (offsetik.poe) against Pinocchio."""
+"""The kernel's product-of-exponentials FK (Arm.fk_batch), Jacobian and SO(3) log against
+Pinocchio, on arms whose base frame is not Pinocchio's world."""
 
 from __future__ import annotations
 
@@ -7,28 +8,11 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import ODD_FRAMES_URDF, ROBOTS
+from conftest import ODD_FRAMES_URDF, offset_hsr_urdf
 
 import offsetik
-from offsetik import poe
+from offsetik import _core
 from offsetik.errors import InvalidInputError
-
-
-def offset_hsr_urdf(directory) -> Path:
-    """The HSR-BR606 under a new root link ``world``, joined to ``base_link`` by a fixed
-    joint with an offset and a rotation."""
-    text = (ROBOTS / "hsr_br606.urdf").read_text()
-    head = '<robot name="hsr_br606">'
-    assert head in text
-    extra = (
-        '\n  <link name="world"/>\n'
-        '  <joint name="world_to_base" type="fixed">\n'
-        '    <parent link="world"/>\n    <child link="base_link"/>\n'
-        '    <origin xyz="0.4 -0.3 0.2" rpy="0.2 -0.1 0.8"/>\n  </joint>\n'
-    )
-    path = Path(directory) / "hsr_offset_root.urdf"
-    path.write_text(text.replace(head, head + extra, 1))
-    return path
 
 
 ARMS = ("hsr", "ur5", "hsr_world_root", "hsr_base_link", "odd_root", "odd_base_link")
@@ -54,7 +38,7 @@ def arm(request, tmp_path_factory):
 def _samples(arm, n=300):
     rng = np.random.default_rng(11)
     Q = arm.random_q(n, rng)
-    # beyond the limits and several turns too: POE must not care
+    # beyond the limits and several turns too: the kernel must not care
     Q[: n // 3] *= 2.5
     Q[0] = 0.0
     return Q
@@ -62,7 +46,7 @@ def _samples(arm, n=300):
 
 def test_fk_equals_pinocchio(arm):
     Q = _samples(arm)
-    T = poe.fk(arm, Q)
+    T = arm.fk_batch(Q)
     assert T.shape == (len(Q), 4, 4)
     ref = np.array([arm.fk(q) for q in Q])
     np.testing.assert_allclose(T, ref, rtol=0, atol=1e-12)
@@ -71,41 +55,29 @@ def test_fk_equals_pinocchio(arm):
 
 def test_jacobian_equals_pinocchio(arm):
     Q = _samples(arm)
-    J = poe.jacobian(arm, Q)
+    J = _core.fk_many(arm._kernel, Q, True)[1]
     assert J.shape == (len(Q), 6, 6)
     ref = np.array([arm.jacobian(q) for q in Q])
     np.testing.assert_allclose(J, ref, rtol=0, atol=1e-12)
 
 
-def test_fk_jacobian_together_and_single(arm):
+def test_fk_jacobian_together(arm):
     Q = _samples(arm, 20)
-    T, J = poe.fk_jacobian(arm, Q)
-    np.testing.assert_array_equal(T, poe.fk(arm, Q))
-    np.testing.assert_array_equal(J, poe.jacobian(arm, Q))
-    T1 = poe.fk(arm, Q[3])
-    assert T1.shape == (4, 4)
-    np.testing.assert_allclose(T1, arm.fk(Q[3]), atol=1e-12, rtol=0)
-    assert poe.jacobian(arm, Q[3]).shape == (6, 6)
-
-
-def test_model_from_screws_matches_arm():
-    arm = offsetik.load("hsr_br606")
-    model = poe.POE(arm.screw_axes, arm.fk(np.zeros(6)))
-    Q = _samples(arm, 50)
-    np.testing.assert_allclose(model.fk(Q), poe.fk(arm, Q), atol=1e-15, rtol=0)
-    assert poe.poe_of(arm) is poe.poe_of(arm)  # cached per arm
+    T, J = _core.fk_many(arm._kernel, Q, True)
+    np.testing.assert_array_equal(T, arm.fk_batch(Q))
+    assert J.shape == (20, 6, 6)
 
 
 def test_empty_and_bad_input():
     arm = offsetik.load("hsr_br606")
-    assert poe.fk(arm, np.zeros((0, 6))).shape == (0, 4, 4)
+    assert arm.fk_batch(np.zeros((0, 6))).shape == (0, 4, 4)
     for bad in (np.zeros((3, 5)), np.zeros((2, 6, 1)), [[np.nan] * 6], "q"):
         with pytest.raises(InvalidInputError):
-            poe.fk(arm, bad)
+            arm.fk_batch(bad)
 
 
 def _log3(Rs):
-    return np.array(poe.log3([[Rs[:, i, j] for j in range(3)] for i in range(3)])).T
+    return _core.log3_many(np.ascontiguousarray(Rs))
 
 
 def test_log3_matches_pinocchio():
