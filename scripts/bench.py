@@ -84,7 +84,7 @@ WARM_NOISE = 0.05
 SHORT_CALL_NS = 20_000
 MAX_REPS = 64
 
-#: The paper's figures (ERRATA.md item 9): MATLAB 2019b on an Intel i5-7400.
+#: The paper's figures (docs/errata.md item 9): MATLAB 2019b on an Intel i5-7400.
 PAPER = {
     "single_ik_ms_at_1e-6": 0.346,
     "ab_trajectory_s_at_1e-6": 0.149,

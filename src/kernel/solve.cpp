@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "offsetik/all.hpp"
 #include "offsetik/config.hpp"
 
 namespace offsetik {
@@ -162,6 +163,62 @@ void solve_pose(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const d
     res = PoseResult{};
     if (q_ref) warm(arm, Rt, pt, q_ref, opt, res);
     else cold(arm, Rt, pt, opt, res);
+}
+
+
+namespace {
+void take(const Solution& s, PoseResult& res) {
+    res.status = Status::Solved;
+    copy6(s.q, res.q);
+    res.iterations = s.iterations;
+    res.pe = s.pe;
+    res.oe = s.oe;
+    res.branch = s.branch;
+    res.from_scan = s.origin == Origin::Scan;
+    res.reason = ReasonCode::Converged;
+    res.singular = s.singular;
+}
+}  // namespace
+
+void solve_pose_complete(const ArmConstants& arm, const Scan* scan, const Mat3& Rt, const Vec3& pt,
+                         const double* q_ref, const SolveOptions& opt, AllWork& w, PoseResult& res) {
+    solve_pose(arm, Rt, pt, q_ref, opt, res);
+    if (res.status == Status::Solved) return;
+    AllOptions ao;
+    ao.tol = opt.tol;
+    ao.max_iter = opt.max_iter;
+    ao.seed = opt.seed;
+    ao.extra_seeds = false;
+    if (q_ref && res.warm_converged && res.warm_viol == 0.0 && res.warm_dist <= config::WARM_RADIUS && scan) {
+        // a nearer solution has |θ6 − q_ref6| < dist: polish only those roots
+        const double dist = res.warm_dist;
+        solve_all(arm, scan, Rt, pt, q_ref, ao, &dist, res.warm_q, w);
+        double d2 = 0.0;
+        if (!w.found.empty())
+            for (int i = 0; i < 6; ++i) d2 += (w.found[0].q[i] - q_ref[i]) * (w.found[0].q[i] - q_ref[i]);
+        // (on a singular flat the scan's root may differ from Newton's landing point by
+        // ~1e-6 without being a different configuration)
+        if (w.found.empty() || std::sqrt(d2) > dist - config::DEDUP_TOL) {
+            res.status = Status::Solved;
+            copy6(res.warm_q, res.q);
+            res.iterations = res.best.iterations;
+            res.pe = res.best.pe;
+            res.oe = res.best.oe;
+            res.branch = -1;
+            res.from_scan = false;
+            res.reason = ReasonCode::Converged;
+            res.singular = res.warm_smin < config::SINGULAR_SIGMA;
+            return;
+        }
+        take(w.found[0], res);
+        return;
+    }
+    solve_all(arm, scan, Rt, pt, q_ref, ao, nullptr, nullptr, w);
+    if (!w.found.empty()) {
+        take(w.found[0], res);
+        return;
+    }
+    res.status = Status::Failed;
 }
 
 }  // namespace offsetik

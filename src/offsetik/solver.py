@@ -11,7 +11,7 @@ Seeds
     at θ6 = 0 (for the HSR-BR606, −d5 along the tool's Y), then the virtual arm is solved.
 ``"exact"`` (default)
     The wrist centre is exact once θ6 is known: O4 = p − R·R_Mᵀ·R6(θ6)ᵀ·(O5 − O4)
-    (``ERRATA.md`` item 3).  Starting from the paper seed, each branch is re-solved with the
+    (``docs/errata.md`` item 3).  Starting from the paper seed, each branch is re-solved with the
     offset rotated by its own θ6, :data:`EXACT_REFINE` times.
 
 Default branch of :meth:`Solver.ik` without ``q_ref``: the seeds are tried in branch order

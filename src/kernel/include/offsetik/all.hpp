@@ -39,7 +39,7 @@ struct AllWork {  // per-call / per-thread workspace, reused
     std::vector<Solution> found;
     std::vector<OutsideSolution> outside;
     std::vector<double> buf;
-    std::vector<int> ibuf;
+    std::vector<int> ibuf, ibuf2;
 };
 
 struct AllOptions {

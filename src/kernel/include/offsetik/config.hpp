@@ -25,4 +25,16 @@ inline constexpr int COLD_ITER = 12;            // Newton iterations per seed in
 inline constexpr double SINGULAR_SIGMA = 1e-7;  // sigma_min below: flagged singular
 inline constexpr double WARM_RADIUS = 0.5;      // rad, warm start accepted within this distance
 
+// --- every solution (solve_all) ---
+inline constexpr double SCAN_EXCESS_TOL = 1e-7;  // m, a scan root missing the wrist centre by more is refined fully
+inline constexpr double MERGE_EXCESS = 0.02;     // m, such roots within this of a merge are still polished
+inline constexpr int SLOW_POLISH = 4;            // a root needing more Newton steps is refined and polished again
+inline constexpr double NEAR_TOL = 1e-3;         // rad, closer solutions are one when their midpoint solves too
+inline constexpr double MID_FACTOR = 4.0;        // ... with an error at most MID_FACTOR times theirs
+inline constexpr double MID_FLOOR = 1e-14;       // ... plus this (m + rad, round-off)
+inline constexpr double CLIP_TOL = 1e-6;         // rad, a solution this close outside a limit is put onto it
+inline constexpr double POLISH_BELOW = 1e-2;     // roots with error in [POLISH_BELOW*tol, tol) get 2 more steps
+inline constexpr double REPLACE_MARGIN = 1e-13;  // m + rad, a duplicate replaces the first when more exact by this
+inline constexpr int PIN_ITERS = 4;              // Gauss-Newton steps polishing a solution put onto its limits
+
 }  // namespace offsetik::config

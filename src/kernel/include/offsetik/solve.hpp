@@ -11,7 +11,7 @@
 
 namespace offsetik {
 
-enum class Status : int { Solved = 0, NeedSearch = 1 };
+enum class Status : int { Solved = 0, NeedSearch = 1, Failed = 2 };
 enum class ReasonCode : int { Converged = 0, Analytic = 1 };
 
 struct Attempt {  // the best (or nearly converged) attempt, for the failure diagnosis
@@ -28,7 +28,8 @@ struct PoseResult {
     double q[6] = {0, 0, 0, 0, 0, 0};
     int iterations = 0;
     double pe = 0.0, oe = 0.0;
-    int branch = -1;  // virtual branch 0-7; -1: q_ref
+    int branch = -1;  // virtual branch 0-7 (or scan branch 0-3 when from_scan); -1: q_ref
+    bool from_scan = false;
     ReasonCode reason = ReasonCode::Converged;
     bool singular = false;
     Attempt best, near;
@@ -53,5 +54,14 @@ double wrap_into_limits(const ArmConstants& arm, const double* q, const double* 
 
 void solve_pose(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_ref,
                 const SolveOptions& opt, PoseResult& res);
+
+struct AllWork;
+class Scan;
+// The whole of ik for one pose: the first stage, then (where it cannot conclude) the
+// complete search of solve_all, windowed around q_ref where Newton's answer bounds it.
+// Status Failed: no in-limit solution; w.outside and w.scan.min_excess hold what the
+// failure diagnosis needs.
+void solve_pose_complete(const ArmConstants& arm, const Scan* scan, const Mat3& Rt, const Vec3& pt,
+                         const double* q_ref, const SolveOptions& opt, AllWork& w, PoseResult& res);
 
 }  // namespace offsetik

@@ -1,0 +1,326 @@
+#include "offsetik/all.hpp"
+
+#include <algorithm>
+
+#include "offsetik/config.hpp"
+#include "offsetik/newton.hpp"
+#include "offsetik/solve.hpp"
+
+namespace offsetik {
+
+namespace {
+
+struct Start {
+    double q[6];
+    Origin origin;
+    int branch;
+    bool singular;
+};
+
+double max_angle_diff(const double* a, const double* b) {
+    double m = 0.0;
+    for (int i = 0; i < 6; ++i) {
+        double d = pymod(std::fabs(a[i] - b[i]), kTwoPi);
+        d = std::min(d, kTwoPi - d);
+        m = std::max(m, d);
+    }
+    return m;
+}
+bool same(const double* a, const double* b) { return max_angle_diff(a, b) < config::DEDUP_TOL; }
+
+double error_of(const ArmConstants& arm, const double* q, const Mat3& R, const Vec3& p) {
+    double pe, oe;
+    pose_error(arm, q, R, p, pe, oe);
+    return pe + oe;
+}
+
+// Same configuration: equal modulo 2π, or so close on a flat, singular part of the
+// solution set that their midpoint also solves the pose no worse than they do.
+bool same_solution(const ArmConstants& arm, const double* a, const double* b, const Mat3& R, const Vec3& p,
+                   double tol) {
+    if (same(a, b)) return true;
+    if (max_angle_diff(a, b) > config::NEAR_TOL) return false;
+    double mid[6];
+    for (int i = 0; i < 6; ++i) mid[i] = a[i] + 0.5 * angdiff(b[i], a[i]);
+    const double em = error_of(arm, mid, R, p);
+    if (em >= tol) return false;
+    const double ends = std::max(error_of(arm, a, R, p), error_of(arm, b, R, p));
+    return em <= config::MID_FACTOR * ends + config::MID_FLOOR;
+}
+
+// A converged solution just outside its limits (by at most CLIP_TOL), put onto them:
+// clipped, and when the clipped q no longer solves the pose, polished by Gauss-Newton on
+// the other joints with the clipped ones held on their limits.
+void onto_limits(const ArmConstants& arm, const double* qw, const Mat3& R, const Vec3& p, double tol, double* out,
+                 double& pe_out, double& oe_out) {
+    double qc[6];
+    for (int i = 0; i < 6; ++i) qc[i] = std::min(std::max(qw[i], arm.lower[i]), arm.upper[i]);
+    double pc, oc;
+    pose_error(arm, qc, R, p, pc, oc);
+    for (int i = 0; i < 6; ++i) out[i] = qc[i];
+    pe_out = pc;
+    oe_out = oc;
+    if (pc + oc < tol) return;
+    int free[6], m = 0;
+    for (int i = 0; i < 6; ++i)
+        if (qw[i] >= arm.lower[i] && qw[i] <= arm.upper[i]) free[m++] = i;
+    if (m == 0) return;
+    double q[6];
+    for (int i = 0; i < 6; ++i) q[i] = qc[i];
+    for (int it = 0; it < config::PIN_ITERS; ++it) {
+        Mat3 Rq;
+        Vec3 pq;
+        Mat6 J;
+        fk_jacobian(arm, q, Rq, pq, J);
+        const Vec3 dp = sub(p, pq);
+        const Vec3 dr = matvec(Rq, log3(matTmul(Rq, R)));
+        const Vec6 dx{dp[0], dp[1], dp[2], dr[0], dr[1], dr[2]};
+        double step[6];
+        if (!lstsq6(J, free, m, dx, step)) break;
+        bool finite = true;
+        for (int k = 0; k < m; ++k) finite = finite && std::isfinite(step[k]);
+        if (!finite) break;
+        for (int k = 0; k < m; ++k) q[free[k]] += step[k];
+        double pe, oe;
+        pose_error(arm, q, R, p, pe, oe);
+        if (pe + oe < tol) {
+            bool inside = true;
+            for (int i = 0; i < 6; ++i)
+                inside = inside && q[i] >= arm.lower[i] - config::LIMIT_TOL && q[i] <= arm.upper[i] + config::LIMIT_TOL;
+            if (inside) {
+                for (int i = 0; i < 6; ++i) out[i] = q[i];
+                pe_out = pe;
+                oe_out = oe;
+            }
+            return;
+        }
+    }
+}
+
+// Second pass for scan roots that Newton could not polish, or that converged onto the same
+// configuration as another root: refine their θ6 to full precision and polish again.
+void repolish(const ArmConstants& arm, const Scan& scan, const Mat3& R, const Vec3& p, const AllOptions& opt,
+              const std::vector<Start>& starts, std::vector<NewtonResult>& polished, const std::vector<int>& scan_pos,
+              ScanWork& sw, std::vector<int>& bad, std::vector<int>& good, std::vector<double>& buf) {
+    const double tol = opt.tol;
+    auto bracketed = [&](int k) { return sw.cand[scan_pos[k]].bracket >= 0; };
+    bad.clear();
+    good.clear();
+    auto add_bad = [&](int k) {
+        if (std::find(bad.begin(), bad.end(), k) == bad.end()) bad.push_back(k);
+    };
+    for (int k = 0; k < static_cast<int>(scan_pos.size()); ++k) {
+        const NewtonResult& r = polished[k];
+        if (bracketed(k) && (r.err() >= tol || r.iterations > config::SLOW_POLISH)) {
+            add_bad(k);
+            continue;
+        }
+        if (r.err() >= tol) continue;
+        for (int other : good) {
+            if (max_angle_diff(polished[other].q, r.q) < config::DEDUP_TOL) {
+                if (bracketed(k)) add_bad(k);
+                if (bracketed(other)) add_bad(other);
+            }
+        }
+        good.push_back(k);
+    }
+    if (bad.empty()) return;
+    std::sort(bad.begin(), bad.end());
+    const int nb = static_cast<int>(bad.size());
+    // buf: [cand idx | t6 | branch | q (6 nb) | excess | old results]
+    buf.resize(static_cast<size_t>(nb) * 9);
+    std::vector<int> idx(nb), br(nb);  // small; reused vectors would be nicer but nb is tiny
+    for (int m = 0; m < nb; ++m) {
+        idx[m] = scan_pos[bad[m]];
+        br[m] = starts[bad[m]].branch;
+    }
+    double* t6 = buf.data();
+    double* Q = t6 + nb;
+    double* exc = Q + 6 * nb;
+    scan.refine(sw, idx.data(), nb, t6);
+    scan.joint_angles(R, p, t6, br.data(), nb, Q, exc);
+    std::vector<NewtonResult> old(nb);
+    for (int m = 0; m < nb; ++m) {
+        old[m] = polished[bad[m]];
+        polished[bad[m]] = newton(arm, Q + 6 * m, R, p, tol, opt.max_iter);
+    }
+    // a root that had converged (slowly) to a configuration of its own and now lands on
+    // another start's keeps its first result
+    std::vector<int> back;
+    for (int m = 0; m < nb; ++m) {
+        const int k = bad[m];
+        if (old[m].err() >= tol) continue;
+        bool lands = false, was = false;
+        for (int j = 0; j < static_cast<int>(polished.size()); ++j) {
+            if (j == k || polished[j].err() >= tol) continue;
+            lands = lands || same(polished[k].q, polished[j].q);
+            was = was || same(old[m].q, polished[j].q);
+        }
+        if (lands && !was) back.push_back(m);
+    }
+    for (int m : back) polished[bad[m]] = old[m];
+}
+
+}  // namespace
+
+void solve_all(const ArmConstants& arm, const Scan* scan, const Mat3& R, const Vec3& p, const double* qr,
+               const AllOptions& opt, const double* window, const double* known, AllWork& w) {
+    arm.require_analytic();
+    const double tol = opt.tol;
+    w.found.clear();
+    w.outside.clear();
+    std::vector<Start> starts;
+    std::vector<int> scan_pos;
+    starts.reserve(32);
+    bool extra_seeds = opt.extra_seeds;
+    ScanWork& sw = w.scan;
+    bool any_bracket = false;
+    if (scan) {
+        const double* hint6 = qr ? qr + 5 : nullptr;
+        bool ok = false;
+        if (window) {
+            const double win[2] = {qr[5], *window + 1e-9};
+            ok = scan->candidates(R, p, hint6, win, known, qr, sw);
+        }
+        if (!ok) scan->candidates(R, p, hint6, nullptr, nullptr, nullptr, sw);
+        std::vector<int> keep;
+        for (int i = 0; i < static_cast<int>(sw.cand.size()); ++i) {
+            if (!window || std::fabs(angdiff(sw.cand[i].t6, qr[5])) <= *window + 1e-9) keep.push_back(i);
+            any_bracket = any_bracket || sw.cand[i].bracket >= 0;
+        }
+        const int nk = static_cast<int>(keep.size());
+        if (nk) {
+            std::vector<double> t6(nk), Q(6 * nk), exc(nk);
+            std::vector<int> br(nk);
+            for (int m = 0; m < nk; ++m) {
+                t6[m] = sw.cand[keep[m]].t6;
+                br[m] = sw.cand[keep[m]].branch;
+            }
+            scan->joint_angles(R, p, t6.data(), br.data(), nk, Q.data(), exc.data());
+            // a quickly refined root that seems to lie where its branch does not exist may
+            // be a real root next to a branch merge: refine it fully first
+            std::vector<int> redo;
+            for (int m = 0; m < nk; ++m)
+                if (exc[m] > config::SCAN_EXCESS_TOL && sw.cand[keep[m]].bracket >= 0) redo.push_back(m);
+            if (!redo.empty()) {
+                const int nr = static_cast<int>(redo.size());
+                std::vector<int> idx(nr), br2(nr);
+                std::vector<double> t2(nr), Q2(6 * nr), e2(nr);
+                for (int j = 0; j < nr; ++j) {
+                    idx[j] = keep[redo[j]];
+                    br2[j] = br[redo[j]];
+                }
+                scan->refine(sw, idx.data(), nr, t2.data());
+                scan->joint_angles(R, p, t2.data(), br2.data(), nr, Q2.data(), e2.data());
+                for (int j = 0; j < nr; ++j) {
+                    for (int c = 0; c < 6; ++c) Q[6 * redo[j] + c] = Q2[6 * j + c];
+                    exc[redo[j]] = e2[j];
+                }
+            }
+            for (int m = 0; m < nk; ++m) {
+                // roots of the clamped continuation just past a branch merge are kept as
+                // starts: the real root is often on the other side of the merge
+                if (exc[m] <= config::MERGE_EXCESS) {
+                    Start s;
+                    for (int c = 0; c < 6; ++c) s.q[c] = Q[6 * m + c];
+                    s.origin = Origin::Scan;
+                    s.branch = sw.cand[keep[m]].branch;
+                    s.singular = sw.cand[keep[m]].family;
+                    starts.push_back(s);
+                    scan_pos.push_back(keep[m]);
+                }
+            }
+        }
+        if (window) {
+            extra_seeds = false;
+            if (starts.empty()) return;
+        }
+    }
+    const int families = scan ? sw.families : 0;
+    if (scan && sw.unreachable) return;  // no θ6 places the wrist centre: nothing to polish
+    if (!scan || extra_seeds || starts.empty()) {
+        AnalyticSolution s[8];
+        seeds(arm, R, p, opt.seed, qr, s);
+        for (const AnalyticSolution& a : s) {
+            if (a.singular && families) continue;  // a member of a family the scan represents
+            Start st;
+            for (int c = 0; c < 6; ++c) st.q[c] = a.q[c];
+            st.origin = Origin::Virtual;
+            st.branch = a.branch;
+            st.singular = a.singular;
+            starts.push_back(st);
+        }
+    }
+    std::vector<NewtonResult> polished(starts.size());
+    for (size_t k = 0; k < starts.size(); ++k) polished[k] = newton(arm, starts[k].q, R, p, tol, opt.max_iter);
+    if (scan && any_bracket) repolish(arm, *scan, R, p, opt, starts, polished, scan_pos, sw, w.ibuf, w.ibuf2, w.buf);
+    for (NewtonResult& r : polished) {
+        // converged, but not deeply: at an ill-conditioned root two more steps reach it
+        if (config::POLISH_BELOW * tol <= r.err() && r.err() < tol) {
+            const NewtonResult r2 = newton(arm, r.q, R, p, config::POLISH_BELOW * tol, 2);
+            if (r2.err() < r.err()) {
+                const int it = r.iterations + r2.iterations;
+                r = r2;
+                r.iterations = it;
+            }
+        }
+    }
+    for (size_t k = 0; k < starts.size(); ++k) {
+        const NewtonResult& r = polished[k];
+        if (r.err() >= tol) continue;
+        double qw[6];
+        double viol = wrap_into_limits(arm, r.q, qr, qw);
+        double pe = r.pe, oe = r.oe;
+        if (0.0 < viol && viol <= config::CLIP_TOL) {
+            double qc[6], pc, oc;
+            onto_limits(arm, qw, R, p, tol, qc, pc, oc);
+            if (pc + oc < tol) {
+                for (int c = 0; c < 6; ++c) qw[c] = qc[c];
+                viol = 0.0;
+                pe = pc;
+                oe = oc;
+            }
+        }
+        if (viol > 0.0) {
+            OutsideSolution o;
+            o.violation = viol;
+            for (int c = 0; c < 6; ++c) o.q[c] = qw[c];
+            o.iterations = r.iterations;
+            o.pe = pe;
+            o.oe = oe;
+            o.origin = starts[k].origin;
+            o.branch = starts[k].branch;
+            w.outside.push_back(o);
+            continue;
+        }
+        int dup = -1;
+        for (int j = 0; j < static_cast<int>(w.found.size()); ++j) {
+            const double d = max_angle_diff(w.found[j].q, qw);
+            if (d <= config::NEAR_TOL && (d < config::DEDUP_TOL || same_solution(arm, qw, w.found[j].q, R, p, tol))) {
+                dup = j;
+                break;
+            }
+        }
+        Solution s;
+        for (int c = 0; c < 6; ++c) s.q[c] = qw[c];
+        s.iterations = r.iterations;
+        s.pe = pe;
+        s.oe = oe;
+        s.origin = starts[k].origin;
+        s.branch = starts[k].branch;
+        s.singular = starts[k].singular;
+        if (dup < 0) w.found.push_back(s);
+        else if (pe + oe < w.found[dup].err() - config::REPLACE_MARGIN) w.found[dup] = s;
+    }
+    if (qr) {
+        auto d2 = [&](const Solution& s) {
+            double d = 0.0;
+            for (int c = 0; c < 6; ++c) d += (s.q[c] - qr[c]) * (s.q[c] - qr[c]);
+            return d;
+        };
+        std::stable_sort(w.found.begin(), w.found.end(),
+                         [&](const Solution& a, const Solution& b) { return d2(a) < d2(b); });
+    }
+}
+
+}  // namespace offsetik

@@ -1,0 +1,32 @@
+"""offsetik's tuning constants, in one place, with units.
+
+The numeric ones the compiled kernel uses are defined once, in
+``src/kernel/include/offsetik/config.hpp``, and read here from the compiled module
+(``offsetik._core.constants()``); the rest belong to the Python layer (input checks).
+
+Kernel constants (see config.hpp for each one's role)
+-----------------------------------------------------
+MAX_STEP (rad), RCOND_MIN, CHECK_STEP (m + rad), DAMPING (m/rad), SUB_EPS (m²), PARALLEL,
+WRIST_SINGULAR, EXACT_REFINE, NEAR_SOLUTION (m + rad), DEDUP_TOL (rad), LIMIT_TOL (rad),
+COLD_TRIES, COLD_ITER, SINGULAR_SIGMA, WARM_RADIUS (rad), SCAN_EXCESS_TOL (m),
+MERGE_EXCESS (m), SLOW_POLISH, NEAR_TOL (rad), MID_FACTOR, MID_FLOOR (m + rad), CLIP_TOL
+(rad), POLISH_BELOW, REPLACE_MARGIN (m + rad), PIN_ITERS, and the θ6 search's GRID,
+QUICK_ITERS, REFINE_ITERS, MIN_ITERS, ROOT_TOL, MERGE_F, ARC_ITERS, MERGE_ITERS,
+MIN_MARGIN, TOUCH_TOL, FAMILY_TOL, FAMILY_MIN, TOUCH_EXC (m), FAR_MARGIN (rad),
+FAR_SPREAD (rad).
+"""
+
+from __future__ import annotations
+
+from . import _core
+
+#: Every kernel constant by name.
+KERNEL: dict = dict(_core.constants())
+globals().update(KERNEL)
+
+#: A rotation whose max |RᵀR − I| is below this is accepted as it is.
+ORTHO_TOL = 1e-9
+#: Between ORTHO_TOL and this, the rotation is re-orthonormalised with a warning; above, rejected.
+ORTHO_REPAIR_TOL = 1e-4
+
+__all__ = sorted([*KERNEL, "KERNEL", "ORTHO_REPAIR_TOL", "ORTHO_TOL"])
