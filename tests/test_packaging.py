@@ -1,9 +1,13 @@
 """The wheel: build it, install it (not editable) into a fresh venv, use it outside the repo.
 
-The fresh venv gets offsetik only from the wheel.  Its dependencies (Pinocchio, yourdfpy,
-...) are borrowed from the running interpreter's site-packages through a ``.pth`` file, so
-the test needs no network for them; the ``.pth`` also drops the editable install's source
-folder from ``sys.path`` so that nothing can be imported from the checkout by accident.
+The wheel is built by the project's backend (scikit-build-core: CMake compiles the C++
+kernel into offsetik._core), without build isolation when the backend and nanobind are
+installed (the test extras), in a CMake build tree of the test's own.  The fresh venv gets
+offsetik only from the wheel.  Its dependencies (Pinocchio, yourdfpy, ...) are borrowed
+from the running interpreter's site-packages through a ``.pth`` file, so the test needs no
+network for them; the ``.pth`` also drops the editable install's source folder from
+``sys.path`` and its import redirection from ``sys.meta_path`` so that nothing can be
+imported from the checkout by accident.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ import os
 import subprocess
 import sys
 import sysconfig
+import tarfile
 import textwrap
 import zipfile
 from pathlib import Path
@@ -22,7 +27,7 @@ import numpy as np
 import pytest
 
 import offsetik
-from conftest import HSR_MDH_M, REPO, mdh_fk
+from conftest import HSR_LOWER_DEG, HSR_MDH_M, HSR_UPPER_DEG, REPO, mdh_fk
 
 
 def _run(args, cwd, timeout=300):
@@ -35,14 +40,27 @@ def _run(args, cwd, timeout=300):
     return proc
 
 
+def _can_build_without_isolation() -> bool:
+    """The build backend (scikit-build-core) and nanobind are here: no download needed."""
+    return all(importlib.util.find_spec(m) is not None for m in ("scikit_build_core", "nanobind"))
+
+
+def _build(kind: str, outdir: Path, build_dir: Path | None = None) -> Path:
+    args = [sys.executable, "-m", "build", f"--{kind}", "--outdir", outdir]
+    if _can_build_without_isolation():
+        args.append("--no-isolation")
+    if build_dir is not None:
+        # the test's own CMake build tree, not the checkout's build/{wheel_tag} of the editable install
+        args.append(f"--config-setting=build-dir={build_dir}")
+    _run([*args, REPO], cwd=REPO, timeout=900)
+    pattern = "offsetik-*.whl" if kind == "wheel" else "offsetik-*.tar.gz"
+    found = sorted(outdir.glob(pattern))
+    assert len(found) == 1, found
+    return found[0]
+
+
 def _build_wheel(outdir: Path) -> Path:
-    args = [sys.executable, "-m", "build", "--wheel", "--outdir", outdir]
-    if importlib.util.find_spec("hatchling") is not None:
-        args.append("--no-isolation")  # the backend is here already: no download
-    _run([*args, REPO], cwd=REPO)
-    wheels = sorted(outdir.glob("offsetik-*.whl"))
-    assert len(wheels) == 1, wheels
-    return wheels[0]
+    return _build("wheel", outdir, build_dir=outdir.parent / "cmake-build")
 
 
 @pytest.fixture(scope="module")
@@ -65,6 +83,10 @@ def installed(tmp_path_factory):
         "import site, sys; "
         + "; ".join(f"site.addsitedir({p!r})" for p in sorted(outer))
         + f"; sys.path[:] = [p for p in sys.path if p.rstrip('/') != {editable_src!r}]"
+        # scikit-build-core's editable install redirects `import offsetik` to the checkout
+        # with a meta-path finder (its _editable_skbc_*.pth): drop that finder too
+        + "; sys.meta_path[:] = [f for f in sys.meta_path"
+        + " if not type(f).__module__.startswith('_editable_skbc_')]"
     ]
     (site_new / "zz_offsetik_test_deps.pth").write_text("\n".join(lines) + "\n")
     return py, site_new, wheel, tmp
@@ -81,6 +103,11 @@ def test_wheel_contents(installed):
     for f in ("offsetik/__init__.py", "offsetik/model.py", "offsetik/cli.py", "offsetik/commands/info.py",
               "offsetik/robots/hsr_br606.urdf", "offsetik/robots/hsr_br606.yaml"):
         assert f in names, f"{f} missing from the wheel"
+    # the compiled kernel, one extension module for this interpreter
+    core = [n for n in names if n.startswith("offsetik/_core") and n.endswith(".so")]
+    assert len(core) == 1, f"offsetik/_core*.so missing from the wheel (or several): {sorted(names)}"
+    assert sysconfig.get_config_var("EXT_SUFFIX") in core[0], core
+    assert not any(n.endswith((".cpp", ".hpp", "CMakeLists.txt")) for n in names)
     assert not any(n.startswith(("tests/", "src/", "scripts/")) for n in names)
     assert not any("__pycache__" in n for n in names)
     assert "offsetik = offsetik.cli:main" in ep_text
@@ -97,35 +124,69 @@ def test_installed_wheel_runs_outside_the_repo(installed):
     py, site_new, _, tmp = installed
     elsewhere = tmp / "elsewhere"
     elsewhere.mkdir(exist_ok=True)
+    rng = np.random.default_rng(20240606)
+    lower, upper = np.radians(HSR_LOWER_DEG), np.radians(HSR_UPPER_DEG)
+    Q = np.vstack([np.zeros(6), rng.uniform(lower, upper, (50, 6))])
     script = textwrap.dedent(
         """
         import json, sys
-        import offsetik, offsetik.bundled
+        import numpy as np
+        import offsetik, offsetik.bundled, offsetik._core as core
+        Q = np.array(json.loads(sys.argv[1]))
         a = offsetik.load('hsr_br606')
         T = a.fk([0] * 6)
         print(T)
+        w = a.wrist
+        k = core.Kernel(np.ascontiguousarray(a.screw_axes), a.fk(np.zeros(6)), np.asarray(a.lower),
+                        np.asarray(a.upper), {"spherical": 0, "offset": 1, "general": 2}[w.kind], w.center,
+                        np.array([np.zeros(3), -w.offset, -w.offset]), 3.0)
+        Tk, _ = core.fk_many(k, np.ascontiguousarray(Q), False)
         u = offsetik.load('ur5')
         print(json.dumps({
             "file": offsetik.__file__,
+            "core": core.__file__,
             "robots": str(offsetik.bundled.robots_dir()),
             "urdf": str(a.urdf_path),
             "fk": T.tolist(),
+            "fk_many": [a.fk(q).tolist() for q in Q],
+            "kernel_fk_many": Tk.tolist(),
             "ur5_joints": list(u.joint_names),
             "sys_path": sys.path,
         }))
         """
     )
-    proc = _run([py, "-c", script], cwd=elsewhere)
+    proc = _run([py, "-c", script, json.dumps(Q.tolist())], cwd=elsewhere)
     info = json.loads(proc.stdout.strip().splitlines()[-1])
     site_new = site_new.resolve()
     assert Path(info["file"]).resolve().is_relative_to(site_new), info["file"]
+    assert Path(info["core"]).resolve().is_relative_to(site_new / "offsetik"), info["core"]
     assert Path(info["robots"]).resolve().is_relative_to(site_new), info["robots"]
     assert Path(info["robots"]).resolve() == site_new / "offsetik" / "robots"
     assert Path(info["urdf"]).resolve() == site_new / "offsetik" / "robots" / "hsr_br606.urdf"
     np.testing.assert_allclose(info["fk"], mdh_fk(HSR_MDH_M, np.zeros(6)), atol=1e-12)
+    mdh = np.array([mdh_fk(HSR_MDH_M, q) for q in Q])
+    np.testing.assert_allclose(info["fk_many"], mdh, rtol=0, atol=1e-12)  # Pinocchio, installed
+    np.testing.assert_allclose(info["kernel_fk_many"], mdh, rtol=0, atol=1e-12)  # the compiled kernel, installed
     assert info["ur5_joints"][0] == "shoulder_pan_joint"
     src = str((REPO / "src").resolve())
     assert not any(Path(p).resolve() == Path(src) for p in info["sys_path"] if p)
+
+
+@pytest.mark.slow
+def test_sdist_holds_the_kernel_sources(tmp_path):
+    """The sdist can build the extension: CMakeLists.txt and the kernel's sources are in it."""
+    sdist = _build("sdist", tmp_path / "dist")
+    with tarfile.open(sdist) as tf:
+        names = {n.split("/", 1)[1] for n in tf.getnames() if "/" in n}
+    kernel = REPO / "src" / "kernel"
+    expected = {"CMakeLists.txt", "pyproject.toml", "README.md", "src/offsetik/__init__.py",
+                "robots/hsr_br606.urdf"}
+    expected |= {p.relative_to(REPO).as_posix() for p in kernel.rglob("*") if p.suffix in (".cpp", ".hpp")}
+    assert {"src/kernel/bindings.cpp", "src/kernel/include/offsetik/arm.hpp",
+            "src/kernel/tests/test_kernel.cpp"} <= expected
+    missing = sorted(expected - names)
+    assert not missing, f"missing from the sdist: {missing}"
+    assert not any(n.startswith(("build/", ".venv", ".ci/")) for n in names), sorted(names)
 
 
 @pytest.mark.slow
