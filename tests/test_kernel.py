@@ -15,22 +15,11 @@ import offsetik._core as core
 from conftest import ODD_FRAMES_URDF
 
 N = 10_000
-WRIST_KIND = {"spherical": 0, "offset": 1, "general": 2}
 
 
 def kernel_of(arm: offsetik.Arm):
-    """The arm's compiled kernel (to become ``arm._kernel``)."""
-    w = arm.wrist
-    return core.Kernel(
-        np.ascontiguousarray(arm.screw_axes, dtype=float),
-        np.ascontiguousarray(arm.fk(np.zeros(6))),
-        np.ascontiguousarray(arm.lower, dtype=float),
-        np.ascontiguousarray(arm.upper, dtype=float),
-        WRIST_KIND[w.kind],
-        np.ascontiguousarray(w.center, dtype=float),
-        np.array([np.zeros(3), -w.offset, -w.offset], dtype=float),
-        3.0,
-    )
+    """The arm's compiled kernel (built once per arm at load time)."""
+    return arm._kernel
 
 
 def _load(name: str) -> offsetik.Arm:
@@ -39,16 +28,9 @@ def _load(name: str) -> offsetik.Arm:
     return offsetik.load(name)
 
 
-_ODD = pytest.param(
-    "odd_frames",
-    marks=pytest.mark.xfail(
-        raises=offsetik.UnsupportedGeometryError,
-        strict=True,
-        reason="the kernel's ArmConstants rejects arms whose axes 2 and 3 are not parallel (the analytic "
-        "seed's precondition), so it cannot be built for odd_frames.urdf even to compute its FK",
-    ),
-)
-ARMS = [*offsetik.bundled_robots(), _ODD]
+# odd_frames: rpy origins, a tool offset, axes 2 and 3 not parallel (FK only: the
+# analytic seed does not apply to it, the kernel still computes its FK and Jacobian)
+ARMS = [*offsetik.bundled_robots(), "odd_frames"]
 
 
 def _random_q(arm, rng, n):
