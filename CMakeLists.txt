@@ -25,6 +25,7 @@ add_library(offsetik_kernel STATIC
   src/kernel/seed.cpp
   src/kernel/newton.cpp
   src/kernel/solve.cpp
+  src/kernel/scan.cpp
 )
 target_include_directories(offsetik_kernel PUBLIC src/kernel/include)
 set_target_properties(offsetik_kernel PROPERTIES POSITION_INDEPENDENT_CODE ON)

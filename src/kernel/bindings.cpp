@@ -4,8 +4,12 @@
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
+#include <nanobind/stl/vector.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstring>
+#include <vector>
 #include <exception>
 #include <memory>
 #include <new>
@@ -14,6 +18,7 @@
 #include "offsetik/arm.hpp"
 #include "offsetik/config.hpp"
 #include "offsetik/newton.hpp"
+#include "offsetik/scan.hpp"
 #include "offsetik/seed.hpp"
 #include "offsetik/solve.hpp"
 
@@ -77,11 +82,21 @@ public:
         if (kind < 0 || kind > 2) throw std::invalid_argument("kernel: wrist kind must be 0, 1 or 2");
         arm_ = std::make_unique<ArmConstants>(screws.data(), home.data(), lower.data(), upper.data(), kind,
                                               center.data(), shifts.data(), hess_bound);
+        if (kind == 1) scan_ = std::make_unique<Scan>(*arm_);
     }
     const ArmConstants& arm() const { return *arm_; }
+    // the θ6 scan (offset wrists only), and a workspace for the scan_* functions (they
+    // run with the GIL held, so one per kernel is enough)
+    const Scan& scan() const {
+        if (!scan_) throw std::invalid_argument("kernel: the θ6 scan exists for offset wrists (kind 1) only");
+        return *scan_;
+    }
+    ScanWork& scan_work() const { return scan_work_; }
 
 private:
     std::unique_ptr<const ArmConstants> arm_;
+    std::unique_ptr<const Scan> scan_;
+    mutable ScanWork scan_work_;
 };
 
 nb::tuple fk_many(const Kernel& k, In Q, bool with_jacobian) {
@@ -244,6 +259,100 @@ nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
     return d;
 }
 
+
+// ============================================================================ θ6 scan
+// (offset wrists; the port of exhaustive.py's OffsetScan, for tests and comparisons)
+
+// optional (n,) array argument into buf (nullptr for None)
+const double* opt_array(nb::object o, long n, const char* name, double* buf) {
+    if (o.is_none()) return nullptr;
+    In a = nb::cast<In>(o);
+    check_shape(a, {n}, name);
+    std::memcpy(buf, a.data(), sizeof(double) * static_cast<size_t>(n));
+    return buf;
+}
+
+nb::object scan_result(const ScanWork& w, bool ok) {
+    if (!ok) return nb::none();
+    nb::list cands;
+    for (const Candidate& c : w.cand) cands.append(nb::make_tuple(c.t6, c.branch, c.family, c.bracket));
+    return nb::make_tuple(cands, w.min_excess, w.families, w.unreachable, w.known_found);
+}
+
+bool run_scan(const Kernel& k, In T, nb::object hint6, nb::object window, nb::object known, nb::object ref) {
+    check_shape(T, {4, 4}, "pose");
+    Mat3 R;
+    Vec3 p;
+    to_pose(T.data(), R, p);
+    double h = 0.0, win[2], kn[6], rf[6];
+    const double* hp = nullptr;
+    if (!hint6.is_none()) {
+        h = nb::cast<double>(hint6);
+        hp = &h;
+    }
+    const double* wp = opt_array(window, 2, "window", win);
+    const double* kp = opt_array(known, 6, "known", kn);
+    const double* rp = opt_array(ref, 6, "ref", rf);
+    return k.scan().candidates(R, p, hp, wp, kp, rp, k.scan_work());
+}
+
+// None (the window holds a family) or (candidates [(t6, branch, family, bracket)], min_excess,
+// families, unreachable, known_found)
+nb::object scan_candidates(const Kernel& k, In T, nb::object hint6, nb::object window, nb::object known,
+                           nb::object ref) {
+    const bool ok = run_scan(k, T, hint6, window, known, ref);
+    return scan_result(k.scan_work(), ok);
+}
+
+// candidates, then refine(indices): (the candidates tuple or None, refined t6 (m,))
+nb::tuple scan_candidates_refined(const Kernel& k, In T, nb::object hint6, nb::object window, nb::object known,
+                                  nb::object ref, nb::ndarray<const int, nb::ndim<1>, nb::c_contig, nb::device::cpu> idx) {
+    const bool ok = run_scan(k, T, hint6, window, known, ref);
+    const size_t m = idx.shape(0);
+    auto t6 = empty<double>({m});
+    if (ok) k.scan().refine(k.scan_work(), idx.data(), static_cast<int>(m), t6.data());
+    return nb::make_tuple(scan_result(k.scan_work(), ok), t6);
+}
+
+// (q (n, 6), excess (n,)) of roots t6 (n,) on branches (n,)
+nb::tuple scan_joint_angles(const Kernel& k, In T, In t6, nb::ndarray<const int, nb::ndim<1>, nb::c_contig, nb::device::cpu> branch) {
+    check_shape(T, {4, 4}, "pose");
+    check_shape(t6, {-1}, "t6");
+    const size_t n = t6.shape(0);
+    if (branch.shape(0) != n) throw std::invalid_argument("kernel: t6 and branch differ in length");
+    Mat3 R;
+    Vec3 p;
+    to_pose(T.data(), R, p);
+    auto q = empty<double>({n, 6});
+    auto exc = empty<double>({n});
+    k.scan().joint_angles(R, p, t6.data(), branch.data(), static_cast<int>(n), q.data(), exc.data());
+    return nb::make_tuple(q, exc);
+}
+
+// Median over the poses (N, 4, 4) of the time (seconds) of one full-turn candidates() call
+// (each pose's mean over `repeats` calls; no Python in the loop, the workspace warm)
+double scan_time(const Kernel& k, In T, int repeats) {
+    check_shape(T, {-1, 4, 4}, "poses");
+    const size_t n = T.shape(0);
+    if (n == 0 || repeats < 1) return 0.0;
+    std::vector<double> times(n);
+    const Scan& scan = k.scan();
+    ScanWork& w = k.scan_work();
+    for (size_t i = 0; i < n; ++i) {
+        Mat3 R;
+        Vec3 p;
+        to_pose(T.data() + 16 * i, R, p);
+        scan.candidates(R, p, nullptr, nullptr, nullptr, nullptr, w);  // warm
+        const auto t0 = std::chrono::steady_clock::now();
+        for (int r = 0; r < repeats; ++r) scan.candidates(R, p, nullptr, nullptr, nullptr, nullptr, w);
+        const auto t1 = std::chrono::steady_clock::now();
+        times[i] = std::chrono::duration<double>(t1 - t0).count() / repeats;
+    }
+    std::nth_element(times.begin(), times.begin() + n / 2, times.end());
+    return times[n / 2];
+}
+// ============================================================================ end θ6 scan
+
 double sigma_min(const Kernel& k, In q) {
     check_shape(q, {6}, "q");
     return jacobian_sigma_min(k.arm(), q.data());
@@ -267,6 +376,22 @@ nb::dict constants() {
     d["COLD_ITER"] = c::COLD_ITER;
     d["SINGULAR_SIGMA"] = c::SINGULAR_SIGMA;
     d["WARM_RADIUS"] = c::WARM_RADIUS;
+    d["GRID"] = c::GRID;
+    d["QUICK_ITERS"] = c::QUICK_ITERS;
+    d["REFINE_ITERS"] = c::REFINE_ITERS;
+    d["MIN_ITERS"] = c::MIN_ITERS;
+    d["ROOT_TOL"] = c::ROOT_TOL;
+    d["MERGE_F"] = c::MERGE_F;
+    d["ARC_ITERS"] = c::ARC_ITERS;
+    d["ARC_SUB"] = c::ARC_SUB;
+    d["MERGE_ITERS"] = c::MERGE_ITERS;
+    d["MIN_MARGIN"] = c::MIN_MARGIN;
+    d["TOUCH_TOL"] = c::TOUCH_TOL;
+    d["FAMILY_TOL"] = c::FAMILY_TOL;
+    d["FAMILY_MIN"] = c::FAMILY_MIN;
+    d["TOUCH_EXC"] = c::TOUCH_EXC;
+    d["FAR_MARGIN"] = c::FAR_MARGIN;
+    d["FAR_SPREAD"] = c::FAR_SPREAD;
     return d;
 }
 
@@ -300,4 +425,12 @@ NB_MODULE(_core, m) {
     m.def("ik_many", &ik_many, "kernel"_a, "poses"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a, "nearest"_a);
     m.def("sigma_min", &sigma_min, "kernel"_a, "q"_a);
     m.def("constants", &constants);
+    // θ6 scan
+    m.def("scan_candidates", &scan_candidates, "kernel"_a, "pose"_a, "hint6"_a.none() = nb::none(),
+          "window"_a.none() = nb::none(), "known"_a.none() = nb::none(), "ref"_a.none() = nb::none());
+    m.def("scan_candidates_refined", &scan_candidates_refined, "kernel"_a, "pose"_a, "hint6"_a.none() = nb::none(),
+          "window"_a.none() = nb::none(), "known"_a.none() = nb::none(), "ref"_a.none() = nb::none(),
+          "indices"_a);
+    m.def("scan_joint_angles", &scan_joint_angles, "kernel"_a, "pose"_a, "t6"_a, "branch"_a);
+    m.def("scan_time", &scan_time, "kernel"_a, "poses"_a, "repeats"_a = 1);
 }

@@ -25,4 +25,22 @@ inline constexpr int COLD_ITER = 12;            // Newton iterations per seed in
 inline constexpr double SINGULAR_SIGMA = 1e-7;  // sigma_min below: flagged singular
 inline constexpr double WARM_RADIUS = 0.5;      // rad, warm start accepted within this distance
 
+// --- θ6 scan (offset wrists, scan.cpp; the former exhaustive.py) ---
+inline constexpr int GRID = 256;             // samples of θ6 over one turn
+inline constexpr int QUICK_ITERS = 2;        // Illinois steps per bracket before Newton polishes
+inline constexpr int REFINE_ITERS = 40;      // Illinois steps, at most, of refine()
+inline constexpr int MIN_ITERS = 30;         // golden-section iterations for minima of |f|, at most
+inline constexpr double ROOT_TOL = 1e-12;    // |f| (dimensionless, cos difference): refinement stops below at every bracket
+inline constexpr double MERGE_F = 0.1;       // |f| (dimensionless) next to a branch merge below which its arc is searched
+inline constexpr int ARC_ITERS = 12;         // Illinois steps, at most, for a root on an arc through a merge
+inline constexpr int ARC_SUB = 8;            // extra samples per arc half at |u| = k / ARC_SUB, k = 1 .. ARC_SUB − 1
+inline constexpr int MERGE_ITERS = 5;        // regula-falsi steps locating a merge point
+inline constexpr double MIN_MARGIN = 0.5;    // fraction of |f|: a minimum whose parabola comes this close to 0 is searched
+inline constexpr double TOUCH_TOL = 1e-7;    // |f| (dimensionless) at a refined minimum below which it is a touching root
+inline constexpr double FAMILY_TOL = 1e-9;   // |f| (dimensionless) of a sample on a one-parameter family
+inline constexpr int FAMILY_MIN = 8;         // samples below FAMILY_TOL making a branch a family
+inline constexpr double TOUCH_EXC = 1e-9;    // m, reach excess below which an out-of-reach family's best point counts
+inline constexpr double FAR_MARGIN = 0.2;    // rad, beyond the window's half width: a bracket this far from ref is skipped ...
+inline constexpr double FAR_SPREAD = 0.05;   // rad, ... when that joint varies by less than this across it
+
 }  // namespace offsetik::config

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "offsetik/arm.hpp"
+#include "offsetik/config.hpp"
 
 namespace offsetik {
 
@@ -26,6 +27,36 @@ struct Candidate {
     int bracket;  // index of its sign-change bracket (for refine), or -1
 };
 
+namespace scan_detail {
+// one search interval of a golden-section extremum search (scan.cpp's extremum)
+struct Golden {
+    double a, b, x1, x2, f1, f2, sgn;
+    double t, fmin;  // the result
+};
+// a local minimum of |f| on the grid, or a branch end where |f| decreases towards it
+struct GridMin {
+    int b, i, lo, hi;  // branch, sample, interval offsets (samples)
+    double flo, fhi;   // f at the interval's ends
+};
+// an arc through the merge of branches b and partner (valid sample i, clamped sample j)
+struct Arc {
+    int b, partner, i, j, d;
+    bool shoulder;
+    double ti, tj, mlo, mhi, lo, hi;  // merge-point search
+    double tm, f0, fneg, fpos;
+};
+// a bracket in u on an arc (arc index k)
+struct ArcBracket {
+    int k;
+    double a, b, fa, fb;
+};
+// extremum searches on arcs: (arc, bracket ends and their values)
+struct ArcMin {
+    int k;
+    double a, b, fa, fb, sgn;
+};
+}  // namespace scan_detail
+
 struct ScanWork {
     std::vector<Candidate> cand;  // the result of the last candidates() call
     double min_excess = 0.0;      // m, smallest reach excess of joints 1-3 over the circle
@@ -33,12 +64,22 @@ struct ScanWork {
     bool unreachable = false;     // the wrist centre certainly cannot be placed for any θ6
     bool known_found = false;     // candidates(known=...): its bracket was found and left out
     // internal buffers of scan.cpp (sized on first use, then reused)
-    std::vector<double> buf;
-    std::vector<int> ibuf;
+    std::vector<double> th, cs, sn;                  // samples θ6 and their cos, sin
+    std::vector<double> F, exc, m1, m3, t1, t2, t3;  // per (branch, sample): b * n + i
+    std::vector<char> valid;
     std::vector<double> br_a, br_b, br_fa, br_fb;  // brackets of the last call (for refine)
     std::vector<int> br_branch;
-    Mat3 R{};
-    Vec3 p{};
+    std::vector<double> ia, ib, ifa, ifb, it;      // Illinois state
+    std::vector<int> iside, ibr;
+    std::vector<scan_detail::Golden> gold;
+    std::vector<scan_detail::GridMin> mins;
+    std::vector<scan_detail::Arc> arcs;
+    std::vector<scan_detail::ArcBracket> abr;
+    std::vector<scan_detail::ArcMin> amin;
+    std::vector<int> flat, halves;                  // arc indices; halves: 2 * arc + (side > 0)
+    std::vector<double> hV, hU;                     // samples of the halves (9 per half)
+    std::vector<Candidate> merges;
+    Mat3 K{}, B{};  // the pose's constants of the last call (v(θ6) and R_G(θ6) w5 on (1, cos, sin))
 };
 
 class Scan {
@@ -60,10 +101,30 @@ public:
                       double* excess) const;
 
 private:
+    struct Eval {
+        double f, exc, m1, m3, t1, t2, t3;
+    };
+    void pose_constants(const Mat3& R, const Vec3& p, Mat3& K, Mat3& B) const;
+    // f and the margins at θ6 given by its cos c and sin s, on branch b
+    void evaluate(const Mat3& K, const Mat3& B, double c, double s, int b, Eval& e) const;
+    double f_at(const Mat3& K, const Mat3& B, double t, int b) const;
+    void illinois(const Mat3& K, const Mat3& B, ScanWork& w, int iters) const;
+    template <class Fn>
+    void extremum(std::vector<scan_detail::Golden>& g, Fn fun) const;
+    void merge_roots(ScanWork& w, int n) const;
+
     // constants built from the arm (see scan.cpp)
-    struct Consts;
-    const ArmConstants& arm_;
-    std::vector<double> store_;  // the constants' storage (read-only after construction)
+    Vec3 w_[6], p_[6];
+    Mat3 RM_;
+    Vec3 pM_, c0_;
+    double delta1_, w12_;
+    Vec3 w2p_, w1xw2_, p12_;
+    double nx3_, ny3_, phi3_, r3_, w45_, radius_;
+    Vec3 A0_, A1_, A2_;  // R3 (c0 − p3) + (p3 − p2) on (cos θ3, sin θ3, 1)
+    Vec3 U0_, U1_, U2_;  // R3 w4 on (cos θ3, sin θ3, 1)
+    Mat3 Kbase_, Bbase_;  // columns on (1, cos θ6, sin θ6)
+    Vec3 x5_;
+    double gcos_[config::GRID], gsin_[config::GRID], gth_[config::GRID];
 };
 
 }  // namespace offsetik
