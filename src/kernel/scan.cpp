@@ -325,8 +325,8 @@ bool far_arc(const FarCtx& c, int b, int partner, int i, int j) {
 
 bool Scan::candidates(const Mat3& R, const Vec3& p, const double* hint6, const double* window,
                       const double* known, const double* ref, ScanWork& w) const {
-    pose_constants(R, p, w.K, w.B);
-    const Mat3 K = w.K, B = w.B;
+    Mat3 K, B;
+    pose_constants(R, p, K, B);
     int n = cfg::GRID;
     const double step = 2.0 * kPi / n;
     bool strip = false;
@@ -336,9 +336,12 @@ bool Scan::candidates(const Mat3& R, const Vec3& p, const double* hint6, const d
         half = window[1];
         k0 = std::floor((centre - half + kPi) / step) - 2.0;
         const double k1 = std::ceil((centre + half + kPi) / step) + 2.0;
-        if (k1 - k0 + 1.0 < n) {
+        const double count = k1 - k0 + 1.0;
+        if (count < n) {
+            // (a negative half width leaves no sample: Python raised there; here: None)
+            if (!(count >= 1.0)) return false;
             strip = true;
-            n = static_cast<int>(k1 - k0 + 1.0);
+            n = static_cast<int>(count);
         }
     }
     int kb = -1;
@@ -475,6 +478,9 @@ bool Scan::candidates(const Mat3& R, const Vec3& p, const double* hint6, const d
     for (int b = 0; b < 4; ++b)
         for (int i = 0; i < n; ++i)
             if (F[b * n + i] == 0.0 && !fam[b]) out.push_back({th[i], b, false, -1});
+    // the brackets (and the pose they belong to) of this call, for refine()
+    w.K = K;
+    w.B = B;
     w.br_a.clear();
     w.br_b.clear();
     w.br_fa.clear();
