@@ -1,4 +1,4 @@
-"""Completeness of ``Arm.ik_all`` (the theta6 scan of ``offsetik.exhaustive``).
+"""Completeness of ``Arm.ik_all`` (the kernel's theta6 search, ``src/kernel/scan.cpp``).
 
 The reference is the test's own oracle (:func:`_oracle.all_solutions`): damped Newton on
 the test's forward kinematics from hundreds of random starts, deduplicated modulo 2 pi.
@@ -486,23 +486,23 @@ def test_poses_at_joint_limits(hsr, label):
 # ----------------------------------------------------------------------------- windowed scan
 @pytest.mark.parametrize("robot", ["hsr", "ur5"])
 def test_windowed_scan_finds_every_root_of_the_full_scan_in_its_arc(robot, hsr, ur5):
-    """``OffsetScan.candidates(window=...)`` evaluates only the arc's grid samples: every
+    """The kernel's θ6 search with a window evaluates only the arc's grid samples: every
     root the whole-turn search returns strictly inside the arc must be among its roots
     (same branch, same θ6 to 1e-9)."""
-    from offsetik.solver import parse_pose
+    from offsetik import _core
 
     arm = hsr if robot == "hsr" else ur5
-    scan = arm._solver().scan
     rng = np.random.default_rng(95)
     checked = 0
     for q in arm.random_q(120, rng):
-        R, p = parse_pose(arm.fk(q))
-        full = scan.candidates(R, p)
+        T = arm.fk(q)
+        full = _core.scan_candidates(arm._kernel, T)[0]
         centre, half = rng.uniform(-math.pi, math.pi), rng.uniform(0.02, 0.6)
-        part = scan.candidates(R, p, window=(centre, half))
+        part = _core.scan_candidates(arm._kernel, T, window=np.array([centre, half]))
         if part is None:  # a family crosses the arc: the caller searches the whole turn
             continue
-        for t, b, _ in full:
+        part = [c[:3] for c in part[0]]
+        for t, b, _, _ in full:
             off = (t - centre + math.pi) % (2 * math.pi) - math.pi
             if abs(off) < half - 1e-6:
                 checked += 1

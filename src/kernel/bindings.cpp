@@ -4,16 +4,22 @@
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
+#include <nanobind/stl/vector.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstring>
+#include <vector>
 #include <exception>
 #include <memory>
 #include <new>
 #include <string>
 
+#include "offsetik/all.hpp"
 #include "offsetik/arm.hpp"
 #include "offsetik/config.hpp"
 #include "offsetik/newton.hpp"
+#include "offsetik/scan.hpp"
 #include "offsetik/seed.hpp"
 #include "offsetik/solve.hpp"
 
@@ -65,6 +71,17 @@ SolveOptions options(double tol, int max_iter, int seed, bool nearest) {
     return o;
 }
 
+nb::tuple vec6(const double* x) { return nb::make_tuple(x[0], x[1], x[2], x[3], x[4], x[5]); }
+
+// optional (6,) argument: a copy in buf, or null for None
+const double* read_vec6(nb::object o, double* buf, const char* name) {
+    if (o.is_none()) return nullptr;
+    In a = nb::cast<In>(o);
+    check_shape(a, {6}, name);
+    std::memcpy(buf, a.data(), sizeof(double) * 6);
+    return buf;
+}
+
 class Kernel {
 public:
     Kernel(In screws, In home, In lower, In upper, int kind, In center, In shifts, double hess_bound) {
@@ -77,11 +94,19 @@ public:
         if (kind < 0 || kind > 2) throw std::invalid_argument("kernel: wrist kind must be 0, 1 or 2");
         arm_ = std::make_unique<ArmConstants>(screws.data(), home.data(), lower.data(), upper.data(), kind,
                                               center.data(), shifts.data(), hess_bound);
+        if (kind == 1) scan_ = std::make_unique<Scan>(*arm_);
     }
     const ArmConstants& arm() const { return *arm_; }
+    // the θ6 search (offset wrists only; null otherwise)
+    const Scan* scan() const { return scan_.get(); }
+    const Scan& require_scan() const {
+        if (!scan_) throw std::invalid_argument("kernel: the θ6 scan exists for offset wrists (kind 1) only");
+        return *scan_;
+    }
 
 private:
     std::unique_ptr<const ArmConstants> arm_;
+    std::unique_ptr<const Scan> scan_;
 };
 
 nb::tuple fk_many(const Kernel& k, In Q, bool with_jacobian) {
@@ -204,38 +229,45 @@ nb::tuple newton_many(const Kernel& k, In Q0, In T, double tol, int max_iter) {
     return nb::make_tuple(q, it, pe, oe);
 }
 
-// One pose: the tuple solve_pose's result unpacks into (see offsetik/solver.py).
-nb::tuple pose_tuple(const PoseResult& r) {
-    auto vec = [](const double* x) { return nb::make_tuple(x[0], x[1], x[2], x[3], x[4], x[5]); };
-    auto att = [&](const Attempt& a) -> nb::object {
-        if (!a.valid) return nb::none();
-        return nb::make_tuple(a.err, vec(a.q), a.iterations, a.pe, a.oe, a.branch);
-    };
-    return nb::make_tuple(static_cast<int>(r.status), vec(r.q), r.iterations, r.pe, r.oe, r.branch,
-                          static_cast<int>(r.reason), r.singular, att(r.best), att(r.near),
-                          nb::make_tuple(r.warm_converged, vec(r.warm_q), r.warm_dist, r.warm_viol, r.warm_smin));
+// ---- every solution, and the whole of ik (first stage + complete search) ----
+nb::tuple attempt_tuple(const Attempt& a) { return nb::make_tuple(a.err, vec6(a.q), a.iterations, a.pe, a.oe, a.branch); }
+
+nb::list found_list(const AllWork& w) {
+    nb::list out;
+    for (const Solution& s : w.found)
+        out.append(nb::make_tuple(vec6(s.q), s.iterations, s.pe, s.oe, static_cast<int>(s.origin), s.branch, s.singular));
+    return out;
+}
+nb::list outside_list(const AllWork& w) {
+    nb::list out;
+    for (const OutsideSolution& s : w.outside)
+        out.append(nb::make_tuple(s.violation, vec6(s.q), s.iterations, s.pe, s.oe, static_cast<int>(s.origin), s.branch));
+    return out;
 }
 
+// ik of one pose, complete: (status, q, it, pe, oe, branch, from_scan, reason, singular,
+// best, near, min_excess, outside).  status 2: no in-limit solution (best/near/outside
+// and min_excess feed the failure diagnosis).
 nb::tuple ik_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool nearest) {
     check_shape(T, {4, 4}, "pose");
     Mat3 R;
     Vec3 p;
     to_pose(T.data(), R, p);
     double qr[6];
-    const double* qp = nullptr;
-    if (!q_ref.is_none()) {
-        In Qr = nb::cast<In>(q_ref);
-        check_shape(Qr, {6}, "q_ref");
-        std::memcpy(qr, Qr.data(), sizeof qr);
-        qp = qr;
-    }
+    const double* qp = read_vec6(q_ref, qr, "q_ref");
     PoseResult r;
-    solve_pose(k.arm(), R, p, qp, options(tol, max_iter, seed, nearest), r);
-    return pose_tuple(r);
+    AllWork w;
+    solve_pose_complete(k.arm(), k.scan(), R, p, qp, options(tol, max_iter, seed, nearest), w, r);
+    nb::object best = r.best.valid ? nb::object(attempt_tuple(r.best)) : nb::none();
+    nb::object near = r.near.valid ? nb::object(attempt_tuple(r.near)) : nb::none();
+    const bool failed = r.status == Status::Failed;
+    return nb::make_tuple(static_cast<int>(r.status), vec6(r.q), r.iterations, r.pe, r.oe, r.branch, r.from_scan,
+                          static_cast<int>(r.reason), r.singular, best, near,
+                          k.scan() && failed ? w.scan.min_excess : 0.0, failed ? outside_list(w) : nb::list());
 }
 
-// Many poses (N, 4, 4), optional q_ref (N, 6): the first stage of ik for each, in C++ with
-// the GIL released.  Returns arrays; poses with status 1 need the complete search.
+// Many poses: ik for each, in C++ with the GIL released (one workspace for the loop).
+// Poses with status 2 carry no diagnosis here: the caller asks ik_one for them.
 nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool nearest) {
     check_shape(T, {-1, 4, 4}, "poses");
     const size_t n = T.shape(0);
@@ -252,6 +284,7 @@ nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
     auto pe = empty<double>({n});
     auto oe = empty<double>({n});
     auto branch = empty<int8_t>({n});
+    auto from_scan = empty<bool>({n});
     auto reason = empty<int8_t>({n});
     auto singular = empty<bool>({n});
     const SolveOptions opt = options(tol, max_iter, seed, nearest);
@@ -259,18 +292,20 @@ nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
     {
         nb::gil_scoped_release release;
         const ArmConstants& arm = k.arm();
+        AllWork w;
         for (size_t i = 0; i < n; ++i) {
             Mat3 R;
             Vec3 p;
             to_pose(T.data() + 16 * i, R, p);
             PoseResult r;
-            solve_pose(arm, R, p, qr ? qr + 6 * i : nullptr, opt, r);
+            solve_pose_complete(arm, k.scan(), R, p, qr ? qr + 6 * i : nullptr, opt, w, r);
             status.data()[i] = static_cast<int8_t>(r.status);
             std::memcpy(q.data() + 6 * i, r.q, sizeof r.q);
             it.data()[i] = r.iterations;
             pe.data()[i] = r.pe;
             oe.data()[i] = r.oe;
             branch.data()[i] = static_cast<int8_t>(r.branch);
+            from_scan.data()[i] = r.from_scan;
             reason.data()[i] = static_cast<int8_t>(r.reason);
             singular.data()[i] = r.singular;
         }
@@ -282,9 +317,99 @@ nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
     d["position_error"] = pe;
     d["orientation_error"] = oe;
     d["branch"] = branch;
+    d["from_scan"] = from_scan;
     d["reason"] = reason;
     d["singular"] = singular;
     return d;
+}
+
+AllOptions all_options(double tol, int max_iter, int seed, bool extra_seeds) {
+    AllOptions o;
+    o.tol = tol;
+    o.max_iter = max_iter;
+    o.seed = static_cast<SeedKind>(seed);
+    o.extra_seeds = extra_seeds;
+    return o;
+}
+
+// Every in-limit solution of one pose: (found, outside, min_excess).
+nb::tuple solve_all_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool extra_seeds) {
+    check_shape(T, {4, 4}, "pose");
+    Mat3 R;
+    Vec3 p;
+    to_pose(T.data(), R, p);
+    double qr[6];
+    const double* qp = read_vec6(q_ref, qr, "q_ref");
+    AllWork w;
+    solve_all(k.arm(), k.scan(), R, p, qp, all_options(tol, max_iter, seed, extra_seeds), nullptr, nullptr, w);
+    return nb::make_tuple(found_list(w), outside_list(w), k.scan() ? w.scan.min_excess : 0.0);
+}
+
+// Every in-limit solution of many poses, flat: counts (N,), and per solution q, it, pe, oe,
+// origin, branch, singular.
+nb::dict ik_all_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool extra_seeds) {
+    check_shape(T, {-1, 4, 4}, "poses");
+    const size_t n = T.shape(0);
+    const double* qr = nullptr;
+    In Qr;
+    if (!q_ref.is_none()) {
+        Qr = nb::cast<In>(q_ref);
+        check_shape(Qr, {static_cast<long>(n), 6}, "q_ref");
+        qr = Qr.data();
+    }
+    k.arm().require_analytic();
+    auto counts = empty<int32_t>({n});
+    std::vector<Solution> all;
+    {
+        nb::gil_scoped_release release;
+        const AllOptions opt = all_options(tol, max_iter, seed, extra_seeds);
+        AllWork w;
+        all.reserve(8 * n);
+        for (size_t i = 0; i < n; ++i) {
+            Mat3 R;
+            Vec3 p;
+            to_pose(T.data() + 16 * i, R, p);
+            solve_all(k.arm(), k.scan(), R, p, qr ? qr + 6 * i : nullptr, opt, nullptr, nullptr, w);
+            counts.data()[i] = static_cast<int32_t>(w.found.size());
+            all.insert(all.end(), w.found.begin(), w.found.end());
+        }
+    }
+    const size_t m = all.size();
+    auto q = empty<double>({m, 6});
+    auto it = empty<int32_t>({m});
+    auto pe = empty<double>({m});
+    auto oe = empty<double>({m});
+    auto origin = empty<int8_t>({m});
+    auto branch = empty<int8_t>({m});
+    auto singular = empty<bool>({m});
+    for (size_t j = 0; j < m; ++j) {
+        std::memcpy(q.data() + 6 * j, all[j].q, sizeof(double) * 6);
+        it.data()[j] = all[j].iterations;
+        pe.data()[j] = all[j].pe;
+        oe.data()[j] = all[j].oe;
+        origin.data()[j] = static_cast<int8_t>(all[j].origin);
+        branch.data()[j] = static_cast<int8_t>(all[j].branch);
+        singular.data()[j] = all[j].singular;
+    }
+    nb::dict d;
+    d["counts"] = counts;
+    d["q"] = q;
+    d["iterations"] = it;
+    d["position_error"] = pe;
+    d["orientation_error"] = oe;
+    d["origin"] = origin;
+    d["branch"] = branch;
+    d["singular"] = singular;
+    return d;
+}
+
+nb::tuple wrap_limits(const Kernel& k, In q, nb::object ref) {
+    check_shape(q, {6}, "q");
+    double r[6];
+    const double* rp = read_vec6(ref, r, "ref");
+    auto out = empty<double>({6});
+    const double viol = wrap_into_limits(k.arm(), q.data(), rp, out.data());
+    return nb::make_tuple(out, viol);
 }
 
 // The kernel's SO(3) logarithm of many rotations (N, 3, 3) -> (N, 3), for the tests.
@@ -300,6 +425,109 @@ Out<double> log3_many(In R) {
     }
     return out;
 }
+
+
+// ============================================================================ θ6 scan
+// (offset wrists; the port of exhaustive.py's OffsetScan, for tests and comparisons)
+
+// optional (n,) array argument into buf (nullptr for None)
+const double* opt_array(nb::object o, long n, const char* name, double* buf) {
+    if (o.is_none()) return nullptr;
+    In a = nb::cast<In>(o);
+    check_shape(a, {n}, name);
+    std::memcpy(buf, a.data(), sizeof(double) * static_cast<size_t>(n));
+    return buf;
+}
+
+nb::object scan_result(const ScanWork& w, bool ok) {
+    if (!ok) return nb::none();
+    nb::list cands;
+    for (const Candidate& c : w.cand) cands.append(nb::make_tuple(c.t6, c.branch, c.family, c.bracket));
+    return nb::make_tuple(cands, w.min_excess, w.families, w.unreachable, w.known_found);
+}
+
+bool run_scan(const Kernel& k, In T, nb::object hint6, nb::object window, nb::object known, nb::object ref,
+              ScanWork& w) {
+    check_shape(T, {4, 4}, "pose");
+    Mat3 R;
+    Vec3 p;
+    to_pose(T.data(), R, p);
+    double h = 0.0, win[2], kn[6], rf[6];
+    const double* hp = nullptr;
+    if (!hint6.is_none()) {
+        h = nb::cast<double>(hint6);
+        hp = &h;
+    }
+    const double* wp = opt_array(window, 2, "window", win);
+    const double* kp = opt_array(known, 6, "known", kn);
+    const double* rp = opt_array(ref, 6, "ref", rf);
+    return k.require_scan().candidates(R, p, hp, wp, kp, rp, w);
+}
+
+// None (the window holds a family) or (candidates [(t6, branch, family, bracket)], min_excess,
+// families, unreachable, known_found)
+nb::object scan_candidates(const Kernel& k, In T, nb::object hint6, nb::object window, nb::object known,
+                           nb::object ref) {
+    ScanWork w;
+    const bool ok = run_scan(k, T, hint6, window, known, ref, w);
+    return scan_result(w, ok);
+}
+
+// candidates, then refine(indices): (the candidates tuple or None, refined t6 (m,))
+nb::tuple scan_candidates_refined(const Kernel& k, In T, nb::object hint6, nb::object window, nb::object known,
+                                  nb::object ref, nb::ndarray<const int, nb::ndim<1>, nb::c_contig, nb::device::cpu> idx) {
+    ScanWork w;
+    const bool ok = run_scan(k, T, hint6, window, known, ref, w);
+    const size_t m = idx.shape(0);
+    for (size_t j = 0; j < m; ++j)
+        if (!ok || idx.data()[j] < 0 || static_cast<size_t>(idx.data()[j]) >= w.cand.size() ||
+            w.cand[idx.data()[j]].bracket < 0)
+            throw std::invalid_argument("kernel: refine takes indices of bracketed candidates");
+    auto t6 = empty<double>({m});
+    k.require_scan().refine(w, idx.data(), static_cast<int>(m), t6.data());
+    return nb::make_tuple(scan_result(w, ok), t6);
+}
+
+// (q (n, 6), excess (n,)) of roots t6 (n,) on branches (n,)
+nb::tuple scan_joint_angles(const Kernel& k, In T, In t6, nb::ndarray<const int, nb::ndim<1>, nb::c_contig, nb::device::cpu> branch) {
+    check_shape(T, {4, 4}, "pose");
+    check_shape(t6, {-1}, "t6");
+    const size_t n = t6.shape(0);
+    if (branch.shape(0) != n) throw std::invalid_argument("kernel: t6 and branch differ in length");
+    Mat3 R;
+    Vec3 p;
+    to_pose(T.data(), R, p);
+    auto q = empty<double>({n, 6});
+    auto exc = empty<double>({n});
+    for (size_t j = 0; j < n; ++j)
+        if (branch.data()[j] < 0 || branch.data()[j] > 3) throw std::invalid_argument("kernel: branch must be 0-3");
+    k.require_scan().joint_angles(R, p, t6.data(), branch.data(), static_cast<int>(n), q.data(), exc.data());
+    return nb::make_tuple(q, exc);
+}
+
+// Median over the poses (N, 4, 4) of the time (seconds) of one full-turn candidates() call
+// (each pose's mean over `repeats` calls; no Python in the loop, the workspace warm)
+double scan_time(const Kernel& k, In T, int repeats) {
+    check_shape(T, {-1, 4, 4}, "poses");
+    const size_t n = T.shape(0);
+    if (n == 0 || repeats < 1) return 0.0;
+    std::vector<double> times(n);
+    const Scan& scan = k.require_scan();
+    ScanWork w;
+    for (size_t i = 0; i < n; ++i) {
+        Mat3 R;
+        Vec3 p;
+        to_pose(T.data() + 16 * i, R, p);
+        scan.candidates(R, p, nullptr, nullptr, nullptr, nullptr, w);  // warm
+        const auto t0 = std::chrono::steady_clock::now();
+        for (int r = 0; r < repeats; ++r) scan.candidates(R, p, nullptr, nullptr, nullptr, nullptr, w);
+        const auto t1 = std::chrono::steady_clock::now();
+        times[i] = std::chrono::duration<double>(t1 - t0).count() / repeats;
+    }
+    std::nth_element(times.begin(), times.begin() + n / 2, times.end());
+    return times[n / 2];
+}
+// ============================================================================ end θ6 scan
 
 double sigma_min(const Kernel& k, In q) {
     check_shape(q, {6}, "q");
@@ -324,6 +552,32 @@ nb::dict constants() {
     d["COLD_ITER"] = c::COLD_ITER;
     d["SINGULAR_SIGMA"] = c::SINGULAR_SIGMA;
     d["WARM_RADIUS"] = c::WARM_RADIUS;
+    d["SCAN_EXCESS_TOL"] = c::SCAN_EXCESS_TOL;
+    d["MERGE_EXCESS"] = c::MERGE_EXCESS;
+    d["SLOW_POLISH"] = c::SLOW_POLISH;
+    d["NEAR_TOL"] = c::NEAR_TOL;
+    d["MID_FACTOR"] = c::MID_FACTOR;
+    d["MID_FLOOR"] = c::MID_FLOOR;
+    d["CLIP_TOL"] = c::CLIP_TOL;
+    d["POLISH_BELOW"] = c::POLISH_BELOW;
+    d["REPLACE_MARGIN"] = c::REPLACE_MARGIN;
+    d["PIN_ITERS"] = c::PIN_ITERS;
+    d["GRID"] = c::GRID;
+    d["QUICK_ITERS"] = c::QUICK_ITERS;
+    d["REFINE_ITERS"] = c::REFINE_ITERS;
+    d["MIN_ITERS"] = c::MIN_ITERS;
+    d["ROOT_TOL"] = c::ROOT_TOL;
+    d["MERGE_F"] = c::MERGE_F;
+    d["ARC_ITERS"] = c::ARC_ITERS;
+    d["ARC_SUB"] = c::ARC_SUB;
+    d["MERGE_ITERS"] = c::MERGE_ITERS;
+    d["MIN_MARGIN"] = c::MIN_MARGIN;
+    d["TOUCH_TOL"] = c::TOUCH_TOL;
+    d["FAMILY_TOL"] = c::FAMILY_TOL;
+    d["FAMILY_MIN"] = c::FAMILY_MIN;
+    d["TOUCH_EXC"] = c::TOUCH_EXC;
+    d["FAR_MARGIN"] = c::FAR_MARGIN;
+    d["FAR_SPREAD"] = c::FAR_SPREAD;
     return d;
 }
 
@@ -357,6 +611,19 @@ NB_MODULE(_core, m) {
     m.def("ik_one", &ik_one, "kernel"_a, "pose"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a, "nearest"_a);
     m.def("ik_many", &ik_many, "kernel"_a, "poses"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a, "nearest"_a);
     m.def("sigma_min", &sigma_min, "kernel"_a, "q"_a);
+    m.def("solve_all", &solve_all_one, "kernel"_a, "pose"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a,
+          "extra_seeds"_a);
+    m.def("ik_all_many", &ik_all_many, "kernel"_a, "poses"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a,
+          "extra_seeds"_a);
+    m.def("wrap_limits", &wrap_limits, "kernel"_a, "q"_a, "ref"_a.none() = nb::none());
     m.def("log3_many", &log3_many, "rotations"_a);
     m.def("constants", &constants);
+    // θ6 scan
+    m.def("scan_candidates", &scan_candidates, "kernel"_a, "pose"_a, "hint6"_a.none() = nb::none(),
+          "window"_a.none() = nb::none(), "known"_a.none() = nb::none(), "ref"_a.none() = nb::none());
+    m.def("scan_candidates_refined", &scan_candidates_refined, "kernel"_a, "pose"_a, "hint6"_a.none() = nb::none(),
+          "window"_a.none() = nb::none(), "known"_a.none() = nb::none(), "ref"_a.none() = nb::none(),
+          "indices"_a);
+    m.def("scan_joint_angles", &scan_joint_angles, "kernel"_a, "pose"_a, "t6"_a, "branch"_a);
+    m.def("scan_time", &scan_time, "kernel"_a, "poses"_a, "repeats"_a = 1);
 }

@@ -56,6 +56,7 @@ BRANCHES: tuple = (("", "q_ref", "least-squares")
 _BRANCH_CODE = {b: i for i, b in enumerate(BRANCHES)}
 _VIRTUAL0 = _BRANCH_CODE["virtual:0"]
 _Q_REF = _BRANCH_CODE["q_ref"]
+_SCAN0 = _BRANCH_CODE["scan:0"]
 #: kernel reason codes (0 converged, 1 analytic) -> REASONS codes
 _KERNEL_REASON = np.array([_REASON_CODE[Reason.CONVERGED], _REASON_CODE[Reason.ANALYTIC]], np.int8)
 
@@ -338,7 +339,8 @@ def _store(out, details, others, i: int, r: IKResult) -> None:
 
 
 def _kernel_stage(arm, T, Qr, tol, max_iter, seed, nearest, workers):
-    """The kernel's first stage for every pose (threads over chunks when workers > 1)."""
+    """The kernel's ik for every pose (threads over chunks when workers > 1); poses with
+    status 2 (no in-limit solution) are left to ``arm.ik`` for their failure diagnosis."""
     k = arm._kernel
     code = _solver_mod._SEED_CODE[seed]
 
@@ -380,7 +382,7 @@ def _solve_serial(arm, T, repair, Qr, tol, max_iter, seed, best_effort, progress
         out["orientation_error"][done] = st["orientation_error"][done]
         out["reason"][done] = _KERNEL_REASON[st["reason"][done]]
         br = st["branch"][done].astype(np.int16)
-        out["branch"][done] = np.where(br < 0, _Q_REF, _VIRTUAL0 + br)
+        out["branch"][done] = np.where(br < 0, _Q_REF, np.where(st["from_scan"][done], _SCAN0, _VIRTUAL0) + br)
         out["singular"][done] = st["singular"][done]
         if progress is not None:
             progress(offset + int(done.sum()), total)

@@ -44,87 +44,26 @@ from .errors import InvalidInputError
 from .results import IKResult, Reason
 
 __all__ = [
-    "CLIP_TOL",
-    "COLD_ITER",
-    "COLD_TRIES",
-    "DEDUP_TOL",
-    "EXACT_REFINE",
-    "LIMIT_TOL",
-    "MID_FACTOR",
-    "MID_FLOOR",
-    "MERGE_EXCESS",
-    "NEAR_SOLUTION",
-    "NEAR_TOL",
-    "ORTHO_REPAIR_TOL",
-    "ORTHO_TOL",
-    "PIN_ITERS",
-    "POLISH_BELOW",
-    "REPLACE_MARGIN",
-    "SCAN_EXCESS_TOL",
     "SEEDS",
-    "SINGULAR_SIGMA",
-    "SLOW_POLISH",
+    "AnalyticSolution",
+    "OrthonormalizationWarning",
     "Solver",
     "angle_of",
     "check_options",
     "parse_pose",
-    "WARM_RADIUS",
-    "OrthonormalizationWarning",
 ]
 
-#: A rotation whose ‖RᵀR − I‖ (max entry) is below this is accepted as it is.
-ORTHO_TOL = 1e-9
-#: Between ORTHO_TOL and this, the rotation is re-orthonormalised with a warning; above, rejected.
-ORTHO_REPAIR_TOL = 1e-4
-#: A failed solve whose best residual (metres + radians) is below this was converging:
-#: it is reported as MAX_ITER (tolerance or iteration budget too tight), not as no solution.
-NEAR_SOLUTION = 1e-8
-#: Two solutions closer than this (max joint difference, radians, modulo 2π) are one.
-DEDUP_TOL = 1e-6
-#: Solutions may exceed a joint limit by this much (radians) and still count as within it.
-LIMIT_TOL = 1e-9
-#: ``ik`` without q_ref on an offset wrist tries this many seeds (those within limits
-#: first) before handing over to the complete search of ``ik_all``.
-COLD_TRIES = 8
-#: Newton iterations allowed per seed in that first pass (a good seed needs about 4).
-COLD_ITER = 12
-#: A root of the θ6 scan whose joints 1–3 miss the wrist centre by more than this (metres)
-#: lies on the clamped continuation of a branch: it is refined to full precision first.
-SCAN_EXCESS_TOL = 1e-7
-#: Such roots within this reach excess (metres) of a branch merge are still polished by
-#: Newton (with the caller's max_iter, like every start); farther ones are dropped.
-MERGE_EXCESS = 0.02
-#: A scan root that Newton needs more iterations than this to polish is refined to full
-#: precision and polished again.
-SLOW_POLISH = 4
-#: Two converged solutions closer than this (radians) are one when their midpoint also
-#: solves the pose (a near-singular configuration reached twice).
-NEAR_TOL = 1e-3
-#: Two such solutions are one only when the midpoint's error is at most MID_FACTOR times
-#: the larger of theirs, plus MID_FLOOR (metres + radians, round-off).
-MID_FACTOR = 4.0
-MID_FLOOR = 1e-14
-#: A solution whose Jacobian's smallest singular value is below this is flagged singular.
-SINGULAR_SIGMA = 1e-7
-#: A converged solution this close (radians) outside a limit is clipped onto it and kept
-#: when it still solves the pose (a solution on a limit at a singular pose).
-CLIP_TOL = 1e-6
-#: ``ik_all``: a root polished to an error between POLISH_BELOW·tol and tol gets up to two
-#: more Newton steps (towards POLISH_BELOW·tol), kept when they reduce the error.
-POLISH_BELOW = 1e-2
-#: A later start reaching a configuration already found replaces it when its error is
-#: smaller by more than this (metres + radians): below, "more exact" is round-off.
-REPLACE_MARGIN = 1e-13
-#: Gauss–Newton steps, at most, polishing a solution put onto its limits (see
-#: ``Solver._onto_limits``).
-PIN_ITERS = 4
-#: Refinement passes of the ``"exact"`` seed.
-EXACT_REFINE = 2
-#: ``ik(T, q_ref)`` accepts the Newton result started at q_ref when it is certainly the
-#: nearest solution (see ``Solver._isolated``: no other solution can lie closer, from the
-#: Jacobian's smallest singular value) and it moved less than this (radians, Euclidean);
-#: otherwise it searches all solutions for the nearest.
-WARM_RADIUS = 0.5
+# the tuning constants live in offsetik.config (the kernel's are defined in config.hpp)
+from .config import (  # noqa: E402
+    DEDUP_TOL,
+    LIMIT_TOL,
+    NEAR_SOLUTION,
+    ORTHO_REPAIR_TOL,
+    ORTHO_TOL,
+    SINGULAR_SIGMA,
+    WARM_RADIUS,
+)
+
 SEEDS = ("exact", "paper")
 _SEED_CODE = {"exact": 0, "paper": 1}
 _TWO_PI = 2.0 * math.pi
@@ -283,11 +222,7 @@ class Solver:
         self.arm = arm
         self.wrist = arm.wrist
         self._k = arm._kernel
-        self.scan = None
-        if self.wrist.kind == "offset":
-            from .exhaustive import OffsetScan
-
-            self.scan = OffsetScan(arm.screw_axes, arm.fk(np.zeros(6)), self.wrist.center)
+        self._offset = self.wrist.kind == "offset"  # the kernel's θ6 search applies
         self._lower = np.asarray(arm.lower)
         self._upper = np.asarray(arm.upper)
         self._mid = 0.5 * (self._lower + self._upper)
@@ -314,27 +249,12 @@ class Solver:
 
     # ----------------------------------------------------------------- helpers
     def _wrap_into_limits(self, q: np.ndarray, ref=None) -> tuple[np.ndarray, float]:
-        """Shift angles by multiples of 2π into the limits (near ``ref`` when given).
-
-        Each angle is first moved to the turn nearest ``ref`` (or the middle of its range);
-        if that is outside the limits, one turn up or down is tried.
-
-        Returns the shifted q and the largest violation left (0 when within limits, up to
-        :data:`LIMIT_TOL`).
-        """
-        lo, hi = self._lower, self._upper
-        centre = self._mid if ref is None else ref
-        x = q + np.round((centre - q) / _TWO_PI) * _TWO_PI
-        below = x < lo - LIMIT_TOL
-        above = x > hi + LIMIT_TOL
-        if below.any() or above.any():
-            up = x + _TWO_PI
-            down = x - _TWO_PI
-            x = np.where(below & (up <= hi + LIMIT_TOL), up, x)
-            x = np.where(above & (down >= lo - LIMIT_TOL), down, x)
-            worst = float(np.max(np.maximum(lo - x, x - hi)))
-            return x, (worst if worst > LIMIT_TOL else 0.0)
-        return x, 0.0
+        """Shift angles by turns into the limits, near ``ref`` (or the middle of each range);
+        returns the shifted q and the largest violation left (0 when within limits, up to
+        :data:`~offsetik.config.LIMIT_TOL`).  The kernel's ``wrap_into_limits``."""
+        r = None if ref is None else np.ascontiguousarray(ref, dtype=float)
+        qw, viol = _core.wrap_limits(self._k, np.ascontiguousarray(q, dtype=float), r)
+        return qw, viol
 
     def _violation(self, q: np.ndarray) -> tuple[int, float]:
         lo, hi = self._lower, self._upper
@@ -392,37 +312,23 @@ class Solver:
             raise InvalidInputError(f"nearest must be True or False, got {nearest!r}")
         qr = None if q_ref is None else self.arm.check_q(q_ref, "q_ref")
         Tt = _pose44(R, p)
-        # the kernel's first stage: seeds + Newton (cold) or Newton from q_ref + certificate
+        # the kernel: seeds + Newton (cold) or Newton from q_ref + certificate, then the
+        # complete search where that cannot conclude
         st = _core.ik_one(self._k, Tt, qr, float(tol), int(max_iter), _SEED_CODE[seed], bool(nearest))
         return self._finish(R, p, Tt, qr, st, tol, max_iter, seed, best_effort)
 
     def _finish(self, R, p, Tt, qr, st, tol, max_iter, seed, best_effort) -> IKResult:
-        """The result of one pose from the kernel's first stage ``st`` (see ``ik_one``),
-        running the complete search where that stage could not conclude."""
-        status, q, it, pe, oe, branch, reason, singular, best, near, warm = st
+        """The IKResult of one pose from the kernel's answer ``st`` (see ``_core.ik_one``)."""
+        (status, q, it, pe, oe, branch, from_scan, reason, singular, best, near, excess,
+         outside) = st
         if status == 0:
-            label = "q_ref" if branch < 0 else f"virtual:{branch}"
+            label = "q_ref" if branch < 0 else f"{'scan' if from_scan else 'virtual'}:{branch}"
             rs = Reason.ANALYTIC if reason == 1 else Reason.CONVERGED
             return self._result(np.array(q), it, pe, oe, tol, label, rs, singular=singular)
         best = None if best is None else (best[0], np.array(best[1]), *best[2:5], _label(best[5]))
         near = None if near is None else (near[0], np.array(near[1]), *near[2:5], _label(near[5]))
-        if qr is not None:
-            converged, qw, dist, viol, smin = warm
-            if converged and viol == 0.0 and dist <= WARM_RADIUS and self.scan is not None:
-                qw = np.array(qw)
-                # a nearer solution has |θ6 − q_ref6| < dist: polish only those roots
-                found, _ = self._solve_all(R, p, R, p, qr, tol, max_iter, seed, False, window=dist, known=qw)
-                mine = self._result(qw, best[2], best[3], best[4], tol, "q_ref",
-                                    singular=smin < SINGULAR_SIGMA)
-                # (on a singular flat the scan's root may differ from Newton's landing
-                # point by ~1e-6 without being a different configuration)
-                if not found or float(np.linalg.norm(found[0].q - qr)) > dist - DEDUP_TOL:
-                    return mine
-                return found[0]
-        sols, outside = self._solve_all(R, p, R, p, qr, tol, max_iter, seed, False)
-        if sols:
-            return sols[0]
-        return self._failure(R, p, R, p, best, outside, tol, max_iter, seed, best_effort, near)
+        outside = [(o[0], np.array(o[1]), o[2], o[3], o[4], _origin_label(o[5], o[6])) for o in outside]
+        return self._failure(R, p, best, outside, excess, tol, max_iter, seed, best_effort, near)
 
     def follow(self, T, q_prev, max_step: float, *, tol: float = 1e-10,
                max_iter: int = 30) -> IKResult | None:
@@ -446,14 +352,16 @@ class Solver:
         smin = _core.sigma_min(self._k, np.ascontiguousarray(q))
         return self._result(qw, it, pe, oe, tol, "continuation", singular=smin < SINGULAR_SIGMA)
 
-    def _failure(self, R, p, Rw, pw, best, outside, tol, max_iter, seed,
+    def _failure(self, R, p, best, outside, excess, tol, max_iter, seed,
                  best_effort, near=None) -> IKResult:
         """Result for a pose with no in-limit solution: say why, never NaN.
 
         ``outside`` holds the converged solutions that violate the limits, from the search
-        that came before; for offset wrists the scan's reach excess is also at hand.
+        that came before; ``excess`` (metres) is the θ6 search's smallest reach excess of
+        joints 1-3 (offset wrists).
         """
-        if not outside and self.scan is None:
+        Rw, pw = R, p
+        if not outside and not self._offset:
             for s in self.seeds(R, p, seed):
                 q, it, pe, oe = self._newton(np.array(s.q), _pose44(Rw, pw), tol, max_iter)
                 if pe + oe < tol:
@@ -475,8 +383,8 @@ class Solver:
             return IKResult(q=_ro(qw), success=False, iterations=it, position_error=pe,
                             orientation_error=oe, branch=br,
                             reason=Reason.OUTSIDE_LIMITS, detail=detail)
-        if self.scan is not None:
-            excess = max(self.scan.min_excess, 0.0)  # from the scan just run for this pose
+        if self._offset:
+            excess = max(excess, 0.0)  # from the search just run for this pose
         else:
             excess = self.reach_excess(R, p, seed)
         if best_effort or best is None:
@@ -501,9 +409,8 @@ class Solver:
         For offset wrists this is the minimum over the wrist-centre circle (exact up to the
         θ6 sampling); otherwise it is read from the virtual-wrist seeds.
         """
-        if self.scan is not None:
-            self.scan.candidates(R, p)
-            return max(self.scan.min_excess, 0.0)
+        if self._offset:
+            return max(_core.solve_all(self._k, _pose44(R, p), None, 1e-10, 0, _SEED_CODE[seed], False)[2], 0.0)
         return min(s.excess for s in self.seeds(R, p, seed))
 
     def _least_squares(self, starts, Rw, pw, iters: int = 100):
@@ -543,8 +450,8 @@ class Solver:
             if best is None or err < best[0]:
                 best = (err, q, it)
         _, q, it = best
-        pe, oe = self._pose_error(q, Rw, pw)
-        return q, it, pe, oe
+        Tq, _ = self._fk_jac(q)
+        return q, it, float(np.linalg.norm(pw - Tq[:3, 3])), angle_of(Tq[:3, :3].T @ Rw)
 
     def ik_all(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
                seed: str = "exact", expand_turns: bool = False,
@@ -575,238 +482,13 @@ class Solver:
         R, p = parse_pose(T)
         check_options(tol, max_iter, seed)
         qr = self.arm.check_q(q_ref, "q_ref") if q_ref is not None else None
-        Rw, pw = R, p
-        found, _ = self._solve_all(R, p, Rw, pw, qr, tol, max_iter, seed, extra_seeds)
-        if expand_turns:
-            found = self._expand(found)
-        return found
-
-    def _solve_all(self, R, p, Rw, pw, qr, tol, max_iter, seed, extra_seeds, window=None,
-                   known=None):
-        """All in-limit solutions (sorted by distance to ``qr`` when given) and the
-        converged ones that lie outside the limits, as (violation, q, it, pe, oe, label).
-
-        With ``window`` (radians, offset wrists only), only the scan's roots whose θ6 lies
-        within ``window`` of q_ref's are polished, and no seeds are used: every solution
-        nearer to q_ref than ``window`` is among them.  ``known`` (with ``window``) is a
-        solution already in hand: its own root is not polished again.
-        """
-        found: list[IKResult] = []
-        outside = []
+        found, _, _ = _core.solve_all(self._k, _pose44(R, p), qr, float(tol), int(max_iter), _SEED_CODE[seed],
+                                      bool(extra_seeds))
         complete = self.wrist.kind != "general"
-        starts = []
-        scan_pos = []  # for each scan start, its index among the scan's candidates
-        if self.scan is not None:
-            hint6 = None if qr is None else float(qr[5])
-            cands = None
-            if window is not None:
-                cands = self.scan.candidates(R, p, hint6, window=(hint6, window + 1e-9),
-                                             known=known, ref=qr)
-            if cands is None:
-                cands = self.scan.candidates(R, p, hint6)
-            if window is not None:
-                keep = [i for i, c in enumerate(cands)
-                        if abs((c[0] - qr[5] + math.pi) % _TWO_PI - math.pi) <= window + 1e-9]
-            else:
-                keep = list(range(len(cands)))
-            if keep:
-                scan = self.scan
-                Q, exc = scan.joint_angles(R, p, [cands[i][0] for i in keep],
-                                           [cands[i][1] for i in keep])
-                # a quickly refined root that seems to lie where its branch does not exist
-                # may be a real root next to a branch merge: refine it fully first
-                redo = [k for k, i in enumerate(keep)
-                        if exc[k] > SCAN_EXCESS_TOL and i in scan.bracket_of]
-                if redo:
-                    t6 = scan.refine([keep[k] for k in redo])
-                    Q2, exc2 = scan.joint_angles(R, p, t6, [cands[keep[k]][1] for k in redo])
-                    for m, k in enumerate(redo):
-                        Q[k], exc[k] = Q2[m], exc2[m]
-                for k, (i, q0, e) in enumerate(zip(keep, Q, exc)):
-                    # roots of the clamped continuation just past a branch merge are kept
-                    # as starts: the real root is often on the other side of the merge
-                    if e <= MERGE_EXCESS:
-                        starts.append((q0, f"scan:{cands[i][1]}", cands[i][2]))
-                        scan_pos.append(i)
-            if window is not None:
-                extra_seeds = False
-                if not starts:
-                    return found, outside
-        families = self.scan.families if self.scan is not None else 0
-        # The scan is complete for offset wrists; there the virtual-wrist seeds are extra
-        # starts only when asked (extra_seeds=True) or when the scan found no root at all.
-        # For the other kinds they are the only starts.
-        if self.scan is not None and self.scan.unreachable:
-            return found, outside  # no θ6 places the wrist centre: nothing to polish
-        if self.scan is None or extra_seeds or not starts:
-            for s in self.seeds(R, p, seed, hint=qr):
-                if s.singular and families:
-                    continue  # a member of a family the scan already represents
-                starts.append((np.array(s.q), f"virtual:{s.branch}", s.singular))
-        polished = [self._newton(q0, _pose44(Rw, pw), tol, max_iter) for q0, _, _ in starts]
-
-        if self.scan is not None and self.scan.bracket_of:
-            self._repolish(R, p, Rw, pw, tol, max_iter, starts, polished, scan_pos)
-        for k, (q, it, pe, oe) in enumerate(polished):
-            # converged, but not deeply: at an ill-conditioned root the joints can still be
-            # ~tol/σ_min from it (two more steps reach it; well-conditioned roots overshoot
-            # far below tol and are left alone)
-            if POLISH_BELOW * tol <= pe + oe < tol:
-                q2, it2, pe2, oe2 = self._newton(q, _pose44(Rw, pw), POLISH_BELOW * tol, 2)
-                if pe2 + oe2 < pe + oe:
-                    polished[k] = (q2, it + it2, pe2, oe2)
-        found_q = np.empty((len(starts), 6))
-        for (q0, label, singular), (q, it, pe, oe) in zip(starts, polished):
-            if pe + oe >= tol:
-                continue
-            qw, viol = self._wrap_into_limits(q, qr)
-            if 0.0 < viol <= CLIP_TOL:
-                # on a limit at a singular pose the root is only known to ~sqrt(eps) along
-                # the null direction: put it onto the limit and keep it if it still solves
-                qc, pc, oc = self._onto_limits(qw, Rw, pw, tol)
-                if pc + oc < tol:
-                    qw, viol, pe, oe = qc, 0.0, pc, oc
-            if viol > 0.0:
-                outside.append((viol, qw, it, pe, oe, label))
-                continue
-            dup = None
-            if found:
-                # (Solver._same_solution against every found one, its first test vectorised)
-                dmax = _max_angle_diff(found_q[:len(found)], qw)
-                for k in np.nonzero(dmax <= NEAR_TOL)[0]:
-                    if dmax[k] < DEDUP_TOL or self._same_solution(qw, found[k].q, Rw, pw, tol):
-                        dup = int(k)
-                        break
-            res = self._result(qw, it, pe, oe, tol, label, singular=singular, complete=complete)
-            if dup is None:
-                found_q[len(found)] = qw
-                found.append(res)
-            elif pe + oe < found[dup].error - REPLACE_MARGIN:
-                found[dup] = res  # the same configuration, reached more exactly
-                found_q[dup] = qw
-        if qr is not None:
-            found.sort(key=lambda r: float(np.sum((r.q - qr) ** 2)))
-        return found, outside
-
-    def _repolish(self, R, p, Rw, pw, tol, max_iter, starts, polished, scan_pos) -> None:
-        """Second pass for scan roots that Newton could not polish, or that converged onto
-        the same configuration as another root (two roots closer than the quick refinement
-        resolves): refine their θ6 to full precision and polish again, in place."""
-        scan = self.scan
-        bad = set()
-        good = []  # start index of converged roots
-        good_q = np.empty((len(scan_pos), 6))
-        for k, ci in enumerate(scan_pos):
-            q, it, pe, oe = polished[k]
-            bracketed = ci in scan.bracket_of
-            if bracketed and (pe + oe >= tol or it > SLOW_POLISH):
-                # not polished, or polished slowly (a near-singular root, where a rough θ6
-                # lands on a neighbour of the exact configuration)
-                bad.add(k)
-                continue
-            if pe + oe >= tol:
-                continue
-            if good:
-                # two roots, one configuration: refine the bracketed ones (a quickly
-                # refined bracket root may have landed on a neighbour found by the
-                # merge or minimum search)
-                for j in np.nonzero(_max_angle_diff(good_q[:len(good)], q) < DEDUP_TOL)[0]:
-                    other = good[j]
-                    bad.update(x for x in (k, other) if scan_pos[x] in scan.bracket_of)
-            good_q[len(good)] = q
-            good.append(k)
-        if not bad:
-            return
-        bad = sorted(bad)
-        t6 = scan.refine([scan_pos[k] for k in bad])
-        branches = [int(starts[k][1].split(":")[1]) for k in bad]
-        Q, _ = scan.joint_angles(R, p, t6, branches)
-        old = {k: polished[k] for k in bad}
-        for k, q0 in zip(bad, Q):
-            polished[k] = self._newton(q0, _pose44(Rw, pw), tol, max_iter)
-        # a root that had converged (slowly) to a configuration of its own and now lands on
-        # another start's keeps its first result (two roots ~1e-4 apart at a near-singular
-        # pose, where the basins are tiny)
-        conv = [j for j, r in enumerate(polished) if r[2] + r[3] < tol]
-        back = []
-        for k in bad:
-            qo, _, po, oo = old[k]
-            if po + oo >= tol:
-                continue
-            others = [polished[j][0] for j in conv if j != k]
-            if (any(_same(polished[k][0], x) for x in others)
-                    and not any(_same(qo, x) for x in others)):
-                back.append(k)
-        for k in back:
-            polished[k] = old[k]
-
-    def _onto_limits(self, qw: np.ndarray, Rw, pw, tol: float):
-        """A converged solution just outside its limits (by at most :data:`CLIP_TOL`), put
-        onto them: clipped, and when the clipped q no longer solves the pose to ``tol``,
-        polished by Gauss–Newton on the other joints with the clipped ones held on their
-        limits (:data:`PIN_ITERS` steps at most).
-
-        At a singular pose on a limit (a double root) the root is only determined to about
-        √eps along the Jacobian's null direction; clipping alone can leave a residual of
-        that size, which the pinned polish removes.
-
-        Returns
-        -------
-        q, position_error, orientation_error
-            The clipped (and polished) configuration and its errors; the caller keeps it
-            only when their sum is below ``tol``.
-        """
-        lo, hi = self._lower, self._upper
-        qc = np.clip(qw, lo, hi)
-        pc, oc = self._pose_error(qc, Rw, pw)
-        if pc + oc < tol:
-            return qc, pc, oc
-        free = np.nonzero((qw >= lo) & (qw <= hi))[0]
-        q = qc.copy()
-        dx = np.empty(6)
-        for _ in range(PIN_ITERS):
-            Tq, J = self._fk_jac(q)
-            Rq = Tq[:3, :3]
-            dx[:3] = pw - Tq[:3, 3]
-            dx[3:] = Rq @ _log3(Rq.T @ Rw)
-            step = np.linalg.lstsq(J[:, free], dx, rcond=None)[0]
-            if not np.all(np.isfinite(step)):
-                break
-            q[free] += step
-            pe, oe = self._pose_error(q, Rw, pw)
-            if pe + oe < tol:
-                if np.all(q >= lo - LIMIT_TOL) and np.all(q <= hi + LIMIT_TOL):
-                    return q, pe, oe  # (within LIMIT_TOL, as every result may be)
-                break
-        return qc, pc, oc
-
-    def _pose_error(self, q: np.ndarray, Rw, pw) -> tuple[float, float]:
-        """Position (m) and orientation (rad) error of ``q`` against a world-frame target."""
-        Tq, _ = self._fk_jac(q)
-        return float(np.linalg.norm(pw - Tq[:3, 3])), angle_of(Tq[:3, :3].T @ Rw)
-
-    def _same_solution(self, a: np.ndarray, b: np.ndarray, Rw, pw, tol: float) -> bool:
-        """Same configuration: equal modulo 2π (DEDUP_TOL), or so close on a flat, singular
-        part of the solution set that their midpoint also solves the pose, no worse than
-        they do (up to a factor :data:`MID_FACTOR`, or round-off).
-
-        The second condition tells one double root reached twice (the pose error is convex
-        along the line through it, so the midpoint is at least as good as the ends) from two
-        distinct roots a few 1e-5 rad apart next to a merge (the error rises between them,
-        e.g. 8e-11 at the midpoint of two roots solved to 1e-16, UR5 with the elbow 3e-5 rad
-        from stretched)."""
-        if _same(a, b):
-            return True
-        d = np.abs(a - b) % _TWO_PI
-        d = np.minimum(d, _TWO_PI - d)
-        if float(d.max()) > NEAR_TOL:
-            return False
-        mid = a + 0.5 * ((b - a + math.pi) % _TWO_PI - math.pi)
-        pe, oe = self._pose_error(mid, Rw, pw)
-        if pe + oe >= tol:
-            return False
-        ends = max(sum(self._pose_error(a, Rw, pw)), sum(self._pose_error(b, Rw, pw)))
-        return pe + oe <= MID_FACTOR * ends + MID_FLOOR
+        out = [self._result(np.array(q), it, pe, oe, tol, _origin_label(origin, branch), singular=singular,
+                            complete=complete)
+               for q, it, pe, oe, origin, branch, singular in found]
+        return self._expand(out) if expand_turns else out
 
     def _expand(self, results: list[IKResult]) -> list[IKResult]:
         out = []
@@ -841,18 +523,6 @@ def _ro(q: np.ndarray) -> np.ndarray:
     return q
 
 
-def _same(a: np.ndarray, b: np.ndarray) -> bool:
-    d = np.abs(a - b) % _TWO_PI
-    return bool(np.all(np.minimum(d, _TWO_PI - d) < DEDUP_TOL))
-
-
-def _max_angle_diff(Q: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """For each row of ``Q`` (k, 6), the largest joint difference to ``q`` modulo 2π
-    (the quantity :func:`_same` compares with DEDUP_TOL)."""
-    d = np.abs(Q - q) % _TWO_PI
-    return np.minimum(d, _TWO_PI - d).max(axis=1)
-
-
 def _reach_detail(excess: float, pe: float, oe: float) -> str:
     if excess > 0:
         return f"out of reach by {excess:.6g} m (best residual {pe:.3g} m, {oe:.3g} rad)"
@@ -861,6 +531,10 @@ def _reach_detail(excess: float, pe: float, oe: float) -> str:
 
 def _label(branch: int) -> str:
     return "q_ref" if branch < 0 else f"virtual:{branch}"
+
+
+def _origin_label(origin: int, branch: int) -> str:
+    return f"{'scan' if origin == 0 else 'virtual'}:{branch}"
 
 
 def _log3(R: np.ndarray) -> np.ndarray:
