@@ -257,7 +257,10 @@ nb::tuple ik_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
     const double* qp = read_vec6(q_ref, qr, "q_ref");
     PoseResult r;
     AllWork w;
-    solve_pose_complete(k.arm(), k.scan(), R, p, qp, options(tol, max_iter, seed, nearest), w, r);
+    {
+        nb::gil_scoped_release release;
+        solve_pose_complete(k.arm(), k.scan(), R, p, qp, options(tol, max_iter, seed, nearest), w, r);
+    }
     nb::object best = r.best.valid ? nb::object(attempt_tuple(r.best)) : nb::none();
     nb::object near = r.near.valid ? nb::object(attempt_tuple(r.near)) : nb::none();
     const bool failed = r.status == Status::Failed;
@@ -341,7 +344,10 @@ nb::tuple solve_all_one(const Kernel& k, In T, nb::object q_ref, double tol, int
     double qr[6];
     const double* qp = read_vec6(q_ref, qr, "q_ref");
     AllWork w;
-    solve_all(k.arm(), k.scan(), R, p, qp, all_options(tol, max_iter, seed, extra_seeds), nullptr, nullptr, w);
+    {
+        nb::gil_scoped_release release;
+        solve_all(k.arm(), k.scan(), R, p, qp, all_options(tol, max_iter, seed, extra_seeds), nullptr, nullptr, w);
+    }
     return nb::make_tuple(found_list(w), outside_list(w), k.scan() ? w.scan.min_excess : 0.0);
 }
 

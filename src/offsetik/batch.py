@@ -348,18 +348,7 @@ def _kernel_stage(arm, T, Qr, tol, max_iter, seed, nearest, workers):
         qr = None if Qr is None else np.ascontiguousarray(Qr[a:b], dtype=float)
         return _core.ik_many(k, T[a:b], qr, tol, max_iter, code, nearest)
 
-    n = T.shape[0]
-    bounds = [(a, min(n, a + CHUNK)) for a in range(0, n, CHUNK)]
-    if workers > 1 and len(bounds) < workers:
-        size = max(1, -(-n // workers))
-        bounds = [(a, min(n, a + size)) for a in range(0, n, size)]
-    if workers > 1 and len(bounds) > 1:
-        from concurrent.futures import ThreadPoolExecutor
-
-        with ThreadPoolExecutor(workers) as ex:
-            parts = list(ex.map(lambda ab: run(*ab), bounds))
-    else:
-        parts = [run(a, b) for a, b in bounds]
+    parts = _run_chunks(run, _chunks(T.shape[0], workers), workers)
     if len(parts) == 1:
         return parts[0]
     return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
@@ -436,43 +425,68 @@ def ik_batch(arm, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
                          nearest=bool(nearest), workers=_check_workers(workers))
 
 
-def _all_serial(arm, T, Qr, tol, max_iter, seed, progress, offset=0, total=None):
+def _chunks(n: int, workers: int) -> list:
+    """Row ranges for the kernel's loops: CHUNK poses each, at least one per thread."""
+    bounds = [(a, min(n, a + CHUNK)) for a in range(0, n, CHUNK)]
+    if workers > 1 and len(bounds) < workers:
+        size = max(1, -(-n // workers))
+        bounds = [(a, min(n, a + size)) for a in range(0, n, size)]
+    return bounds
+
+
+def _run_chunks(fn, bounds, workers: int, progress=None, offset=0, total=None):
+    """fn(a, b) over the row ranges, on ``workers`` threads (the kernel releases the GIL)."""
+    done = [0]
+
+    def one(ab):
+        out = fn(*ab)
+        done[0] += ab[1] - ab[0]
+        return out
+
+    if workers > 1 and len(bounds) > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(workers) as ex:
+            parts = []
+            for part in ex.map(one, bounds):
+                parts.append(part)
+                if progress is not None:
+                    progress(offset + done[0], total)
+            return parts
+    parts = []
+    for ab in bounds:
+        parts.append(one(ab))
+        if progress is not None:
+            progress(offset + done[0], total)
+    return parts
+
+
+def _all_serial(arm, T, Qr, tol, max_iter, seed, progress, offset=0, total=None, workers=1):
     n = T.shape[0]
-    sols, its, pes, oes, brs, rsn, sgs, cps = [], [], [], [], [], [], [], []
-    others: dict = {}
-    counts = np.zeros(n, np.int32)
     total = n if total is None else total
-    m = 0
-    step = max(1, min(CHUNK, 1000))
-    for i in range(n):
-        res = arm.ik_all(T[i], None if Qr is None else Qr[i], tol=tol, max_iter=max_iter,
-                         seed=seed)
-        counts[i] = len(res)
-        for r in res:
-            sols.append(np.asarray(r.q, float))
-            its.append(r.iterations)
-            pes.append(r.position_error)
-            oes.append(r.orientation_error)
-            code = _BRANCH_CODE.get(r.branch)
-            if code is None:
-                code = -1
-                others[m] = r.branch
-            brs.append(code)
-            rsn.append(_REASON_CODE[r.reason])
-            sgs.append(r.singular)
-            cps.append(r.complete)
-            m += 1
-        if progress is not None and ((i + 1) % step == 0 or i + 1 == n):
-            progress(offset + i + 1, total)
+    k = arm._kernel
+    code = _solver_mod._SEED_CODE[seed]
+
+    def run(a, b):
+        qr = None if Qr is None else np.ascontiguousarray(Qr[a:b], dtype=float)
+        return _core.ik_all_many(k, T[a:b], qr, tol, max_iter, code, False)
+
+    parts = _run_chunks(run, _chunks(n, workers), workers, progress, offset, total) if n else []
+    cat = (lambda key, dt: np.concatenate([p[key] for p in parts]).astype(dt, copy=False)) if parts else \
+        (lambda key, dt: np.zeros((0, 6) if key == "q" else 0, dt))
+    counts = cat("counts", np.int32)
     offsets = np.zeros(n + 1, np.int64)
     np.cumsum(counts, out=offsets[1:])
+    origin = cat("origin", np.int16)
+    branch = cat("branch", np.int16)
+    m = branch.shape[0]
     return BatchAllResult(
-        solutions=np.array(sols, float).reshape(-1, 6),
-        counts=counts, offsets=offsets,
-        iterations=np.array(its, np.int32), position_error=np.array(pes, float),
-        orientation_error=np.array(oes, float), branch=np.array(brs, np.int16),
-        reason=np.array(rsn, np.int8), singular=np.array(sgs, bool),
-        complete=np.array(cps, bool), other_branches=others)
+        solutions=cat("q", float).reshape(-1, 6), counts=counts, offsets=offsets,
+        iterations=cat("iterations", np.int32), position_error=cat("position_error", float),
+        orientation_error=cat("orientation_error", float),
+        branch=np.where(origin == 0, _SCAN0, _VIRTUAL0).astype(np.int16) + branch,
+        reason=np.full(m, _REASON_CODE[Reason.CONVERGED], np.int8), singular=cat("singular", bool),
+        complete=np.full(m, arm.wrist.kind != "general"), other_branches={})
 
 
 def ik_all_batch(arm, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
@@ -502,8 +516,7 @@ def ik_all_batch(arm, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 
     _check_options(tol, max_iter, seed)
     Qr = _check_qref(arm, q_ref, T.shape[0])
     tol = float(tol)
-    _check_workers(workers)
-    return _all_serial(arm, T, Qr, tol, int(max_iter), seed, progress)
+    return _all_serial(arm, T, Qr, tol, int(max_iter), seed, progress, workers=_check_workers(workers))
 
 
 def _check_workers(workers) -> int:

@@ -271,7 +271,8 @@ def _solve_chunks(arm, path, n, layout, args, writer, bar):
             res = B._solve_serial(arm, T, repair, None, args.tol, args.max_iter, args.seed,
                                   False, None, workers=args.workers)
         else:
-            res = B._all_serial(arm, T, None, args.tol, args.max_iter, args.seed, None)
+            res = B._all_serial(arm, T, None, args.tol, args.max_iter, args.seed, None,
+                                workers=args.workers)
         consume(res)
     stats["failed"] = n - stats["solved"]
     return stats
