@@ -1,8 +1,9 @@
-"""The IK solver: virtual-wrist analytic seeds polished by Newton on the real arm.
+"""The IK API over the compiled kernel: input checks, results, failure messages.
 
 :class:`Solver` is built once per arm (``arm.ik`` and ``arm.ik_all`` create it on first
-use) and holds everything the per-pose path needs: the virtual arm, the Newton workspace
-and the constant transforms.
+use).  The numerics all run in the kernel (``offsetik._core``, ``src/kernel``); this module
+validates the input, calls the kernel once per pose and turns its plain answer into an
+:class:`~offsetik.results.IKResult` with a :class:`~offsetik.results.Reason`.
 
 Seeds
 -----
@@ -11,23 +12,22 @@ Seeds
     at θ6 = 0 (for the HSR-BR606, −d5 along the tool's Y), then the virtual arm is solved.
 ``"exact"`` (default)
     The wrist centre is exact once θ6 is known: O4 = p − R·R_Mᵀ·R6(θ6)ᵀ·(O5 − O4)
-    (``docs/errata.md`` item 3).  Starting from the paper seed, each branch is re-solved with the
-    offset rotated by its own θ6, :data:`EXACT_REFINE` times.
+    (``docs/errata.md`` item 3).  Starting from the paper seed, each branch is re-solved with
+    the offset rotated by its own θ6, ``EXACT_REFINE`` times.
 
 Default branch of :meth:`Solver.ik` without ``q_ref``: the seeds are tried in branch order
-0–7 (bit 2: shoulder, bit 1: elbow, bit 0: wrist flip, as numbered by
-:class:`~offsetik.analytic.VirtualArm`), those whose angles fit the joint limits first, and
-the first Newton result that converges within the limits is returned.  On offset wrists,
-after :data:`COLD_TRIES` seeds the complete search of :meth:`Solver.ik_all` takes over and
-its first solution (scan order) is returned.
+0–7 (bit 2: shoulder, bit 1: elbow, bit 0: wrist flip), those whose angles fit the joint
+limits first, and the first Newton result that converges within the limits is returned.
+On offset wrists, after ``COLD_TRIES`` seeds the complete θ6 search of
+:meth:`Solver.ik_all` takes over and its first solution (search order) is returned.
 
 With ``q_ref``: Newton from q_ref; when it converges within the limits at a joint-space
-distance ``d`` (≤ :data:`WARM_RADIUS`), every nearer solution has its θ6 within ``d`` of
-q_ref's, so on offset wrists only that arc of the θ6 search is run
-(``OffsetScan.candidates(window=..., known=..., ref=...)``): the Newton result's own root
-is not refined again, and brackets whose joints 1–3 stay well away from q_ref are skipped.
-When the Jacobian certifies that no other solution can be nearer (``Solver._isolated``)
-even the arc is skipped.  Otherwise all solutions are searched and the nearest returned.
+distance ``d`` (≤ ``WARM_RADIUS``), every nearer solution has its θ6 within ``d`` of
+q_ref's, so on offset wrists only that arc of the θ6 search is run: the Newton result's
+own root is not refined again, and brackets whose joints 1–3 stay well away from q_ref are
+skipped.  When the Jacobian's smallest singular value certifies that no other solution can
+be nearer, even the arc is skipped.  Otherwise all solutions are searched and the nearest
+returned.  (Constants: :mod:`offsetik.config`.)
 """
 
 from __future__ import annotations
