@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <vector>
 #include <exception>
@@ -51,6 +52,23 @@ void check_shape(const In& a, std::initializer_list<long> shape, const char* nam
         ++k;
     }
     if (!ok) throw std::invalid_argument(std::string("kernel: ") + name + " has the wrong shape");
+}
+
+// The common case of a target pose, checked in C++: finite, last row exactly (0, 0, 0, 1),
+// rotation orthonormal within ORTHO_TOL and right-handed.  Anything else is left to the
+// Python layer's full check (which names the fault, or repairs and warns).
+bool pose_is_clean(const double* T) {
+    if (T[12] != 0.0 || T[13] != 0.0 || T[14] != 0.0 || T[15] != 1.0) return false;
+    for (int i = 0; i < 12; ++i)
+        if (!std::isfinite(T[i])) return false;
+    for (int i = 0; i < 3; ++i)
+        for (int j = i; j < 3; ++j) {
+            const double d = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j] - (i == j ? 1.0 : 0.0);
+            if (std::fabs(d) > config::ORTHO_TOL) return false;
+        }
+    const double det = T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8]) +
+                       T[2] * (T[4] * T[9] - T[5] * T[8]);
+    return det >= 0.0;
 }
 
 void to_pose(const double* T, Mat3& R, Vec3& p) {
@@ -247,9 +265,11 @@ nb::list outside_list(const AllWork& w) {
 
 // ik of one pose, complete: (status, q, it, pe, oe, branch, from_scan, reason, singular,
 // best, near, min_excess, outside).  status 2: no in-limit solution (best/near/outside
-// and min_excess feed the failure diagnosis).
+// and min_excess feed the failure diagnosis); status 3: the pose is not a clean rigid
+// transform (nothing solved: the caller checks it in full).  q is a read-only array.
 nb::tuple ik_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool nearest) {
     check_shape(T, {4, 4}, "pose");
+    if (!pose_is_clean(T.data())) return nb::make_tuple(3);
     Mat3 R;
     Vec3 p;
     to_pose(T.data(), R, p);
@@ -264,7 +284,11 @@ nb::tuple ik_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
     nb::object best = r.best.valid ? nb::object(attempt_tuple(r.best)) : nb::none();
     nb::object near = r.near.valid ? nb::object(attempt_tuple(r.near)) : nb::none();
     const bool failed = r.status == Status::Failed;
-    return nb::make_tuple(static_cast<int>(r.status), vec6(r.q), r.iterations, r.pe, r.oe, r.branch, r.from_scan,
+    double* qd = new double[6];
+    std::memcpy(qd, r.q, sizeof r.q);
+    nb::capsule owner(qd, [](void* x) noexcept { delete[] static_cast<double*>(x); });
+    nb::ndarray<nb::numpy, const double> qa(qd, {6}, owner);
+    return nb::make_tuple(static_cast<int>(r.status), qa, r.iterations, r.pe, r.oe, r.branch, r.from_scan,
                           static_cast<int>(r.reason), r.singular, best, near,
                           k.scan() && failed ? w.scan.min_excess : 0.0, failed ? outside_list(w) : nb::list());
 }
@@ -543,6 +567,7 @@ double sigma_min(const Kernel& k, In q) {
 nb::dict constants() {
     namespace c = offsetik::config;
     nb::dict d;
+    d["ORTHO_TOL"] = c::ORTHO_TOL;
     d["MAX_STEP"] = c::MAX_STEP;
     d["RCOND_MIN"] = c::RCOND_MIN;
     d["CHECK_STEP"] = c::CHECK_STEP;
@@ -624,6 +649,10 @@ NB_MODULE(_core, m) {
     m.def("wrap_limits", &wrap_limits, "kernel"_a, "q"_a, "ref"_a.none() = nb::none());
     m.def("log3_many", &log3_many, "rotations"_a);
     m.def("constants", &constants);
+    m.def("pose_is_clean", [](In T) {
+        check_shape(T, {4, 4}, "pose");
+        return pose_is_clean(T.data());
+    }, "pose"_a);
     // θ6 scan
     m.def("scan_candidates", &scan_candidates, "kernel"_a, "pose"_a, "hint6"_a.none() = nb::none(),
           "window"_a.none() = nb::none(), "known"_a.none() = nb::none(), "ref"_a.none() = nb::none());

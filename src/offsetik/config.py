@@ -6,6 +6,8 @@ The numeric ones the compiled kernel uses are defined once, in
 
 Kernel constants (see config.hpp for each one's role)
 -----------------------------------------------------
+ORTHO_TOL (max |RᵀR − I| of a target rotation accepted as it is; up to ORTHO_REPAIR_TOL
+it is re-orthonormalised with a warning),
 MAX_STEP (rad), RCOND_MIN, CHECK_STEP (m + rad), DAMPING (m/rad), SUB_EPS (m²), PARALLEL,
 WRIST_SINGULAR, EXACT_REFINE, NEAR_SOLUTION (m + rad), DEDUP_TOL (rad), LIMIT_TOL (rad),
 COLD_TRIES, COLD_ITER, SINGULAR_SIGMA, WARM_RADIUS (rad), SCAN_EXCESS_TOL (m),
@@ -24,8 +26,6 @@ from . import _core
 KERNEL: dict = dict(_core.constants())
 globals().update(KERNEL)
 
-#: A rotation whose max |RᵀR − I| is below this is accepted as it is.
-ORTHO_TOL = 1e-9
 #: Between ORTHO_TOL and this, the rotation is re-orthonormalised with a warning; above, rejected.
 ORTHO_REPAIR_TOL = 1e-4
 

@@ -548,27 +548,73 @@ class Arm:
             self._solver_obj = Solver(self)
         return self._solver_obj
 
-    def ik(self, T, q_ref=None, **options):
+    def ik(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30, seed: str = "exact",
+           best_effort: bool = False, nearest: bool = True):
         """Solve the inverse kinematics of one pose.
 
-        See :meth:`offsetik.solver.Solver.ik` for the parameters.
+        Parameters
+        ----------
+        T : ndarray (4, 4) or pinocchio.SE3
+            Target pose of the tip in the base frame (metres).
+        q_ref : array_like (6,), optional
+            Reference configuration: the in-limit solution nearest to it is returned.
+            Without it, the default branch (see :mod:`offsetik.solver`).
+        tol : float
+            Convergence tolerance on ‖dP‖ + ‖dAng‖ (metres + radians).
+        max_iter : int
+            Newton iterations allowed per start.
+        seed : {"exact", "paper"}
+            Which analytic seed to start from.
+        best_effort : bool
+            When no exact solution exists, return the least-squares nearest in-limit
+            configuration (``success=False``, reason BEST_EFFORT).
+        nearest : bool
+            With ``q_ref``: ``True`` returns the in-limit solution nearest to q_ref (proven);
+            ``False`` returns Newton's answer from q_ref when it converges within the limits
+            and within 0.5 rad of q_ref (faster, usually but not always the nearest).
 
         Returns
         -------
         IKResult
-        """
-        return self._solver().ik(T, q_ref, **options)
+            Never contains NaN; ``success`` tells whether the pose was reached within limits.
 
-    def ik_all(self, T, q_ref=None, **options):
+        Raises
+        ------
+        InvalidInputError
+            A pose that is not a rigid transform, a bad ``q_ref`` or option.
+        UnsupportedGeometryError
+            The arm's joints 1-3 or wrist are outside the structure the method solves.
+        """
+        return self._solver().ik(T, q_ref, tol=tol, max_iter=max_iter, seed=seed,
+                                 best_effort=best_effort, nearest=nearest)
+
+    def ik_all(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30, seed: str = "exact",
+               expand_turns: bool = False, extra_seeds: bool = False):
         """Every distinct in-limit solution of one pose.
 
-        See :meth:`offsetik.solver.Solver.ik_all` for the parameters.
+        Parameters
+        ----------
+        T : ndarray (4, 4) or pinocchio.SE3
+            Target pose of the tip in the base frame (metres).
+        q_ref : array_like (6,), optional
+            Sort the solutions by distance to it (Euclidean in joint space).
+        tol, max_iter, seed :
+            As for :meth:`ik`.
+        expand_turns : bool
+            For joints whose range exceeds 2π, also return the equivalent angles ±2π that
+            lie within limits (each as its own result).
+        extra_seeds : bool
+            Offset wrists: also start Newton from the 8 virtual-wrist seeds (the θ6 search
+            alone is complete).
 
         Returns
         -------
         list of IKResult
+            One per arm configuration, within limits, each verified by forward kinematics to
+            ``tol``; empty when the pose cannot be reached.
         """
-        return self._solver().ik_all(T, q_ref, **options)
+        return self._solver().ik_all(T, q_ref, tol=tol, max_iter=max_iter, seed=seed,
+                                     expand_turns=expand_turns, extra_seeds=extra_seeds)
 
     def track(self, poses, q_start=None, **options):
         """Solve a Cartesian path point by point, staying on one branch.

@@ -306,25 +306,34 @@ class Solver:
         IKResult
             Never contains NaN; ``success`` tells whether the pose was reached within limits.
         """
-        R, p = parse_pose(T)
         check_options(tol, max_iter, seed)
         if not isinstance(nearest, (bool, np.bool_)):
             raise InvalidInputError(f"nearest must be True or False, got {nearest!r}")
         qr = None if q_ref is None else self.arm.check_q(q_ref, "q_ref")
-        Tt = _pose44(R, p)
-        # the kernel: seeds + Newton (cold) or Newton from q_ref + certificate, then the
-        # complete search where that cannot conclude
-        st = _core.ik_one(self._k, Tt, qr, float(tol), int(max_iter), _SEED_CODE[seed], bool(nearest))
-        return self._finish(R, p, Tt, qr, st, tol, max_iter, seed, best_effort)
+        args = (qr, float(tol), int(max_iter), _SEED_CODE[seed], bool(nearest))
+        st = None
+        if type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4):
+            # the kernel checks the common case itself (status 3: not a clean rigid transform)
+            Tt = T
+            st = _core.ik_one(self._k, T, *args)
+        if st is None or st[0] == 3:
+            R, p = parse_pose(T)  # names what is wrong, or repairs the rotation and warns
+            Tt = _pose44(R, p)
+            st = _core.ik_one(self._k, Tt, *args)
+        return self._finish(Tt, qr, st, tol, max_iter, seed, best_effort)
 
-    def _finish(self, R, p, Tt, qr, st, tol, max_iter, seed, best_effort) -> IKResult:
+    def _finish(self, Tt, qr, st, tol, max_iter, seed, best_effort) -> IKResult:
         """The IKResult of one pose from the kernel's answer ``st`` (see ``_core.ik_one``)."""
         (status, q, it, pe, oe, branch, from_scan, reason, singular, best, near, excess,
          outside) = st
         if status == 0:
-            label = "q_ref" if branch < 0 else f"{'scan' if from_scan else 'virtual'}:{branch}"
-            rs = Reason.ANALYTIC if reason == 1 else Reason.CONVERGED
-            return self._result(np.array(q), it, pe, oe, tol, label, rs, singular=singular)
+            return IKResult(q=q, success=pe + oe < tol, iterations=it, position_error=pe,
+                            orientation_error=oe,
+                            branch=_LABELS[branch + 1 + (9 if from_scan else 0)],
+                            reason=Reason.ANALYTIC if reason == 1 else Reason.CONVERGED,
+                            singular=singular)
+        R = np.ascontiguousarray(Tt[:3, :3])
+        p = Tt[:3, 3].copy()
         best = None if best is None else (best[0], np.array(best[1]), *best[2:5], _label(best[5]))
         near = None if near is None else (near[0], np.array(near[1]), *near[2:5], _label(near[5]))
         outside = [(o[0], np.array(o[1]), o[2], o[3], o[4], _origin_label(o[5], o[6])) for o in outside]
@@ -479,10 +488,12 @@ class Solver:
             Deduplicated (one per arm configuration), within limits, each verified by
             forward kinematics to ``tol``.  Empty when the pose cannot be reached.
         """
-        R, p = parse_pose(T)
         check_options(tol, max_iter, seed)
         qr = self.arm.check_q(q_ref, "q_ref") if q_ref is not None else None
-        found, _, _ = _core.solve_all(self._k, _pose44(R, p), qr, float(tol), int(max_iter), _SEED_CODE[seed],
+        if not (type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4)
+                and _core.pose_is_clean(T)):
+            T = _pose44(*parse_pose(T))  # names what is wrong, or repairs and warns
+        found, _, _ = _core.solve_all(self._k, T, qr, float(tol), int(max_iter), _SEED_CODE[seed],
                                       bool(extra_seeds))
         complete = self.wrist.kind != "general"
         out = [self._result(np.array(q), it, pe, oe, tol, _origin_label(origin, branch), singular=singular,
@@ -527,6 +538,10 @@ def _reach_detail(excess: float, pe: float, oe: float) -> str:
     if excess > 0:
         return f"out of reach by {excess:.6g} m (best residual {pe:.3g} m, {oe:.3g} rad)"
     return f"best residual {pe:.3g} m, {oe:.3g} rad"
+
+
+#: Branch labels by kernel code: index branch + 1 (−1: q_ref), + 9 for the θ6 search's.
+_LABELS = ("q_ref", *(f"virtual:{b}" for b in range(8)), "", *(f"scan:{b}" for b in range(4)))
 
 
 def _label(branch: int) -> str:

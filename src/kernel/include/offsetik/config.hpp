@@ -4,6 +4,9 @@
 
 namespace offsetik::config {
 
+// --- input ---
+inline constexpr double ORTHO_TOL = 1e-9;  // max |RᵀR − I| of a target rotation accepted as it is
+
 // --- Newton (the paper's Eqs. 11-20) ---
 inline constexpr double MAX_STEP = 0.5;     // rad, largest joint step (max norm) per iteration
 inline constexpr double RCOND_MIN = 1e-9;   // below: the Jacobian is treated as singular
