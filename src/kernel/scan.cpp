@@ -112,6 +112,14 @@ Scan::Scan(const ArmConstants& arm) {
         U1_ = cross(w3, w4);
         U2_ = par;
     }
+    W0_ = cross(w2, A0_);
+    W1_ = cross(w2, A1_);
+    W2_ = cross(w2, A2_);
+    uw_[0] = dot(w2, U0_);
+    uw_[1] = dot(w2, U1_);
+    uw_[2] = dot(w2, U2_);
+    cphi3_ = std::cos(phi3_);
+    sphi3_ = std::sin(phi3_);
     const Vec3 k0 = sub(add(u0_par, p6), pM_), k2 = neg(w6xu0), b2 = neg(w6xw5);
     for (int i = 0; i < 3; ++i) {
         Kbase_[3 * i + 0] = k0[i];
@@ -182,10 +190,95 @@ void Scan::evaluate(const Mat3& K, const Mat3& B, double c, double s, int b, Eva
     e.t3 = t3;
 }
 
+// The same f without trigonometry: where evaluate() takes an angle φ = atan2(B, A) ± acos(x)
+// only to use its cos and sin, these follow algebraically (cos φ = A/r, sin φ = B/r,
+// cos g = x, sin g = sqrt((1 − x)(1 + x))), and θ2 = atan2(Y, X) gives (X, Y)/hypot(X, Y).
+// The margins m1, m3, the clamping of x and the reach excess are those of evaluate();
+// the values agree with it to round-off.  The products with R2 and R3 are expanded on
+// (cos θ3, sin θ3, 1) so that the elbow stage is a handful of scalar operations.
+inline void Scan::stage1(const Mat3& K, const Mat3& B, double c, double s, Stage1& a) const {
+    a.V = {K[0] + K[1] * c + K[2] * s, K[3] + K[4] * c + K[5] * s, K[6] + K[7] * c + K[8] * s};
+    a.G = {B[0] + B[1] * c + B[2] * s, B[3] + B[4] * c + B[5] * s, B[6] + B[7] * c + B[8] * s};
+    const Vec3& V = a.V;
+    const double A1 = dot(w2p_, V), Bb = dot(w1xw2_, V), vw1 = dot(w_[0], V);
+    const double r1 = std::sqrt(A1 * A1 + Bb * Bb);
+    const double rhs1 = delta1_ - w12_ * vw1;
+    a.m1 = r1 - std::fabs(rhs1);
+    a.x1 = clamp1(rhs1 / npmax(r1, 1e-300));
+    a.sg1 = std::sqrt((1.0 - a.x1) * (1.0 + a.x1));
+    if (r1 > 0.0) {
+        a.cp = A1 / r1;
+        a.sp = Bb / r1;
+    } else {  // atan2(0, 0) = 0
+        a.cp = 1.0;
+        a.sp = 0.0;
+    }
+}
+
+inline void Scan::stage2(const Stage1& a, double s1, Stage2& e) const {
+    // θ1 = φ + s1 g
+    const double c1 = a.cp * a.x1 - s1 * (a.sp * a.sg1);
+    const double n1 = a.sp * a.x1 + s1 * (a.cp * a.sg1);
+    const Vec3 &w1 = w_[0], &w2 = w_[1];
+    Vec3 q = rotv(w1, c1, -n1, a.V);
+    q = {q[0] + p12_[0], q[1] + p12_[1], q[2] + p12_[2]};
+    {
+        const double k = dot(w2, q);
+        q = {q[0] - w2[0] * k, q[1] - w2[1] * k, q[2] - w2[2] * k};
+    }
+    const double D2 = dot(q, q);
+    const double D = std::sqrt(D2);
+    e.m3 = npmin((nx3_ + ny3_) - D, D - std::fabs(nx3_ - ny3_));
+    e.exc = npmax(-a.m1, 0.0) + npmax(-e.m3, 0.0);
+    e.x3 = clamp1((0.5 / r3_) * (D2 - nx3_ * nx3_ - ny3_ * ny3_));
+    e.sg3 = std::sqrt((1.0 - e.x3) * (1.0 + e.x3));
+    e.qa[0] = dot(A0_, q);
+    e.qa[1] = dot(A1_, q);
+    e.qa[2] = dot(A2_, q);
+    e.qb[0] = dot(q, W0_);
+    e.qb[1] = dot(q, W1_);
+    e.qb[2] = dot(q, W2_);
+    const Vec3 g = rotv(w1, c1, -n1, a.G);  // R1ᵀ G
+    const Vec3 wg = cross(w2, g);
+    e.gw = dot(w2, g);
+    e.gu[0] = dot(U0_, g);
+    e.gu[1] = dot(U1_, g);
+    e.gu[2] = dot(U2_, g);
+    e.gv[0] = dot(U0_, wg);
+    e.gv[1] = dot(U1_, wg);
+    e.gv[2] = dot(U2_, wg);
+}
+
+inline double Scan::stage3(const Stage2& e, double s3) const {
+    // θ3 = φ3 + s3 g3
+    const double c3 = cphi3_ * e.x3 - s3 * (sphi3_ * e.sg3);
+    const double n3 = sphi3_ * e.x3 + s3 * (cphi3_ * e.sg3);
+    // θ2 = atan2(Y, X)
+    const double X = e.qa[0] * c3 + e.qa[1] * n3 + e.qa[2];
+    const double Y = e.qb[0] * c3 + e.qb[1] * n3 + e.qb[2];
+    const double h = std::sqrt(X * X + Y * Y);
+    double c2 = 1.0, n2 = 0.0;
+    if (h > 0.0) {
+        c2 = X / h;
+        n2 = Y / h;
+    }
+    // (R1 R2 u)·G = u·(R2ᵀ g) = c2 u·g − n2 u·(w2 × g) + (1 − c2)(w2·g)(w2·u)
+    const double ug = e.gu[0] * c3 + e.gu[1] * n3 + e.gu[2];
+    const double uv = e.gv[0] * c3 + e.gv[1] * n3 + e.gv[2];
+    const double uw = uw_[0] * c3 + uw_[1] * n3 + uw_[2];
+    return (c2 * ug - n2 * uv + (1.0 - c2) * (e.gw * uw)) - w45_;
+}
+
+inline Scan::Fast Scan::fast(const Mat3& K, const Mat3& B, double c, double s, int b) const {
+    Stage1 a;
+    stage1(K, B, c, s, a);
+    Stage2 e;
+    stage2(a, b < 2 ? 1.0 : -1.0, e);
+    return {stage3(e, (b & 1) ? -1.0 : 1.0), e.exc, a.m1, e.m3};
+}
+
 double Scan::f_at(const Mat3& K, const Mat3& B, double t, int b) const {
-    Eval e;
-    evaluate(K, B, std::cos(t), std::sin(t), b, e);
-    return e.f;
+    return fast(K, B, std::cos(t), std::sin(t), b).f;
 }
 
 // ---------------------------------------------------------------------------- searches
@@ -372,19 +465,34 @@ bool Scan::candidates(const Mat3& R, const Vec3& p, const double* hint6, const d
     w.t1.resize(tot);
     w.t2.resize(tot);
     w.t3.resize(tot);
-    for (int b = 0; b < 4; ++b)
-        for (int i = 0; i < n; ++i) {
-            Eval e;
-            evaluate(K, B, w.cs[i], w.sn[i], b, e);
-            const int k = b * n + i;
-            w.F[k] = e.f;
-            w.exc[k] = e.exc;
-            w.m1[k] = e.m1;
-            w.m3[k] = e.m3;
-            w.t1[k] = e.t1;
-            w.t2[k] = e.t2;
-            w.t3[k] = e.t3;
+    // the grid: the four branches of each sample together (stage 1 shared by all four,
+    // stage 2 by the two elbow branches of a shoulder sign)
+    for (int i = 0; i < n; ++i) {
+        Stage1 a;
+        stage1(K, B, w.cs[i], w.sn[i], a);
+        for (int sh = 0; sh < 2; ++sh) {
+            Stage2 e;
+            stage2(a, sh ? -1.0 : 1.0, e);
+            for (int el = 0; el < 2; ++el) {
+                const int k = (2 * sh + el) * n + i;
+                w.F[k] = stage3(e, el ? -1.0 : 1.0);
+                w.exc[k] = e.exc;
+                w.m1[k] = a.m1;
+                w.m3[k] = e.m3;
+            }
         }
+    }
+    if (ref != nullptr) {  // joints 1-3 on the grid, for the far tests
+        for (int b = 0; b < 4; ++b)
+            for (int i = 0; i < n; ++i) {
+                Eval e;
+                evaluate(K, B, w.cs[i], w.sn[i], b, e);
+                const int k = b * n + i;
+                w.t1[k] = e.t1;
+                w.t2[k] = e.t2;
+                w.t3[k] = e.t3;
+            }
+    }
     if (extra) {
         // the known root's branch: the one whose joints 1-3 at its θ6 are its own
         const double c = std::cos(known[5]), s = std::sin(known[5]);
@@ -464,11 +572,7 @@ bool Scan::candidates(const Mat3& R, const Vec3& p, const double* hint6, const d
             g.b = th[ib] + step;
             g.sgn = 1.0;
             w.gold.push_back(g);
-            extremum(w.gold, [&](size_t, double x) {
-                Eval e;
-                evaluate(K, B, std::cos(x), std::sin(x), b, e);
-                return e.exc;
-            });
+            extremum(w.gold, [&](size_t, double x) { return fast(K, B, std::cos(x), std::sin(x), b).exc; });
             if (w.gold[0].fmin < cfg::TOUCH_EXC) out.push_back({w.gold[0].t, b, true, -1});
         }
     }
@@ -627,8 +731,7 @@ void Scan::merge_roots(ScanWork& w, int n) const {
         for (int it = 0; it < cfg::MERGE_ITERS; ++it) {
             const double den = a.mhi - a.mlo;
             const double t = den != 0.0 ? a.lo - a.mlo * (a.hi - a.lo) / den : 0.5 * (a.lo + a.hi);
-            Eval e;
-            evaluate(K, B, std::cos(t), std::sin(t), a.b, e);
+            const Fast e = fast(K, B, std::cos(t), std::sin(t), a.b);
             const double m = a.shoulder ? e.m1 : e.m3;
             if (m > 0.0) {
                 a.lo = t;

@@ -104,8 +104,29 @@ private:
     struct Eval {
         double f, exc, m1, m3, t1, t2, t3;
     };
+    // the trigonometry-free evaluation (see scan.cpp): stage 1 depends on θ6 only, stage 2
+    // on θ6 and the shoulder sign, stage 3 on the elbow sign as well
+    struct Stage1 {
+        Vec3 V, G;
+        double m1, x1, sg1, cp, sp;
+    };
+    struct Stage2 {
+        double m3, exc, x3, sg3;
+        double qa[3], qb[3];  // a·q and q·(w2 × a) on (cos θ3, sin θ3, 1)
+        double gu[3], gv[3];  // u·g and u·(w2 × g), g = R1ᵀ G, on (cos θ3, sin θ3, 1)
+        double gw;            // w2·g
+    };
+    struct Fast {
+        double f, exc, m1, m3;
+    };
+    void stage1(const Mat3& K, const Mat3& B, double c, double s, Stage1& a) const;
+    void stage2(const Stage1& a, double s1, Stage2& e) const;
+    double stage3(const Stage2& e, double s3) const;
+    // f and the margins at θ6 (cos c, sin s) on branch b, without the angles
+    Fast fast(const Mat3& K, const Mat3& B, double c, double s, int b) const;
     void pose_constants(const Mat3& R, const Vec3& p, Mat3& K, Mat3& B) const;
-    // f and the margins at θ6 given by its cos c and sin s, on branch b
+    // f, the margins and joints 1-3 at θ6 given by its cos c and sin s, on branch b (angles
+    // by atan2/acos: for the roots' joint angles and the ref tests)
     void evaluate(const Mat3& K, const Mat3& B, double c, double s, int b, Eval& e) const;
     double f_at(const Mat3& K, const Mat3& B, double t, int b) const;
     void illinois(const Mat3& K, const Mat3& B, ScanWork& w, int iters) const;
@@ -122,6 +143,9 @@ private:
     double nx3_, ny3_, phi3_, r3_, w45_, radius_;
     Vec3 A0_, A1_, A2_;  // R3 (c0 − p3) + (p3 − p2) on (cos θ3, sin θ3, 1)
     Vec3 U0_, U1_, U2_;  // R3 w4 on (cos θ3, sin θ3, 1)
+    Vec3 W0_, W1_, W2_;  // w2 × A0, w2 × A1, w2 × A2
+    double uw_[3];       // w2·U0, w2·U1, w2·U2
+    double cphi3_, sphi3_;
     Mat3 Kbase_, Bbase_;  // columns on (1, cos θ6, sin θ6)
     Vec3 x5_;
     double gcos_[config::GRID], gsin_[config::GRID], gth_[config::GRID];
