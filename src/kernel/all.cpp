@@ -10,12 +10,7 @@ namespace offsetik {
 
 namespace {
 
-struct Start {
-    double q[6];
-    Origin origin;
-    int branch;
-    bool singular;
-};
+using Start = AllStart;
 
 double max_angle_diff(const double* a, const double* b) {
     double m = 0.0;
@@ -101,7 +96,7 @@ void onto_limits(const ArmConstants& arm, const double* qw, const Mat3& R, const
 // configuration as another root: refine their θ6 to full precision and polish again.
 void repolish(const ArmConstants& arm, const Scan& scan, const Mat3& R, const Vec3& p, const AllOptions& opt,
               const std::vector<Start>& starts, std::vector<NewtonResult>& polished, const std::vector<int>& scan_pos,
-              ScanWork& sw, std::vector<int>& bad, std::vector<int>& good, std::vector<double>& buf) {
+              ScanWork& sw, std::vector<int>& bad, std::vector<int>& good, std::vector<double>& buf, AllWork& aw) {
     const double tol = opt.tol;
     auto bracketed = [&](int k) { return sw.cand[scan_pos[k]].bracket >= 0; };
     bad.clear();
@@ -129,7 +124,10 @@ void repolish(const ArmConstants& arm, const Scan& scan, const Mat3& R, const Ve
     const int nb = static_cast<int>(bad.size());
     // buf: [cand idx | t6 | branch | q (6 nb) | excess | old results]
     buf.resize(static_cast<size_t>(nb) * 9);
-    std::vector<int> idx(nb), br(nb);  // small; reused vectors would be nicer but nb is tiny
+    std::vector<int>& idx = aw.idx;
+    std::vector<int>& br = aw.br2;
+    idx.resize(nb);
+    br.resize(nb);
     for (int m = 0; m < nb; ++m) {
         idx[m] = scan_pos[bad[m]];
         br[m] = starts[bad[m]].branch;
@@ -139,14 +137,16 @@ void repolish(const ArmConstants& arm, const Scan& scan, const Mat3& R, const Ve
     double* exc = Q + 6 * nb;
     scan.refine(sw, idx.data(), nb, t6);
     scan.joint_angles(R, p, t6, br.data(), nb, Q, exc);
-    std::vector<NewtonResult> old(nb);
+    std::vector<NewtonResult>& old = aw.old;
+    old.resize(nb);
     for (int m = 0; m < nb; ++m) {
         old[m] = polished[bad[m]];
         polished[bad[m]] = newton(arm, Q + 6 * m, R, p, tol, opt.max_iter);
     }
     // a root that had converged (slowly) to a configuration of its own and now lands on
     // another start's keeps its first result
-    std::vector<int> back;
+    std::vector<int>& back = aw.back;
+    back.clear();
     for (int m = 0; m < nb; ++m) {
         const int k = bad[m];
         if (old[m].err() >= tol) continue;
@@ -169,9 +169,10 @@ void solve_all(const ArmConstants& arm, const Scan* scan, const Mat3& R, const V
     const double tol = opt.tol;
     w.found.clear();
     w.outside.clear();
-    std::vector<Start> starts;
-    std::vector<int> scan_pos;
-    starts.reserve(32);
+    std::vector<Start>& starts = w.starts;
+    std::vector<int>& scan_pos = w.scan_pos;
+    starts.clear();
+    scan_pos.clear();
     bool extra_seeds = opt.extra_seeds;
     ScanWork& sw = w.scan;
     bool any_bracket = false;
@@ -183,15 +184,20 @@ void solve_all(const ArmConstants& arm, const Scan* scan, const Mat3& R, const V
             ok = scan->candidates(R, p, hint6, win, known, qr, sw);
         }
         if (!ok) scan->candidates(R, p, hint6, nullptr, nullptr, nullptr, sw);
-        std::vector<int> keep;
+        std::vector<int>& keep = w.keep;
+        keep.clear();
         for (int i = 0; i < static_cast<int>(sw.cand.size()); ++i) {
             if (!window || std::fabs(angdiff(sw.cand[i].t6, qr[5])) <= *window + 1e-9) keep.push_back(i);
             any_bracket = any_bracket || sw.cand[i].bracket >= 0;
         }
         const int nk = static_cast<int>(keep.size());
         if (nk) {
-            std::vector<double> t6(nk), Q(6 * nk), exc(nk);
-            std::vector<int> br(nk);
+            std::vector<double>&t6 = w.t6, &Q = w.Q, &exc = w.exc;
+            std::vector<int>& br = w.br;
+            t6.resize(nk);
+            Q.resize(6 * nk);
+            exc.resize(nk);
+            br.resize(nk);
             for (int m = 0; m < nk; ++m) {
                 t6[m] = sw.cand[keep[m]].t6;
                 br[m] = sw.cand[keep[m]].branch;
@@ -199,13 +205,19 @@ void solve_all(const ArmConstants& arm, const Scan* scan, const Mat3& R, const V
             scan->joint_angles(R, p, t6.data(), br.data(), nk, Q.data(), exc.data());
             // a quickly refined root that seems to lie where its branch does not exist may
             // be a real root next to a branch merge: refine it fully first
-            std::vector<int> redo;
+            std::vector<int>& redo = w.redo;
+            redo.clear();
             for (int m = 0; m < nk; ++m)
                 if (exc[m] > config::SCAN_EXCESS_TOL && sw.cand[keep[m]].bracket >= 0) redo.push_back(m);
             if (!redo.empty()) {
                 const int nr = static_cast<int>(redo.size());
-                std::vector<int> idx(nr), br2(nr);
-                std::vector<double> t2(nr), Q2(6 * nr), e2(nr);
+                std::vector<int>&idx = w.idx, &br2 = w.br2;
+                std::vector<double>&t2 = w.t2, &Q2 = w.Q2, &e2 = w.e2;
+                idx.resize(nr);
+                br2.resize(nr);
+                t2.resize(nr);
+                Q2.resize(6 * nr);
+                e2.resize(nr);
                 for (int j = 0; j < nr; ++j) {
                     idx[j] = keep[redo[j]];
                     br2[j] = br[redo[j]];
@@ -251,9 +263,10 @@ void solve_all(const ArmConstants& arm, const Scan* scan, const Mat3& R, const V
             starts.push_back(st);
         }
     }
-    std::vector<NewtonResult> polished(starts.size());
+    std::vector<NewtonResult>& polished = w.polished;
+    polished.resize(starts.size());
     for (size_t k = 0; k < starts.size(); ++k) polished[k] = newton(arm, starts[k].q, R, p, tol, opt.max_iter);
-    if (scan && any_bracket) repolish(arm, *scan, R, p, opt, starts, polished, scan_pos, sw, w.ibuf, w.ibuf2, w.buf);
+    if (scan && any_bracket) repolish(arm, *scan, R, p, opt, starts, polished, scan_pos, sw, w.ibuf, w.ibuf2, w.buf, w);
     for (NewtonResult& r : polished) {
         // converged, but not deeply: at an ill-conditioned root two more steps reach it
         if (config::POLISH_BELOW * tol <= r.err() && r.err() < tol) {

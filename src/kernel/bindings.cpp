@@ -343,7 +343,8 @@ nb::tuple solve_all_one(const Kernel& k, In T, nb::object q_ref, double tol, int
     to_pose(T.data(), R, p);
     double qr[6];
     const double* qp = read_vec6(q_ref, qr, "q_ref");
-    AllWork w;
+    // one workspace per thread, reused from call to call (solve_all resets what it reads)
+    thread_local AllWork w;
     {
         nb::gil_scoped_release release;
         solve_all(k.arm(), k.scan(), R, p, qp, all_options(tol, max_iter, seed, extra_seeds), nullptr, nullptr, w);

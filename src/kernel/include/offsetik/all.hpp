@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "offsetik/arm.hpp"
+#include "offsetik/newton.hpp"
 #include "offsetik/scan.hpp"
 #include "offsetik/seed.hpp"
 
@@ -34,12 +35,24 @@ struct OutsideSolution {  // converged but outside the limits
     int branch;
 };
 
-struct AllWork {  // per-call / per-thread workspace, reused
+struct AllStart {  // a Newton start (all.cpp)
+    double q[6];
+    Origin origin;
+    int branch;
+    bool singular;
+};
+
+struct AllWork {  // per-call / per-thread workspace, reused (clear()ed, never shrunk)
     ScanWork scan;
     std::vector<Solution> found;
     std::vector<OutsideSolution> outside;
     std::vector<double> buf;
     std::vector<int> ibuf, ibuf2;
+    // solve_all's buffers
+    std::vector<AllStart> starts;
+    std::vector<int> scan_pos, keep, br, redo, idx, br2, back;
+    std::vector<double> t6, Q, exc, t2, Q2, e2;
+    std::vector<NewtonResult> polished, old;
 };
 
 struct AllOptions {
