@@ -78,7 +78,8 @@ def _angdiff(a, b):
 
 
 def compare(a_path: str, b_path: str, tol: float = 1e-9) -> int:
-    A, B = np.load(a_path), np.load(b_path)
+    with np.load(a_path) as fa, np.load(b_path) as fb:  # (each access of an npz key decompresses it)
+        A, B = dict(fa), dict(fb)
     assert np.array_equal(A["Q"], B["Q"]), "the records are of different poses"
     n = len(A["Q"])
     same_count = A["count"] == B["count"]
