@@ -85,7 +85,7 @@ def register(parser) -> None:
     parser.add_argument("--all", action="store_true",
                         help="every in-limit solution of each pose (ik_all) instead of one (ik)")
     parser.add_argument("--workers", type=int, default=1,
-                        help="threads (each loads the robot once; default 1: this process)")
+                        help="threads sharing the robot (the kernel releases the GIL; default 1)")
     parser.add_argument("--chunk", type=int, default=DEFAULT_CHUNK,
                         help=f"poses read and solved at a time (default {DEFAULT_CHUNK})")
     parser.add_argument("--tol", type=float, default=1e-10,
