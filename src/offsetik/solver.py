@@ -273,39 +273,7 @@ class Solver:
     # ----------------------------------------------------------------- API
     def ik(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
            seed: str = "exact", best_effort: bool = False, nearest: bool = True) -> IKResult:
-        """Solve one pose.
-
-        Parameters
-        ----------
-        T : ndarray (4, 4) or pinocchio.SE3
-            Target pose of the tip in the base frame (metres).
-        q_ref : array_like (6,), optional
-            Reference configuration: the in-limit solution nearest to it is returned.
-            Without it, the default branch (see the module docstring).
-        tol : float
-            Convergence tolerance on ‖dP‖ + ‖dAng‖ (metres + radians).
-        max_iter : int
-            Newton iterations allowed per start.
-        seed : {"exact", "paper"}
-            Which analytic seed to start from.
-        best_effort : bool
-            When no exact solution exists, return the least-squares nearest configuration
-            (``success=False``, reason BEST_EFFORT) instead of the best failed attempt.
-        nearest : bool
-            With ``q_ref``: ``True`` (default) returns the in-limit solution nearest to
-            q_ref, proven by searching the θ6 arc a nearer one could lie on.  ``False``
-            returns Newton's answer from q_ref as soon as it converges within the limits
-            and within :data:`WARM_RADIUS` of q_ref (what damped-Newton solvers such as
-            ``ik_LM`` or TRAC-IK return: a nearby solution, usually but not always the
-            nearest; for control loops that continue from the current configuration).
-            Otherwise, or when Newton fails, the nearest solution is searched as with
-            ``True``.
-
-        Returns
-        -------
-        IKResult
-            Never contains NaN; ``success`` tells whether the pose was reached within limits.
-        """
+        """Solve one pose: see :meth:`offsetik.model.Arm.ik` for the parameters and the result."""
         check_options(tol, max_iter, seed)
         if not isinstance(nearest, (bool, np.bool_)):
             raise InvalidInputError(f"nearest must be True or False, got {nearest!r}")
@@ -465,29 +433,7 @@ class Solver:
     def ik_all(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
                seed: str = "exact", expand_turns: bool = False,
                extra_seeds: bool = False) -> list[IKResult]:
-        """Every distinct in-limit solution found for one pose.
-
-        Parameters
-        ----------
-        T : ndarray (4, 4) or pinocchio.SE3
-            Target pose of the tip in the base frame.
-        q_ref : array_like (6,), optional
-            Sort the solutions by distance to it (Euclidean in joint space).
-        tol, max_iter, seed :
-            As for :meth:`ik`.
-        expand_turns : bool
-            For joints whose range exceeds 2π, also return the equivalent angles ±2π that
-            lie within limits (each as its own result).
-        extra_seeds : bool
-            Offset wrists: also start Newton from the 8 virtual-wrist seeds (the θ6 scan
-            alone is complete; the seeds are always used when it finds no root).
-
-        Returns
-        -------
-        list of IKResult
-            Deduplicated (one per arm configuration), within limits, each verified by
-            forward kinematics to ``tol``.  Empty when the pose cannot be reached.
-        """
+        """Every distinct in-limit solution of one pose: see :meth:`offsetik.model.Arm.ik_all`."""
         check_options(tol, max_iter, seed)
         qr = self.arm.check_q(q_ref, "q_ref") if q_ref is not None else None
         if not (type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4)
