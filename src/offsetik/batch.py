@@ -426,12 +426,10 @@ def ik_batch(arm, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
 
 
 def _chunks(n: int, workers: int) -> list:
-    """Row ranges for the kernel's loops: CHUNK poses each, at least one per thread."""
-    bounds = [(a, min(n, a + CHUNK)) for a in range(0, n, CHUNK)]
-    if workers > 1 and len(bounds) < workers:
-        size = max(1, -(-n // workers))
-        bounds = [(a, min(n, a + size)) for a in range(0, n, size)]
-    return bounds
+    """Row ranges for the kernel's loops: at most CHUNK poses each; with threads, about
+    eight ranges per thread so that they finish together."""
+    size = CHUNK if workers <= 1 else max(1, min(CHUNK, -(-n // (8 * workers))))
+    return [(a, min(n, a + size)) for a in range(0, n, size)]
 
 
 def _run_chunks(fn, bounds, workers: int, progress=None, offset=0, total=None):
