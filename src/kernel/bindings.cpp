@@ -293,6 +293,29 @@ nb::tuple ik_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
                           k.scan() && failed ? w.scan.min_excess : 0.0, failed ? outside_list(w) : nb::list());
 }
 
+// Continuation (Solver.follow): None, or (q read-only, iterations, pe, oe, singular); 3 when
+// the pose is not a clean rigid transform (the caller checks it in full).
+nb::object follow_one(const Kernel& k, In T, In q_prev, double max_step, double tol, int max_iter) {
+    check_shape(T, {4, 4}, "pose");
+    check_shape(q_prev, {6}, "q_prev");
+    if (!pose_is_clean(T.data())) return nb::int_(3);
+    Mat3 R;
+    Vec3 p;
+    to_pose(T.data(), R, p);
+    PoseResult r;
+    bool ok;
+    {
+        nb::gil_scoped_release release;
+        ok = follow(k.arm(), R, p, q_prev.data(), max_step, tol, max_iter, r);
+    }
+    if (!ok) return nb::none();
+    double* qd = new double[6];
+    std::memcpy(qd, r.q, sizeof r.q);
+    nb::capsule owner(qd, [](void* x) noexcept { delete[] static_cast<double*>(x); });
+    nb::ndarray<nb::numpy, const double> qa(qd, {6}, owner);
+    return nb::make_tuple(qa, r.iterations, r.pe, r.oe, r.singular);
+}
+
 // Many poses: ik for each, in C++ with the GIL released (one workspace for the loop).
 // Poses with status 2 carry no diagnosis here: the caller asks ik_one for them.
 nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool nearest) {
@@ -641,6 +664,7 @@ NB_MODULE(_core, m) {
     m.def("seeds", &seeds_of, "kernel"_a, "pose"_a, "seed"_a, "hint"_a.none() = nb::none());
     m.def("newton_many", &newton_many, "kernel"_a, "q0"_a, "pose"_a, "tol"_a, "max_iter"_a);
     m.def("ik_one", &ik_one, "kernel"_a, "pose"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a, "nearest"_a);
+    m.def("follow", &follow_one, "kernel"_a, "pose"_a, "q_prev"_a, "max_step"_a, "tol"_a, "max_iter"_a);
     m.def("ik_many", &ik_many, "kernel"_a, "poses"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a, "nearest"_a);
     m.def("sigma_min", &sigma_min, "kernel"_a, "q"_a);
     m.def("solve_all", &solve_all_one, "kernel"_a, "pose"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a,

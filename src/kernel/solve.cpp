@@ -180,6 +180,25 @@ void take(const Solution& s, PoseResult& res) {
 }
 }  // namespace
 
+bool follow(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_prev, double max_step,
+            double tol, int max_iter, PoseResult& res) {
+    res = PoseResult{};
+    const NewtonResult n = newton(arm, q_prev, Rt, pt, tol, max_iter);
+    if (!(n.err() < tol)) return false;
+    double qw[6];
+    if (wrap_into_limits(arm, n.q, q_prev, qw) > 0.0) return false;
+    for (int i = 0; i < 6; ++i)
+        if (std::fabs(qw[i] - q_prev[i]) > max_step) return false;
+    res.status = Status::Solved;
+    copy6(qw, res.q);
+    res.iterations = n.iterations;
+    res.pe = n.pe;
+    res.oe = n.oe;
+    res.branch = -1;
+    res.singular = jacobian_sigma_min(arm, n.q) < config::SINGULAR_SIGMA;
+    return true;
+}
+
 void solve_pose_complete(const ArmConstants& arm, const Scan* scan, const Mat3& Rt, const Vec3& pt,
                          const double* q_ref, const SolveOptions& opt, AllWork& w, PoseResult& res) {
     solve_pose(arm, Rt, pt, q_ref, opt, res);

@@ -317,17 +317,19 @@ class Solver:
         cheaply; unlike :meth:`ik` it does not certify that the result is the in-limit
         solution nearest ``q_prev``, only that it is reached continuously from it.
         """
-        R, p = parse_pose(T)
         check_options(tol, max_iter, "exact")
         qr = self.arm.check_q(q_prev, "q_prev")
-        q, it, pe, oe = self._newton(qr, _pose44(R, p), tol, max_iter)
-        if pe + oe >= tol:
+        args = (qr, float(max_step), float(tol), int(max_iter))
+        r = 3
+        if type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4):
+            r = _core.follow(self._k, T, *args)  # 3: not a clean rigid transform
+        if isinstance(r, int):
+            r = _core.follow(self._k, _pose44(*parse_pose(T)), *args)
+        if r is None:
             return None
-        qw, viol = self._wrap_into_limits(q, qr)
-        if viol > 0.0 or float(np.max(np.abs(qw - qr))) > max_step:
-            return None
-        smin = _core.sigma_min(self._k, np.ascontiguousarray(q))
-        return self._result(qw, it, pe, oe, tol, "continuation", singular=smin < SINGULAR_SIGMA)
+        q, it, pe, oe, singular = r
+        return IKResult(q=q, success=pe + oe < tol, iterations=it, position_error=pe,
+                        orientation_error=oe, branch="continuation", singular=singular)
 
     def _failure(self, R, p, best, outside, excess, tol, max_iter, seed,
                  best_effort, near=None) -> IKResult:

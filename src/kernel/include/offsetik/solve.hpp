@@ -55,6 +55,11 @@ double wrap_into_limits(const ArmConstants& arm, const double* q, const double* 
 void solve_pose(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_ref,
                 const SolveOptions& opt, PoseResult& res);
 
+// Continuation along a path: Newton from q_prev; true (res filled, branch −1) when it
+// converges within the limits and no joint moved more than max_step (rad).
+bool follow(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_prev, double max_step,
+            double tol, int max_iter, PoseResult& res);
+
 struct AllWork;
 class Scan;
 // The whole of ik for one pose: the first stage, then (where it cannot conclude) the
