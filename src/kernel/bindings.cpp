@@ -89,6 +89,14 @@ SolveOptions options(double tol, int max_iter, int seed, bool nearest) {
     return o;
 }
 
+// Six angles as a read-only NumPy array (IKResult.q is immutable).
+nb::ndarray<nb::numpy, const double> readonly6(const double* x) {
+    double* d = new double[6];
+    std::memcpy(d, x, sizeof(double) * 6);
+    nb::capsule owner(d, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+    return nb::ndarray<nb::numpy, const double>(d, {6}, owner);
+}
+
 nb::tuple vec6(const double* x) { return nb::make_tuple(x[0], x[1], x[2], x[3], x[4], x[5]); }
 
 // optional (6,) argument: a copy in buf, or null for None
@@ -284,10 +292,7 @@ nb::tuple ik_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
     nb::object best = r.best.valid ? nb::object(attempt_tuple(r.best)) : nb::none();
     nb::object near = r.near.valid ? nb::object(attempt_tuple(r.near)) : nb::none();
     const bool failed = r.status == Status::Failed;
-    double* qd = new double[6];
-    std::memcpy(qd, r.q, sizeof r.q);
-    nb::capsule owner(qd, [](void* x) noexcept { delete[] static_cast<double*>(x); });
-    nb::ndarray<nb::numpy, const double> qa(qd, {6}, owner);
+    auto qa = readonly6(r.q);
     return nb::make_tuple(static_cast<int>(r.status), qa, r.iterations, r.pe, r.oe, r.branch, r.from_scan,
                           static_cast<int>(r.reason), r.singular, best, near,
                           k.scan() && failed ? w.scan.min_excess : 0.0, failed ? outside_list(w) : nb::list());
@@ -309,10 +314,7 @@ nb::object follow_one(const Kernel& k, In T, In q_prev, double max_step, double 
         ok = follow(k.arm(), R, p, q_prev.data(), max_step, tol, max_iter, r);
     }
     if (!ok) return nb::none();
-    double* qd = new double[6];
-    std::memcpy(qd, r.q, sizeof r.q);
-    nb::capsule owner(qd, [](void* x) noexcept { delete[] static_cast<double*>(x); });
-    nb::ndarray<nb::numpy, const double> qa(qd, {6}, owner);
+    auto qa = readonly6(r.q);
     return nb::make_tuple(qa, r.iterations, r.pe, r.oe, r.singular);
 }
 
