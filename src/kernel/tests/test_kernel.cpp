@@ -12,6 +12,7 @@
 #include <random>
 #include <string>
 
+#include "offsetik/all.hpp"
 #include "offsetik/arm.hpp"
 #include "offsetik/config.hpp"
 #include "offsetik/linalg.hpp"
@@ -475,6 +476,51 @@ void test_solve_pose(const ArmConstants& arm, std::mt19937_64& rng) {
 
 }  // namespace
 
+// The complete search (scan + solve_all) and the whole of ik: every random in-limit pose's
+// generating configuration is among solve_all's solutions (mod 2π, 1e-6 rad), each solution
+// reproduces the pose by the test's MDH FK, and solve_pose_complete solves every pose,
+// cold and warm (this is what runs the θ6 search under the sanitizers).
+void test_complete(const ArmConstants& arm, std::mt19937_64& rng) {
+    const Scan scan(arm);
+    AllWork w;
+    AllOptions opt;
+    int found = 0, verified = 0, total = 0, solved = 0, warm_solved = 0;
+    const int n = 300;
+    for (int k = 0; k < n; ++k) {
+        double q[6];
+        random_q(rng, arm, q);
+        const T4 T = mdh_fk(q);
+        Mat3 R;
+        Vec3 p;
+        fk(arm, q, R, p);
+        solve_all(arm, &scan, R, p, nullptr, opt, nullptr, nullptr, w);
+        bool hit = false;
+        for (const Solution& s : w.found) {
+            double d = 0.0;
+            for (int i = 0; i < 6; ++i) d = std::max(d, std::fabs(angdiff(s.q[i], q[i])));
+            hit = hit || d < 1e-6;
+            Mat3 Rs;
+            Vec3 ps;
+            fk(arm, s.q, Rs, ps);
+            ++total;
+            if (max_abs_pose_diff(Rs, ps, T) < 1e-9) ++verified;
+        }
+        found += hit;
+        PoseResult r;
+        solve_pose_complete(arm, &scan, R, p, nullptr, SolveOptions{}, w, r);
+        solved += r.status == Status::Solved;
+        double qr[6];
+        for (int i = 0; i < 6; ++i) qr[i] = q[i] + 0.05;
+        solve_pose_complete(arm, &scan, R, p, qr, SolveOptions{}, w, r);
+        warm_solved += r.status == Status::Solved;
+    }
+    check(found == n, "solve_all finds the generating configuration (300 random poses)", fmt("%d of %d", found, n));
+    check(verified == total, "every solve_all solution reproduces the pose (MDH FK, 1e-9)",
+          fmt("%d of %d", verified, total));
+    check(solved == n && warm_solved == n, "solve_pose_complete solves every pose, cold and warm",
+          fmt("cold %d, warm %d of %d", solved, warm_solved, n));
+}
+
 int main() {
     std::mt19937_64 rng(20240606);
     const HsrSetup s = hsr_setup();
@@ -490,6 +536,7 @@ int main() {
         test_sigma_min6(rng);
         test_newton(arm, rng);
         test_solve_pose(arm, rng);
+        test_complete(arm, rng);
     } catch (const GeometryError& e) {
         check(false, "ArmConstants accepts the HSR-BR606", e.what);
         failed_geometry = 1;
