@@ -108,6 +108,14 @@ const double* read_vec6(nb::object o, double* buf, const char* name) {
     return buf;
 }
 
+// optional (n, 6) q_ref of a batch: its data (kept alive by `hold`), or null for None
+const double* read_qref_many(nb::object o, size_t n, In& hold) {
+    if (o.is_none()) return nullptr;
+    hold = nb::cast<In>(o);
+    check_shape(hold, {static_cast<long>(n), 6}, "q_ref");
+    return hold.data();
+}
+
 class Kernel {
 public:
     Kernel(In screws, In home, In lower, In upper, int kind, In center, In shifts, double hess_bound) {
@@ -323,13 +331,8 @@ nb::object follow_one(const Kernel& k, In T, In q_prev, double max_step, double 
 nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool nearest) {
     check_shape(T, {-1, 4, 4}, "poses");
     const size_t n = T.shape(0);
-    const double* qr = nullptr;
     In Qr;
-    if (!q_ref.is_none()) {
-        Qr = nb::cast<In>(q_ref);
-        check_shape(Qr, {static_cast<long>(n), 6}, "q_ref");
-        qr = Qr.data();
-    }
+    const double* qr = read_qref_many(q_ref, n, Qr);
     auto status = empty<int8_t>({n});
     auto q = empty<double>({n, 6});
     auto it = empty<int>({n});
@@ -406,13 +409,8 @@ nb::tuple solve_all_one(const Kernel& k, In T, nb::object q_ref, double tol, int
 nb::dict ik_all_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool extra_seeds) {
     check_shape(T, {-1, 4, 4}, "poses");
     const size_t n = T.shape(0);
-    const double* qr = nullptr;
     In Qr;
-    if (!q_ref.is_none()) {
-        Qr = nb::cast<In>(q_ref);
-        check_shape(Qr, {static_cast<long>(n), 6}, "q_ref");
-        qr = Qr.data();
-    }
+    const double* qr = read_qref_many(q_ref, n, Qr);
     k.arm().require_analytic();
     auto counts = empty<int32_t>({n});
     std::vector<Solution> all;

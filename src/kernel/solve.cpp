@@ -52,6 +52,17 @@ void set_attempt(Attempt& a, const double* q, const NewtonResult& n, int branch)
     a.branch = branch;
 }
 
+// res: solved by Newton from q_ref / q_prev (branch −1), q wrapped into the limits as qw.
+void solved_from_newton(PoseResult& res, const double* qw, const NewtonResult& n, double smin) {
+    res.status = Status::Solved;
+    copy6(qw, res.q);
+    res.iterations = n.iterations;
+    res.pe = n.pe;
+    res.oe = n.oe;
+    res.branch = -1;
+    res.singular = smin < config::SINGULAR_SIGMA;
+}
+
 // ik without q_ref: seeds in the order "fits the limits first, then branch order", each
 // polished by Newton (COLD_ITER at most); the first in-limit convergence wins.
 void cold(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const SolveOptions& opt, PoseResult& res) {
@@ -139,13 +150,7 @@ void warm(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double*
             res.warm_smin = smin;
             const bool isolated = dist <= config::WARM_RADIUS && dist <= 0.5 * smin / arm.hess_bound;
             if (isolated || (!opt.nearest && dist <= config::WARM_RADIUS)) {
-                res.status = Status::Solved;
-                copy6(qw, res.q);
-                res.iterations = n.iterations;
-                res.pe = n.pe;
-                res.oe = n.oe;
-                res.branch = -1;
-                res.singular = smin < config::SINGULAR_SIGMA;
+                solved_from_newton(res, qw, n, smin);
                 return;
             }
         }
@@ -189,13 +194,7 @@ bool follow(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const doubl
     if (wrap_into_limits(arm, n.q, q_prev, qw) > 0.0) return false;
     for (int i = 0; i < 6; ++i)
         if (std::fabs(qw[i] - q_prev[i]) > max_step) return false;
-    res.status = Status::Solved;
-    copy6(qw, res.q);
-    res.iterations = n.iterations;
-    res.pe = n.pe;
-    res.oe = n.oe;
-    res.branch = -1;
-    res.singular = jacobian_sigma_min(arm, n.q) < config::SINGULAR_SIGMA;
+    solved_from_newton(res, qw, n, jacobian_sigma_min(arm, n.q));
     return true;
 }
 
