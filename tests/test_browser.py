@@ -7,7 +7,7 @@ use), and Chromium takes screenshots of the page.  The screenshots are kept in
 
 Chromium runs with a fresh profile, a virtual-time budget (WebGL falls back to software
 rendering without a GPU) and a hard timeout; its whole process group is killed if it
-overruns.  Do not add ``--use-gl=swiftshader``: it renders a blank page here.
+overruns, and the run retried with a fresh profile.  Do not add ``--use-gl=swiftshader``: it renders a blank page here.
 """
 
 from __future__ import annotations
@@ -39,8 +39,8 @@ Q_RECT_START = np.radians([0.0, 90.0, 0.0, 0.0, -90.0, 0.0])
 Q_MOVED = np.array([1.1, 1.3, -0.3, 0.0, 0.6, 0.0])
 
 
-def screenshot(url: str, out, profile, budget_ms: int = 5000, timeout: float = 60.0) -> np.ndarray:
-    """Load ``url`` in headless Chromium, save a PNG to ``out``, return it as (H, W, 3) uint8."""
+def _chromium_once(url: str, out, profile, budget_ms: int, timeout: float):
+    """One headless Chromium run; returns (returncode or None on timeout, stderr tail)."""
     args = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
             "--disable-background-networking", "--disable-component-update", "--disable-sync",
             "--disable-quic", "--no-first-run", f"--user-data-dir={profile}",
@@ -50,13 +50,38 @@ def screenshot(url: str, out, profile, budget_ms: int = 5000, timeout: float = 6
                             start_new_session=True)
     try:
         _, err = proc.communicate(timeout=timeout)
+        code = proc.returncode
+    except subprocess.TimeoutExpired:
+        err, code = b"", None
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)  # chromium and its helpers: our own group
             proc.communicate(timeout=10)
-    assert proc.returncode == 0 and out.exists(), (
-        f"chromium failed ({proc.returncode}): {err.decode(errors='replace')[-2000:]}")
-    return np.asarray(Image.open(out).convert("RGB"))
+    return code, err.decode(errors="replace")[-2000:]
+
+
+#: headless Chromium occasionally never exits on a loaded 2-core machine (seen once in CI, at
+#: 60 s, with the page already served): a run that hangs is retried with a fresh profile
+ATTEMPTS = 3
+
+
+def screenshot(url: str, out, profile, budget_ms: int = 5000, timeout: float = 60.0) -> np.ndarray:
+    """Load ``url`` in headless Chromium, save a PNG to ``out``, return it as (H, W, 3) uint8.
+
+    A run that exits non-zero fails at once; a run that hangs past ``timeout`` is killed and
+    retried (up to :data:`ATTEMPTS` runs, each with its own fresh profile).
+    """
+    log = []
+    for attempt in range(ATTEMPTS):
+        if out.exists():
+            out.unlink()
+        code, err = _chromium_once(url, out, f"{profile}-{attempt}", budget_ms, timeout)
+        if code is None:
+            log.append(f"attempt {attempt + 1}: no exit after {timeout:.0f} s")
+            continue
+        assert code == 0 and out.exists(), f"chromium failed ({code}): {err}"
+        return np.asarray(Image.open(out).convert("RGB"))
+    pytest.fail("headless Chromium hung on every attempt: " + "; ".join(log))
 
 
 def orange_mask(img: np.ndarray) -> np.ndarray:
