@@ -343,6 +343,36 @@ def test_ur5_wrist_singular_family(ur5, ur5_chain):
         assert O.angle_diff(r.q[0], q[0]) < 1e-6 and O.angle_diff(r.q[4], q[4]) < 1e-6
 
 
+def _same_set_mod_2pi(a, b) -> bool:
+    return len(a) == len(b) and all(any(O.same_mod_2pi(x.q, y.q) for y in b) for x in a)
+
+
+@pytest.mark.parametrize("noise", [0.05, 0.3])
+def test_ur5_wrist_singular_ik_is_the_family_point_nearest_q_ref(ur5, ur5_chain, noise):
+    """At theta5 = 0 the solutions form one-parameter families; ik(T, q_ref) must return the
+    in-limit solution nearest q_ref, so never one farther from q_ref than the generating
+    configuration (itself a member of a family).  Before, 445 of 1000 such calls returned
+    the family's representative instead (up to 5.4 rad farther).  ik_all's representatives
+    do not depend on q_ref."""
+    rng = np.random.default_rng(43)
+    farther = []
+    for q in ur5.random_q(40, rng):
+        q = q.copy()
+        q[4] = 0.0
+        T = ur5_chain.fk(q)
+        q_ref = q + rng.normal(0.0, noise, 6)
+        r = ur5.ik(T, q_ref)
+        assert r.success, (r.reason, r.detail)
+        pe, oe = ur5_chain.errors(r.q, T)
+        assert pe < 1e-10 and oe < 1e-10
+        assert O.in_limits(r.q, ur5_chain.lower, ur5_chain.upper)
+        excess = np.linalg.norm(r.q - q_ref) - np.linalg.norm(q - q_ref)
+        if excess > 1e-6:
+            farther.append((q.tolist(), excess))
+        assert _same_set_mod_2pi(ur5.ik_all(T), ur5.ik_all(T, q_ref=q_ref))
+    assert not farther, f"{len(farther)} of 40 farther than the generating q: {farther[:2]}"
+
+
 BUG_WARM_SINGULAR_FLAG = (
     "ik(T, q_ref) at a singular pose returns the warm-start result with singular=False: "
     "when q_ref already solves the pose (distance 0) Solver._isolated accepts it without "

@@ -177,17 +177,18 @@ void solve_all(const ArmConstants& arm, const Scan* scan, const Mat3& R, const V
     ScanWork& sw = w.scan;
     bool any_bracket = false;
     if (scan) {
-        const double* hint6 = qr ? qr + 5 : nullptr;
         bool ok = false;
         if (window) {
             const double win[2] = {qr[5], *window + 1e-9};
-            ok = scan->candidates(R, p, hint6, win, known, qr, sw);
+            ok = scan->candidates(R, p, win, known, qr, sw);
         }
-        if (!ok) scan->candidates(R, p, hint6, nullptr, nullptr, nullptr, sw);
+        if (!ok) scan->candidates(R, p, nullptr, nullptr, nullptr, sw);
         std::vector<int>& keep = w.keep;
         keep.clear();
         for (int i = 0; i < static_cast<int>(sw.cand.size()); ++i) {
-            if (!window || std::fabs(angdiff(sw.cand[i].t6, qr[5])) <= *window + 1e-9) keep.push_back(i);
+            // a family's representative is kept whatever its θ6: its point nearest qr may lie in the window
+            if (!window || sw.cand[i].family || std::fabs(angdiff(sw.cand[i].t6, qr[5])) <= *window + 1e-9)
+                keep.push_back(i);
             any_bracket = any_bracket || sw.cand[i].bracket >= 0;
         }
         const int nk = static_cast<int>(keep.size());
@@ -333,6 +334,92 @@ void solve_all(const ArmConstants& arm, const Scan* scan, const Mat3& R, const V
         };
         std::stable_sort(w.found.begin(), w.found.end(),
                          [&](const Solution& a, const Solution& b) { return d2(a) < d2(b); });
+    }
+}
+
+void family_nearest(const ArmConstants& arm, const Scan& scan, const Mat3& R, const Vec3& p, const double* qr,
+                    const AllOptions& opt, AllWork& w, Solution& s) {
+    const int n = config::GRID;
+    const double h = kTwoPi / n;
+    std::vector<double>&t6 = w.t2, &Q = w.Q2, &exc = w.e2;
+    std::vector<int>& br = w.br2;
+    t6.resize(n);
+    Q.resize(6 * n);
+    exc.resize(n);
+    br.resize(n);
+    for (int i = 0; i < n; ++i) {
+        t6[i] = -kPi + h * i;
+        br[i] = s.branch;
+    }
+    scan.joint_angles(R, p, t6.data(), br.data(), n, Q.data(), exc.data());
+    // squared distance to qr of the family's point at θ6 (wrapped into the limits nearest
+    // qr), +inf off the family (not solving the pose to tol) or outside the limits
+    constexpr double kOff = 1e300;
+    auto d2_of = [&](const double* q, double e, double* qw) {
+        if (e > config::SCAN_EXCESS_TOL || !(error_of(arm, q, R, p) < opt.tol)) return kOff;
+        if (wrap_into_limits(arm, q, qr, qw) > 0.0) return kOff;
+        double d2 = 0.0;
+        for (int c = 0; c < 6; ++c) d2 += (qw[c] - qr[c]) * (qw[c] - qr[c]);
+        return d2;
+    };
+    double qw[6];
+    int ib = -1;
+    double best = kOff;
+    for (int i = 0; i < n; ++i) {
+        const double d2 = d2_of(&Q[6 * i], exc[i], qw);
+        if (d2 < best) {
+            best = d2;
+            ib = i;
+        }
+    }
+    if (ib < 0) return;
+    auto d2_at = [&](double t, double* q) {
+        double e;
+        scan.joint_angles(R, p, &t, &s.branch, 1, q, &e);
+        double x[6];
+        return d2_of(q, e, x);
+    };
+    // golden section on [θ − h, θ + h] around the nearest sample
+    constexpr double g = 0.6180339887498949;
+    double a = t6[ib] - h, b = t6[ib] + h, q1[6], q2[6];
+    double x1 = b - g * (b - a), x2 = a + g * (b - a);
+    double f1 = d2_at(x1, q1), f2 = d2_at(x2, q2);
+    for (int it = 0; it < config::FAMILY_NEAREST_ITERS; ++it) {
+        if (f1 <= f2) {
+            b = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = b - g * (b - a);
+            f1 = d2_at(x1, q1);
+        } else {
+            a = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = a + g * (b - a);
+            f2 = d2_at(x2, q2);
+        }
+    }
+    // the golden-section point, else the nearest sample: taken as it is when it solves the
+    // pose to tol, polished by Newton otherwise; s replaced when the result is nearer qr
+    const double* golden = f1 <= f2 ? q1 : q2;
+    const double* tries[2] = {std::min(f1, f2) < best ? golden : &Q[6 * ib], &Q[6 * ib]};
+    double dold = 0.0;
+    for (int c = 0; c < 6; ++c) dold += (s.q[c] - qr[c]) * (s.q[c] - qr[c]);
+    for (const double* start : tries) {
+        NewtonResult r;
+        for (int c = 0; c < 6; ++c) r.q[c] = start[c];
+        pose_error(arm, r.q, R, p, r.pe, r.oe);
+        r.iterations = 0;
+        if (!(r.err() < opt.tol)) r = newton(arm, start, R, p, opt.tol, opt.max_iter);
+        if (!(r.err() < opt.tol) || wrap_into_limits(arm, r.q, qr, qw) > 0.0) continue;
+        double dnew = 0.0;
+        for (int c = 0; c < 6; ++c) dnew += (qw[c] - qr[c]) * (qw[c] - qr[c]);
+        if (dnew >= dold) continue;
+        for (int c = 0; c < 6; ++c) s.q[c] = qw[c];
+        s.iterations = r.iterations;
+        s.pe = r.pe;
+        s.oe = r.oe;
+        return;
     }
 }
 

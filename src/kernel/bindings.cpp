@@ -500,38 +500,32 @@ nb::object scan_result(const ScanWork& w, bool ok) {
     return nb::make_tuple(cands, w.min_excess, w.families, w.unreachable, w.known_found);
 }
 
-bool run_scan(const Kernel& k, In T, nb::object hint6, nb::object window, nb::object known, nb::object ref,
-              ScanWork& w) {
+bool run_scan(const Kernel& k, In T, nb::object window, nb::object known, nb::object ref, ScanWork& w) {
     check_shape(T, {4, 4}, "pose");
     Mat3 R;
     Vec3 p;
     to_pose(T.data(), R, p);
-    double h = 0.0, win[2], kn[6], rf[6];
-    const double* hp = nullptr;
-    if (!hint6.is_none()) {
-        h = nb::cast<double>(hint6);
-        hp = &h;
-    }
+    double win[2], kn[6], rf[6];
     const double* wp = opt_array(window, 2, "window", win);
     const double* kp = opt_array(known, 6, "known", kn);
     const double* rp = opt_array(ref, 6, "ref", rf);
-    return k.require_scan().candidates(R, p, hp, wp, kp, rp, w);
+    return k.require_scan().candidates(R, p, wp, kp, rp, w);
 }
 
 // None (the window holds a family) or (candidates [(t6, branch, family, bracket)], min_excess,
 // families, unreachable, known_found)
-nb::object scan_candidates(const Kernel& k, In T, nb::object hint6, nb::object window, nb::object known,
+nb::object scan_candidates(const Kernel& k, In T, nb::object window, nb::object known,
                            nb::object ref) {
     ScanWork w;
-    const bool ok = run_scan(k, T, hint6, window, known, ref, w);
+    const bool ok = run_scan(k, T, window, known, ref, w);
     return scan_result(w, ok);
 }
 
 // candidates, then refine(indices): (the candidates tuple or None, refined t6 (m,))
-nb::tuple scan_candidates_refined(const Kernel& k, In T, nb::object hint6, nb::object window, nb::object known,
+nb::tuple scan_candidates_refined(const Kernel& k, In T, nb::object window, nb::object known,
                                   nb::object ref, nb::ndarray<const int, nb::ndim<1>, nb::c_contig, nb::device::cpu> idx) {
     ScanWork w;
-    const bool ok = run_scan(k, T, hint6, window, known, ref, w);
+    const bool ok = run_scan(k, T, window, known, ref, w);
     const size_t m = idx.shape(0);
     for (size_t j = 0; j < m; ++j)
         if (!ok || idx.data()[j] < 0 || static_cast<size_t>(idx.data()[j]) >= w.cand.size() ||
@@ -572,9 +566,9 @@ double scan_time(const Kernel& k, In T, int repeats) {
         Mat3 R;
         Vec3 p;
         to_pose(T.data() + 16 * i, R, p);
-        scan.candidates(R, p, nullptr, nullptr, nullptr, nullptr, w);  // warm
+        scan.candidates(R, p, nullptr, nullptr, nullptr, w);  // warm
         const auto t0 = std::chrono::steady_clock::now();
-        for (int r = 0; r < repeats; ++r) scan.candidates(R, p, nullptr, nullptr, nullptr, nullptr, w);
+        for (int r = 0; r < repeats; ++r) scan.candidates(R, p, nullptr, nullptr, nullptr, w);
         const auto t1 = std::chrono::steady_clock::now();
         times[i] = std::chrono::duration<double>(t1 - t0).count() / repeats;
     }
@@ -630,6 +624,7 @@ nb::dict constants() {
     d["TOUCH_TOL"] = c::TOUCH_TOL;
     d["FAMILY_TOL"] = c::FAMILY_TOL;
     d["FAMILY_MIN"] = c::FAMILY_MIN;
+    d["FAMILY_NEAREST_ITERS"] = c::FAMILY_NEAREST_ITERS;
     d["TOUCH_EXC"] = c::TOUCH_EXC;
     d["FAR_MARGIN"] = c::FAR_MARGIN;
     d["FAR_SPREAD"] = c::FAR_SPREAD;
@@ -679,9 +674,9 @@ NB_MODULE(_core, m) {
         return pose_is_clean(T.data());
     }, "pose"_a);
     // θ6 scan
-    m.def("scan_candidates", &scan_candidates, "kernel"_a, "pose"_a, "hint6"_a.none() = nb::none(),
+    m.def("scan_candidates", &scan_candidates, "kernel"_a, "pose"_a,
           "window"_a.none() = nb::none(), "known"_a.none() = nb::none(), "ref"_a.none() = nb::none());
-    m.def("scan_candidates_refined", &scan_candidates_refined, "kernel"_a, "pose"_a, "hint6"_a.none() = nb::none(),
+    m.def("scan_candidates_refined", &scan_candidates_refined, "kernel"_a, "pose"_a,
           "window"_a.none() = nb::none(), "known"_a.none() = nb::none(), "ref"_a.none() = nb::none(),
           "indices"_a);
     m.def("scan_joint_angles", &scan_joint_angles, "kernel"_a, "pose"_a, "t6"_a, "branch"_a);

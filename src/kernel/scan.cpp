@@ -416,7 +416,7 @@ bool far_arc(const FarCtx& c, int b, int partner, int i, int j) {
 
 }  // namespace
 
-bool Scan::candidates(const Mat3& R, const Vec3& p, const double* hint6, const double* window,
+bool Scan::candidates(const Mat3& R, const Vec3& p, const double* window,
                       const double* known, const double* ref, ScanWork& w) const {
     Mat3 K, B;
     pose_constants(R, p, K, B);
@@ -553,14 +553,15 @@ bool Scan::candidates(const Mat3& R, const Vec3& p, const double* hint6, const d
             double best = 0.0;
             for (int i = 0; i < n; ++i) {
                 if (!(std::fabs(F[b * n + i]) < cfg::FAMILY_TOL && valid[b * n + i])) continue;
-                const double d = hint6 == nullptr ? std::fabs(th[i]) : std::fabs(angdiff(th[i], *hint6));
+                // the representative does not depend on q_ref (ik's nearest point of the
+                // family is family_nearest's, all.cpp): the sample nearest θ6 = 0
+                const double d = std::fabs(th[i]);
                 if (ib < 0 || d < best) {
                     ib = i;
                     best = d;
                 }
             }
-            const double t_rep = (hint6 == nullptr || best > step) ? th[ib] : *hint6;
-            out.push_back({t_rep, b, true, -1});
+            out.push_back({th[ib], b, true, -1});
         } else {
             // out of reach on (nearly) every sample: the point of least reach excess
             int ib = 0;

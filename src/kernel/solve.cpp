@@ -183,6 +183,25 @@ void take(const Solution& s, PoseResult& res) {
     res.reason = ReasonCode::Converged;
     res.singular = s.singular;
 }
+
+double dist2(const double* a, const double* b) {
+    double d = 0.0;
+    for (int i = 0; i < 6; ++i) d += (a[i] - b[i]) * (a[i] - b[i]);
+    return d;
+}
+
+// The solution of w.found nearest q_ref, a family's representative standing for its point
+// nearest q_ref (family_nearest); -1 when none.
+int nearest_found(const ArmConstants& arm, const Scan* scan, const Mat3& Rt, const Vec3& pt, const double* q_ref,
+                  const AllOptions& ao, AllWork& w) {
+    int best = -1;
+    for (int j = 0; j < static_cast<int>(w.found.size()); ++j) {
+        Solution& s = w.found[j];
+        if (scan && s.singular && s.origin == Origin::Scan) family_nearest(arm, *scan, Rt, pt, q_ref, ao, w, s);
+        if (best < 0 || dist2(s.q, q_ref) < dist2(w.found[best].q, q_ref)) best = j;
+    }
+    return best;
+}
 }  // namespace
 
 bool follow(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_prev, double max_step,
@@ -211,12 +230,10 @@ void solve_pose_complete(const ArmConstants& arm, const Scan* scan, const Mat3& 
         // a nearer solution has |θ6 − q_ref6| < dist: polish only those roots
         const double dist = res.warm_dist;
         solve_all(arm, scan, Rt, pt, q_ref, ao, &dist, res.warm_q, w);
-        double d2 = 0.0;
-        if (!w.found.empty())
-            for (int i = 0; i < 6; ++i) d2 += (w.found[0].q[i] - q_ref[i]) * (w.found[0].q[i] - q_ref[i]);
+        const int j = nearest_found(arm, scan, Rt, pt, q_ref, ao, w);
         // (on a singular flat the scan's root may differ from Newton's landing point by
         // ~1e-6 without being a different configuration)
-        if (w.found.empty() || std::sqrt(d2) > dist - config::DEDUP_TOL) {
+        if (j < 0 || std::sqrt(dist2(w.found[j].q, q_ref)) > dist - config::DEDUP_TOL) {
             res.status = Status::Solved;
             copy6(res.warm_q, res.q);
             res.iterations = res.best.iterations;
@@ -228,12 +245,13 @@ void solve_pose_complete(const ArmConstants& arm, const Scan* scan, const Mat3& 
             res.singular = res.warm_smin < config::SINGULAR_SIGMA;
             return;
         }
-        take(w.found[0], res);
+        take(w.found[j], res);
         return;
     }
     solve_all(arm, scan, Rt, pt, q_ref, ao, nullptr, nullptr, w);
-    if (!w.found.empty()) {
-        take(w.found[0], res);
+    const int j = q_ref ? nearest_found(arm, scan, Rt, pt, q_ref, ao, w) : (w.found.empty() ? -1 : 0);
+    if (j >= 0) {
+        take(w.found[j], res);
         return;
     }
     res.status = Status::Failed;

@@ -84,17 +84,26 @@ const MdhRow kHsr[6] = {
 const double kLowerDeg[6] = {-155.0, 2.0, -218.5, -90.0, -96.5, -180.0};
 const double kUpperDeg[6] = {155.0, 178.0, 38.5, 90.0, 96.5, 180.0};
 
-// Frames 1..6 in frame 0 (frames[i] is frame i+1).
-void mdh_frames(const double* q, T4 frames[6]) {
+// The UR5 (its standard DH parameters written as MDH rows): an offset wrist whose θ5 = 0
+// poses are one-parameter families (axes 2, 3, 4, 6 parallel).
+const MdhRow kUr5[6] = {
+    {0.0, 0.0, 0.089159},     {0.0, kPi / 2, 0.0},      {-0.425, 0.0, 0.0},
+    {-0.39225, 0.0, 0.10915}, {0.0, kPi / 2, 0.09465}, {0.0, -kPi / 2, 0.0823},
+};
+const double kUr5LowerDeg[6] = {-360.0, -360.0, -180.0, -360.0, -360.0, -360.0};
+const double kUr5UpperDeg[6] = {360.0, 360.0, 180.0, 360.0, 360.0, 360.0};
+
+// Frames 1..6 in frame 0 (frames[i] is frame i+1) of the arm of MDH table rows (the HSR's by default).
+void mdh_frames(const double* q, T4 frames[6], const MdhRow* rows = kHsr) {
     T4 t = eye4();
     for (int i = 0; i < 6; ++i) {
-        t = mul(t, mdh_link(kHsr[i].a, kHsr[i].alpha, kHsr[i].d, q[i]));
+        t = mul(t, mdh_link(rows[i].a, rows[i].alpha, rows[i].d, q[i]));
         frames[i] = t;
     }
 }
-T4 mdh_fk(const double* q) {
+T4 mdh_fk(const double* q, const MdhRow* rows = kHsr) {
     T4 f[6];
-    mdh_frames(q, f);
+    mdh_frames(q, f, rows);
     return f[5];
 }
 
@@ -123,11 +132,12 @@ struct HsrSetup {
     double axis45_dist, axis56_dist;
 };
 
-HsrSetup hsr_setup() {
+HsrSetup hsr_setup(const MdhRow* rows = kHsr, const double* lower_deg = kLowerDeg,
+                   const double* upper_deg = kUpperDeg) {
     HsrSetup s{};
     const double q0[6] = {0, 0, 0, 0, 0, 0};
     T4 f[6];
-    mdh_frames(q0, f);
+    mdh_frames(q0, f, rows);
     Vec3 w[6], p[6];
     for (int i = 0; i < 6; ++i) {
         // joint i turns about the z axis of MDH frame i, through that frame's origin
@@ -138,8 +148,8 @@ HsrSetup hsr_setup() {
             s.screws[6 * r + i] = v[r];
             s.screws[6 * (r + 3) + i] = w[i][r];
         }
-        s.lower[i] = kLowerDeg[i] * kPi / 180.0;
-        s.upper[i] = kUpperDeg[i] * kPi / 180.0;
+        s.lower[i] = lower_deg[i] * kPi / 180.0;
+        s.upper[i] = upper_deg[i] * kPi / 180.0;
     }
     for (int k = 0; k < 16; ++k) s.home[k] = f[5].m[k];
     const Vec3 o4 = nearest_point(p[3], w[3], p[4], w[4], s.axis45_dist);  // axis 4 ∩ axis 5
@@ -521,6 +531,47 @@ void test_complete(const ArmConstants& arm, std::mt19937_64& rng) {
           fmt("cold %d, warm %d of %d", solved, warm_solved, n));
 }
 
+// At θ5 = 0 on the UR5, solve_pose_complete with q_ref returns a solution (of the pose,
+// by the test's MDH FK) no farther from q_ref than the generating configuration, a member
+// of one of the families: the family's point nearest q_ref, not its representative.
+void test_family_nearest(std::mt19937_64& rng) {
+    const HsrSetup s = hsr_setup(kUr5, kUr5LowerDeg, kUr5UpperDeg);
+    const ArmConstants arm(s.screws, s.home, s.lower, s.upper, 1 /* offset wrist */, s.center, s.shifts, 3.0);
+    const Scan scan(arm);
+    AllWork w;
+    std::normal_distribution<double> noise(0.0, 0.1);
+    const int n = 100;
+    int solved = 0, exact = 0, nearest = 0;
+    for (int k = 0; k < n; ++k) {
+        double q[6], qr[6];
+        random_q(rng, arm, q);
+        q[4] = 0.0;
+        for (int i = 0; i < 6; ++i) qr[i] = q[i] + noise(rng);
+        const T4 T = mdh_fk(q, kUr5);
+        Mat3 R;
+        Vec3 p;
+        for (int i = 0; i < 3; ++i) {
+            for (int j = 0; j < 3; ++j) R[3 * i + j] = T.m[4 * i + j];
+            p[i] = T.m[4 * i + 3];
+        }
+        PoseResult r;
+        solve_pose_complete(arm, &scan, R, p, qr, SolveOptions{}, w, r);
+        if (r.status != Status::Solved) continue;
+        ++solved;
+        exact += max_abs_pose_diff(R, p, mdh_fk(r.q, kUr5)) < 1e-9;
+        double dr = 0.0, dq = 0.0;
+        for (int i = 0; i < 6; ++i) {
+            dr += (r.q[i] - qr[i]) * (r.q[i] - qr[i]);
+            dq += (q[i] - qr[i]) * (q[i] - qr[i]);
+        }
+        nearest += std::sqrt(dr) <= std::sqrt(dq) + 1e-6;
+    }
+    check(solved == n && exact == n, "UR5 at θ5 = 0: solve_pose_complete(q_ref) solves every pose",
+          fmt("solved %d, exact %d of %d", solved, exact, n));
+    check(nearest == n, "UR5 at θ5 = 0: no farther from q_ref than the generating q (family nearest)",
+          fmt("%d of %d", nearest, n));
+}
+
 int main() {
     std::mt19937_64 rng(20240606);
     const HsrSetup s = hsr_setup();
@@ -537,6 +588,7 @@ int main() {
         test_newton(arm, rng);
         test_solve_pose(arm, rng);
         test_complete(arm, rng);
+        test_family_nearest(rng);
     } catch (const GeometryError& e) {
         check(false, "ArmConstants accepts the HSR-BR606", e.what);
         failed_geometry = 1;

@@ -69,4 +69,11 @@ struct AllOptions {
 void solve_all(const ArmConstants& arm, const Scan* scan, const Mat3& R, const Vec3& p, const double* qr,
                const AllOptions& opt, const double* window, const double* known, AllWork& w);
 
+// On a one-parameter family (a scan solution with singular set: branch s.branch of the θ6
+// search at a singular pose) the in-limit point nearest qr: the family sampled at the scan's
+// grid, the nearest sample refined by golden section on θ6, polished by Newton.  s is
+// replaced by that point when it is nearer qr than s.  Uses w's buffers (not w.found).
+void family_nearest(const ArmConstants& arm, const Scan& scan, const Mat3& R, const Vec3& p, const double* qr,
+                    const AllOptions& opt, AllWork& w, Solution& s);
+
 }  // namespace offsetik

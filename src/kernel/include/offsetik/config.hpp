@@ -54,6 +54,7 @@ inline constexpr double TOUCH_TOL = 1e-7;    // |f| (dimensionless) at a refined
 inline constexpr double FAMILY_TOL = 1e-9;   // |f| (dimensionless) of a sample on a one-parameter family
 inline constexpr int FAMILY_MIN = 8;         // samples below FAMILY_TOL making a branch a family
 inline constexpr double TOUCH_EXC = 1e-9;    // m, reach excess below which an out-of-reach family's best point counts
+inline constexpr int FAMILY_NEAREST_ITERS = 40;   // golden-section steps on θ6 for a family's point nearest q_ref
 inline constexpr double FAR_MARGIN = 0.2;    // rad, beyond the window's half width: a bracket this far from ref is skipped ...
 inline constexpr double FAR_SPREAD = 0.05;   // rad, ... when that joint varies by less than this across it
 

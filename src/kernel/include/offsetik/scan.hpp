@@ -89,10 +89,10 @@ public:
     // Roots of f into w.cand.  window = {centre, half_width} (rad) restricts the search to
     // that arc of θ6 (+2 grid samples each side); known (6 angles) is a solution in the arc
     // whose own bracket is left out; ref (6 angles) skips brackets whose joints 1-3 stay far
-    // from it.  hint6 (may be null): preferred θ6 for a family's representative.
+    // from it.  A family's representative is its sample nearest θ6 = 0.
     // Returns false when the window holds samples of a family (then search the whole turn),
     // as the Python code returned None.
-    bool candidates(const Mat3& R, const Vec3& p, const double* hint6, const double* window, const double* known,
+    bool candidates(const Mat3& R, const Vec3& p, const double* window, const double* known,
                     const double* ref, ScanWork& w) const;
     // Refine the bracketed candidates idx[0..n) of the last call to full precision.
     void refine(ScanWork& w, const int* idx, int n, double* t6_out) const;
