@@ -206,6 +206,27 @@ MISSED = [
     pytest.param("hsr", [2.53876695179958, 0.9554852805403066, -3.3705744413523413,
                          1.2979620326504824, -1.4590041429407914, 0.7141468877734267],
                  id="hsr-pair-at-shoulder-merge"),
+    # HSR, three roots within 0.02 rad of theta6 near a cusp of the solution set (sigma_min
+    # 1e-5 to 1e-6; poses built 1e-4 / 1e-5 rad from det J = 0 along a random line of joint
+    # space).  Two of the three share a grid cell, so the cell holding the pair shows no
+    # sign change and the one beside it one; or all three share the bracket's cell.  Found
+    # now: a sign change with |f| < CLUSTER_F at both ends is resampled finely.
+    pytest.param("hsr", [2.55791437377967, 1.3853035483698903, -1.510145276981161,
+                         0.5209105369101119, -1.2698988103046218, 0.11789755491170634],
+                 id="hsr-cusp-pair-beside-bracket"),
+    pytest.param("hsr", [2.557887734442497, 1.3853565463714703, -1.510118625546588,
+                         0.5208496149777768, -1.269897452935562, 0.1178849877207514],
+                 id="hsr-cusp-three-in-one-cell"),
+    pytest.param("hsr", [-2.2267366646406335, 2.1624721082416616, -1.4760672615061086,
+                         0.06892742690494598, 0.7991511474200799, -2.6553331089296215],
+                 id="hsr-cusp-pair-1e-3-apart"),
+    # HSR, a fold pair 7.4e-5 rad apart in theta6 (sigma_min 1.8e-6): both roots of the
+    # zero-crossing minimum were polished by Newton onto the same one, not within 1e-6 of
+    # each other before the last polish, so neither was refined again.  A root whose
+    # Newton result leaves its own bracket is refined fully now.
+    pytest.param("hsr", [-0.9463149927201202, 0.7571873635529534, -1.671790850477727,
+                         -0.1347995980037279, -0.5625806618477661, -1.1601573051724157],
+                 id="hsr-fold-pair-same-landing"),
     # UR5, elbow 4e-6 to 3e-5 rad from stretched: the elbow pair (theta3 = +-eps, 1e-5 to
     # 6e-5 rad apart, both solved to 1e-16) was merged into one result because their
     # midpoint solves the pose to 1e-10; it is kept apart now that the midpoint must also

@@ -99,6 +99,14 @@ void repolish(const ArmConstants& arm, const Scan& scan, const Mat3& R, const Ve
               ScanWork& sw, std::vector<int>& bad, std::vector<int>& good, std::vector<double>& buf, AllWork& aw) {
     const double tol = opt.tol;
     auto bracketed = [&](int k) { return sw.cand[scan_pos[k]].bracket >= 0; };
+    // Newton from a quickly refined root landed on a root outside that root's bracket (two
+    // roots a fold apart: both starts may land on one of them)
+    auto left_bracket = [&](int k) {
+        const int j = sw.cand[scan_pos[k]].bracket;
+        const double a = sw.br_a[j], b = sw.br_b[j];
+        const double t = a + pymod(polished[k].q[5] - a, kTwoPi);  // θ6 turned to lie past a
+        return t > b + config::BRACKET_SLACK && kTwoPi - (t - a) > config::BRACKET_SLACK;
+    };
     bad.clear();
     good.clear();
     auto add_bad = [&](int k) {
@@ -106,7 +114,7 @@ void repolish(const ArmConstants& arm, const Scan& scan, const Mat3& R, const Ve
     };
     for (int k = 0; k < static_cast<int>(scan_pos.size()); ++k) {
         const NewtonResult& r = polished[k];
-        if (bracketed(k) && (r.err() >= tol || r.iterations > config::SLOW_POLISH)) {
+        if (bracketed(k) && (r.err() >= tol || r.iterations > config::SLOW_POLISH || left_bracket(k))) {
             add_bad(k);
             continue;
         }

@@ -622,6 +622,9 @@ nb::dict constants() {
     d["MERGE_ITERS"] = c::MERGE_ITERS;
     d["MIN_MARGIN"] = c::MIN_MARGIN;
     d["TOUCH_TOL"] = c::TOUCH_TOL;
+    d["CLUSTER_F"] = c::CLUSTER_F;
+    d["BRACKET_SLACK"] = c::BRACKET_SLACK;
+    d["CLUSTER_SUB"] = c::CLUSTER_SUB;
     d["FAMILY_TOL"] = c::FAMILY_TOL;
     d["FAMILY_MIN"] = c::FAMILY_MIN;
     d["FAMILY_NEAREST_ITERS"] = c::FAMILY_NEAREST_ITERS;

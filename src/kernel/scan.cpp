@@ -416,6 +416,34 @@ bool far_arc(const FarCtx& c, int b, int partner, int i, int j) {
 
 }  // namespace
 
+// The cubic through (−1, fm), (0, f0), (1, f1), (2, f2) (samples one cell apart, f0 and f1
+// of the same sign): does it come within margin·min(|f0|, |f1|) of zero, or cross it, inside
+// the middle cell (0, 1)?
+bool cubic_dips(double fm, double f0, double f1, double f2, double margin) {
+    // Newton form on x = −1, 0, 1, 2; as monomials p = a x³ + bq x² + c x + (fm + d1), whose
+    // extrema are where 3a x² + 2bq x + c = 0
+    const double d1 = f0 - fm, d2 = (f1 - 2.0 * f0 + fm) / 2.0, d3 = (f2 - 3.0 * f1 + 3.0 * f0 - fm) / 6.0;
+    const double a = d3, bq = d2, c = d1 + d2 - d3;
+    auto p = [&](double x) { return fm + d1 + x * (c + x * (bq + x * a)); };
+    const double ends = std::min(std::fabs(f0), std::fabs(f1));
+    const double sg = f0 > 0.0 ? 1.0 : -1.0;
+    double xs[2];
+    int m = 0;
+    if (a != 0.0) {
+        const double disc = bq * bq - 3.0 * a * c;
+        if (disc >= 0.0) {
+            const double r = std::sqrt(disc);
+            xs[m++] = (-bq + r) / (3.0 * a);
+            xs[m++] = (-bq - r) / (3.0 * a);
+        }
+    } else if (bq != 0.0) {
+        xs[m++] = -c / (2.0 * bq);
+    }
+    for (int k = 0; k < m; ++k)
+        if (0.0 < xs[k] && xs[k] < 1.0 && sg * p(xs[k]) < margin * ends) return true;
+    return false;
+}
+
 bool Scan::candidates(const Mat3& R, const Vec3& p, const double* window,
                       const double* known, const double* ref, ScanWork& w) const {
     Mat3 K, B;
@@ -609,6 +637,40 @@ bool Scan::candidates(const Mat3& R, const Vec3& p, const double* window,
                 continue;
             }
             if (ref != nullptr && far(fc, b, i, i + 1)) continue;
+            if (std::max(std::fabs(f0), std::fabs(fn)) < cfg::CLUSTER_F) {
+                // f flat across the sign change: up to three roots may lie within a cell or
+                // two of it (near a cusp of the solution set); bracket the sign changes of
+                // CLUSTER_SUB samples per cell over the cell and its neighbours instead
+                const int c0 = (strip && i == 0) ? 0 : -1, c1 = (strip && i + 2 >= n) ? 1 : 2;
+                const int m = (c1 - c0) * cfg::CLUSTER_SUB;
+                const double t0 = th[i] + c0 * step, h = step / cfg::CLUSTER_SUB;
+                // (and a pair closer than h: a local minimum of |f| whose extremum crosses 0)
+                double tp = t0 - h, fp = f_at(K, B, tp, b), ta = t0, fa = f_at(K, B, t0, b);
+                for (int j = 1; j <= m; ++j) {
+                    const double tb = t0 + h * j, fb = f_at(K, B, tb, b);
+                    if (fa * fb < 0.0 || fb == 0.0) push_bracket(ta, tb, fa, fb, b);
+                    if (fp * fa > 0.0 && fa * fb > 0.0 && std::fabs(fa) <= std::fabs(fp) &&
+                        std::fabs(fa) <= std::fabs(fb)) {
+                        w.gold.clear();
+                        Golden g{};
+                        g.sgn = sgn_of(fa);
+                        g.a = tp;
+                        g.b = tb;
+                        w.gold.push_back(g);
+                        extremum(w.gold, [&](size_t, double x) { return f_at(K, B, x, b); });
+                        const Golden& r = w.gold[0];
+                        if (r.sgn * r.fmin <= 0.0) {
+                            push_bracket(tp, r.t, fp, r.fmin, b);
+                            push_bracket(r.t, tb, r.fmin, fb, b);
+                        }
+                    }
+                    tp = ta;
+                    fp = fa;
+                    ta = tb;
+                    fa = fb;
+                }
+                continue;
+            }
             push_bracket(th[i], th[i] + step, f0, fn, b);
         }
     }
@@ -658,6 +720,26 @@ bool Scan::candidates(const Mat3& R, const Vec3& p, const double* window,
             if (ref != nullptr && far(fc, b, i - 1, i + 1)) continue;
             w.mins.push_back({b, i, -1, 1, fp, fn});
         }
+    // a pair of roots in a cell next to a sign change (three roots within two cells, no
+    // sign change across the pair's cell): the cubic through the cell's samples and their
+    // outer neighbours dips past zero, or close to it, inside the cell
+    for (int b = 0; b < 4; ++b) {
+        if (fam[b]) continue;
+        for (int i = 0; i < n; ++i) {
+            if (!(F[b * n + i] * F[b * n + nxt(i)] < 0.0)) continue;
+            // the cell [i−1, i] before the sign change, and [i+1, i+2] after it
+            for (int c : {prv(i), nxt(i)}) {
+                const int cm = prv(c), c1 = nxt(c), c2 = nxt(c1);
+                if (strip && (c == 0 || c + 2 >= n)) continue;
+                if (!(valid[b * n + cm] && valid[b * n + c] && valid[b * n + c1] && valid[b * n + c2])) continue;
+                const double fa = F[b * n + c], fb = F[b * n + c1];
+                if (!(fa * fb > 0.0)) continue;
+                if (!cubic_dips(F[b * n + cm], fa, fb, F[b * n + c2], cfg::MIN_MARGIN)) continue;
+                if (ref != nullptr && far(fc, b, c, c + 1)) continue;
+                w.mins.push_back({b, c, 0, 1, fa, fb});
+            }
+        }
+    }
     for (int pass = 0; pass < 2; ++pass)
         for (int b = 0; b < 4; ++b)
             for (int i = 0; i < n; ++i) {
