@@ -134,7 +134,7 @@ def test_unreachable_pose_exits_1(capsys):
     code = main(["solve", "hsr_br606", "--xyz", "3", "0", "0"])
     out, _ = capsys.readouterr()
     assert code == 1
-    assert "no solution" in out and "out of reach by" in out
+    assert "no solution" in out and "short by" in out
     code, data, _ = run_json(capsys, ["solve", "hsr_br606", "--xyz", "3", "0", "0"])
     assert code == 1 and data["solved"] is False
     assert data["solutions"][0]["reason"] == "pose out of reach"

@@ -519,8 +519,8 @@ def test_out_of_reach(hsr):
     assert r.success is False
     assert r.reason is Reason.OUT_OF_REACH
     assert np.all(np.isfinite(r.q))
-    assert "out of reach by" in r.detail
-    x = float(r.detail.split("out of reach by")[1].split()[0])
+    assert "short by" in r.detail
+    x = float(r.detail.split("short by")[1].split()[0])
     d = reach_sphere_distance(T)
     # The reported number may be measured in the arm plane (rho - (a2 + d4)) rather than
     # radially (|O4| - R); for |O4| >= R the two differ by

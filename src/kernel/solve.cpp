@@ -1,6 +1,7 @@
 #include "offsetik/solve.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "offsetik/all.hpp"
 #include "offsetik/config.hpp"
@@ -16,13 +17,25 @@ double wrap_into_limits(const ArmConstants& arm, const double* q, const double* 
         if (x[i] < arm.lower[i] - tol || x[i] > arm.upper[i] + tol) outside = true;
     }
     if (!outside) return 0.0;
+    // an angle still outside: the in-limit representative nearest ref (as many turns as it
+    // takes: ref may be far outside the limits); when no turn fits, the representative just
+    // below or just above the range, whichever violates it less
     double worst = -1e300;
     for (int i = 0; i < 6; ++i) {
-        const double up = x[i] + kTwoPi, down = x[i] - kTwoPi;
-        if (x[i] < arm.lower[i] - tol && up <= arm.upper[i] + tol) x[i] = up;
-        else if (x[i] > arm.upper[i] + tol && down >= arm.lower[i] - tol) x[i] = down;
-        worst = std::max(worst, std::max(arm.lower[i] - x[i], x[i] - arm.upper[i]));
+        const double lo = arm.lower[i] - tol, hi = arm.upper[i] + tol;
+        if (x[i] >= lo && x[i] <= hi) continue;
+        // the smallest representative >= lo, and the largest one below it
+        const double above = x[i] + std::ceil((lo - x[i]) / kTwoPi) * kTwoPi, below = above - kTwoPi;
+        if (above <= hi) {
+            // inside: the nearest to ref is the smallest in-limit one from below, the largest from above
+            double top = above;
+            while (top + kTwoPi <= hi) top += kTwoPi;
+            x[i] = x[i] < lo ? above : top;
+        } else {
+            x[i] = (above - arm.upper[i] <= arm.lower[i] - below) ? above : below;
+        }
     }
+    for (int i = 0; i < 6; ++i) worst = std::max(worst, std::max(arm.lower[i] - x[i], x[i] - arm.upper[i]));
     return worst > tol ? worst : 0.0;
 }
 

@@ -27,6 +27,7 @@ from .errors import (
     PoseFileError,
     RobotNotFoundError,
     URDFParseError,
+    UnknownOptionError,
     UnsupportedGeometryError,
     UnsupportedJointError,
     ViewerError,
@@ -34,7 +35,7 @@ from .errors import (
 from .model import Arm, JointInfo
 from .paths import PoseNormalizationWarning, load_poses, save_poses
 from .results import IKResult, Reason
-from .solver import OrthonormalizationWarning
+from .solver import OrthonormalizationWarning, ReferenceWarning
 from .trajectory import TrajectoryResult
 from .viewer import MeshNotFoundWarning, Viewer, view_trajectory
 from .wrist import WristGeometry
@@ -58,9 +59,11 @@ __all__ = [
     "PoseFileError",
     "PoseNormalizationWarning",
     "Reason",
+    "ReferenceWarning",
     "RobotNotFoundError",
     "TrajectoryResult",
     "URDFParseError",
+    "UnknownOptionError",
     "UnsupportedGeometryError",
     "UnsupportedJointError",
     "Viewer",

@@ -28,6 +28,7 @@ import numpy as np
 
 from . import _core
 from . import solver as _solver_mod
+from .caller import keyword_options
 from .errors import InvalidInputError
 from .results import IKResult, Reason
 
@@ -299,6 +300,10 @@ def _check_qref(arm, q_ref, n: int):
         raise InvalidInputError(f"q_ref must have shape (6,) or ({n}, 6), got {Q.shape}")
     if not np.isfinite(Q).all():
         raise InvalidInputError("q_ref contains NaN or inf")
+    solver = arm._solver()
+    far = np.flatnonzero(((Q < arm.lower - 2 * math.pi) | (Q > arm.upper + 2 * math.pi)).any(axis=1))
+    if far.size:  # warn about the first one, as arm.ik would
+        solver.check_reference(Q[far[0]], "q_ref" if Q.strides[0] == 0 else f"q_ref[{far[0]}]")
     return Q
 
 
@@ -375,15 +380,17 @@ def _solve_serial(arm, T, repair, Qr, tol, max_iter, seed, best_effort, progress
         out["singular"][done] = st["singular"][done]
         if progress is not None:
             progress(offset + int(done.sum()), total)
-        for i in np.nonzero(~done)[0]:
-            r = arm.ik(T[i], None if Qr is None else Qr[i], tol=tol, max_iter=max_iter,
-                       seed=seed, best_effort=best_effort, nearest=nearest)
+        solver = arm._solver()
+        for i in np.nonzero(~done)[0]:  # (q_ref was checked by _check_qref)
+            r = solver.ik(T[i], None if Qr is None else Qr[i], tol=tol, max_iter=max_iter,
+                          seed=seed, best_effort=best_effort, nearest=nearest, check_ref=False)
             _store(out, details, others, int(i), r)
     if progress is not None and n:
         progress(offset + n, total)
     return BatchIKResult(details=details, other_branches=others, **out)
 
 
+@keyword_options
 def ik_batch(arm, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
              seed: str = "exact", best_effort: bool = False, workers: int | None = None,
              chunk: int | None = None, progress=None, nearest: bool = True) -> BatchIKResult:
@@ -487,6 +494,7 @@ def _all_serial(arm, T, Qr, tol, max_iter, seed, progress, offset=0, total=None,
         complete=np.full(m, arm.wrist.kind != "general"), other_branches={})
 
 
+@keyword_options
 def ik_all_batch(arm, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
                  seed: str = "exact", workers: int | None = None, chunk: int | None = None,
                  progress=None) -> BatchAllResult:

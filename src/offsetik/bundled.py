@@ -11,6 +11,7 @@ from __future__ import annotations
 import importlib.metadata
 from pathlib import Path
 
+from .caller import keyword_options
 from .errors import RobotNotFoundError
 
 __all__ = ["bundled_robots", "load", "resolve_robot", "robots_dir"]
@@ -89,6 +90,7 @@ def resolve_robot(name: str) -> tuple[Path, str, list[str]]:
     return path, tip, [str(share.parent)]
 
 
+@keyword_options
 def load(name: str, tip: str | None = None, base: str | None = None):
     """Load a bundled robot, or any URDF file, as an :class:`~offsetik.Arm`.
 

@@ -20,6 +20,7 @@ __all__ = [
     "PoseFileError",
     "RobotNotFoundError",
     "URDFParseError",
+    "UnknownOptionError",
     "UnsupportedGeometryError",
     "UnsupportedJointError",
     "ViewerError",
@@ -69,6 +70,23 @@ class UnsupportedJointError(ChainError):
 
 class InvalidInputError(OffsetIKError, ValueError):
     """An argument (a joint vector, a pose, an option) has the wrong shape, type or value."""
+
+
+class UnknownOptionError(InvalidInputError, TypeError):
+    """A keyword option that the function does not take (a typo, or an option of another call).
+
+    Attributes
+    ----------
+    option : str
+        The name that was given.
+    valid : tuple of str
+        The options the function does take.
+    """
+
+    def __init__(self, message: str, option: str = "", valid: tuple[str, ...] = ()):
+        super().__init__(message)
+        self.option = option
+        self.valid = tuple(valid)
 
 
 class UnsupportedGeometryError(OffsetIKError, ValueError):

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .caller import keyword_options
 from .errors import (
     ChainError,
     InvalidInputError,
@@ -293,6 +294,7 @@ class Arm:
 
     # ------------------------------------------------------------------ construction
     @classmethod
+    @keyword_options
     def from_urdf(cls, path: str | Path, tip: str = "tool0", base: str | None = None,
                   package_dirs: list[str] | None = None) -> "Arm":
         """Load an arm from a URDF file.
@@ -548,6 +550,7 @@ class Arm:
             self._solver_obj = Solver(self)
         return self._solver_obj
 
+    @keyword_options
     def ik(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30, seed: str = "exact",
            best_effort: bool = False, nearest: bool = True):
         """Solve the inverse kinematics of one pose.
@@ -588,6 +591,7 @@ class Arm:
         return self._solver().ik(T, q_ref, tol=tol, max_iter=max_iter, seed=seed,
                                  best_effort=best_effort, nearest=nearest)
 
+    @keyword_options
     def ik_all(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30, seed: str = "exact",
                expand_turns: bool = False, extra_seeds: bool = False):
         """Every distinct in-limit solution of one pose.
@@ -616,10 +620,29 @@ class Arm:
         return self._solver().ik_all(T, q_ref, tol=tol, max_iter=max_iter, seed=seed,
                                      expand_turns=expand_turns, extra_seeds=extra_seeds)
 
-    def track(self, poses, q_start=None, **options):
+    @keyword_options
+    def track(self, poses, q_start=None, *, tol: float = 1e-10, max_step: float | None = None,
+              progress=None, max_iter: int = 30, seed: str = "exact", nearest: bool = True,
+              best_effort: bool = False):
         """Solve a Cartesian path point by point, staying on one branch.
 
-        See :func:`offsetik.trajectory.track` for the parameters.
+        Parameters
+        ----------
+        poses : array_like, shape (N, 4, 4)
+            Target poses of the tip in the base frame (metres), e.g. from :mod:`offsetik.paths`.
+        q_start : array_like, shape (6,), optional
+            Configuration the motion starts from (radians).
+        tol : float
+            Tolerance of every solve, metres + radians.
+        max_step : float, optional
+            Largest joint change (radians) between consecutive points that counts as
+            continuous (default 0.5 rad; ``math.inf`` disables the check).
+        progress : None, bool or callable
+            ``True`` draws a progress bar on stderr; a callable gets ``progress(done, total)``.
+        max_iter, seed, nearest, best_effort :
+            As for :meth:`ik`, for every point.
+
+        See :func:`offsetik.trajectory.track` for the rules.
 
         Returns
         -------
@@ -627,12 +650,31 @@ class Arm:
         """
         from .trajectory import track
 
-        return track(self, poses, q_start, **options)
+        return track(self, poses, q_start, tol=tol, max_step=max_step, progress=progress,
+                     max_iter=max_iter, seed=seed, nearest=nearest, best_effort=best_effort)
 
-    def ik_batch(self, poses, q_ref=None, **options):
+    @keyword_options
+    def ik_batch(self, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
+                 seed: str = "exact", best_effort: bool = False, nearest: bool = True,
+                 workers: int | None = None, chunk: int | None = None, progress=None):
         """Solve many poses at once; pose by pose the same results as :meth:`ik`.
 
-        See :func:`offsetik.batch.ik_batch` for the parameters.
+        Parameters
+        ----------
+        poses : array_like, shape (N, 4, 4)
+            Target poses of the tip in the base frame (metres).
+        q_ref : array_like (6,) or (N, 6), optional
+            Reference configuration(s), as for :meth:`ik`.
+        tol, max_iter, seed, best_effort, nearest :
+            As for :meth:`ik`.
+        workers : int, optional
+            Threads for the kernel's loop over poses (``None`` or 1: one thread).
+        chunk : int, optional
+            Ignored (kept for compatibility).
+        progress : callable(done, total), optional
+            Called after each chunk of poses.
+
+        See :func:`offsetik.batch.ik_batch`.
 
         Returns
         -------
@@ -640,12 +682,28 @@ class Arm:
         """
         from .batch import ik_batch
 
-        return ik_batch(self, poses, q_ref, **options)
+        return ik_batch(self, poses, q_ref, tol=tol, max_iter=max_iter, seed=seed,
+                        best_effort=best_effort, nearest=nearest, workers=workers, chunk=chunk,
+                        progress=progress)
 
-    def ik_all_batch(self, poses, q_ref=None, **options):
+    @keyword_options
+    def ik_all_batch(self, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
+                     seed: str = "exact", workers: int | None = None, chunk: int | None = None,
+                     progress=None):
         """Every in-limit solution of many poses; pose by pose what :meth:`ik_all` returns.
 
-        See :func:`offsetik.batch.ik_all_batch` for the parameters.
+        Parameters
+        ----------
+        poses : array_like, shape (N, 4, 4)
+            Target poses of the tip in the base frame (metres).
+        q_ref : array_like (6,) or (N, 6), optional
+            Sort each pose's solutions by distance to it.
+        tol, max_iter, seed :
+            As for :meth:`ik`.
+        workers, chunk, progress :
+            As for :meth:`ik_batch`.
+
+        See :func:`offsetik.batch.ik_all_batch`.
 
         Returns
         -------
@@ -653,7 +711,8 @@ class Arm:
         """
         from .batch import ik_all_batch
 
-        return ik_all_batch(self, poses, q_ref, **options)
+        return ik_all_batch(self, poses, q_ref, tol=tol, max_iter=max_iter, seed=seed,
+                            workers=workers, chunk=chunk, progress=progress)
 
     def __repr__(self) -> str:
         return f"Arm({self.name!r}, base={self.base!r}, tip={self.tip!r}, joints={list(self.joint_names)})"

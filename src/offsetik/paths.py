@@ -43,11 +43,11 @@ from __future__ import annotations
 import json
 import math
 import re
-import warnings
 from pathlib import Path
 
 import numpy as np
 
+from .caller import keyword_options, warn
 from .errors import InvalidInputError, PoseFileError
 
 __all__ = [
@@ -446,6 +446,7 @@ def poses_to_xyzq(poses) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- builders
+@keyword_options
 def line(start, end, n: int, *, orientation: str = "slerp") -> np.ndarray:
     """Poses evenly spaced on the straight segment from ``start`` to ``end``.
 
@@ -501,6 +502,7 @@ def _plane_axes(plane: str, frame_R: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return u, v
 
 
+@keyword_options
 def rectangle(
     start,
     width: float,
@@ -622,6 +624,7 @@ def _centre_and_rotation(center, orientation) -> tuple[np.ndarray, np.ndarray]:
     return c, _rotation(orientation, "orientation")
 
 
+@keyword_options
 def arc(
     center,
     radius: float,
@@ -677,6 +680,7 @@ def arc(
     return _ring(c, r, e1, e2, theta, R)
 
 
+@keyword_options
 def circle(
     center,
     radius: float,
@@ -804,11 +808,10 @@ def _normalise_quaternions(path: Path, q: np.ndarray, where: list[str]) -> np.nd
     loud = dev > _SILENT_TOL
     if loud.any():
         i = int(np.argmax(dev))
-        warnings.warn(
+        warn(
             f"{path}: {int(loud.sum())} quaternion(s) normalised to unit length (largest "
             f"deviation {dev[i]:.3g} at {where[i]}; accepted up to {NORMALIZE_TOL:g})",
             PoseNormalizationWarning,
-            stacklevel=3,
         )
     return q / norm[:, None]
 
@@ -835,11 +838,10 @@ def _from_matrices(path: Path, T: np.ndarray, where: list[str]) -> np.ndarray:
     loud = dev > _SILENT_TOL
     if loud.any():
         i = int(np.argmax(dev))
-        warnings.warn(
+        warn(
             f"{path}: {int(loud.sum())} rotation matri(x/ces) re-orthonormalised (largest "
             f"max |RᵀR − I| {dev[i]:.3g} at {where[i]}; accepted up to {NORMALIZE_TOL:g})",
             PoseNormalizationWarning,
-            stacklevel=3,
         )
     fix = dev > 1e-12
     if fix.any():

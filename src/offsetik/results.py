@@ -34,6 +34,8 @@ class Reason(str, enum.Enum):
 class IKResult:
     """One inverse-kinematics solution (or the best failed attempt).
 
+    Its truth value is :attr:`success`, so ``if arm.ik(T):`` tests whether the pose was solved.
+
     Attributes
     ----------
     q : ndarray, shape (6,)
@@ -52,8 +54,8 @@ class IKResult:
     reason : Reason
         Why the solve ended this way.
     detail : str
-        Facts behind ``reason`` (``"out of reach by 0.12 m"``, ``"q3 violates its limit by
-        0.05 rad"``), empty when there is nothing to add.
+        Facts behind ``reason``, not repeating it (``"short by 0.12 m (best residual …)"``,
+        ``"the nearest violates q3 (joint3) by 0.05 rad"``), empty when there is nothing to add.
     singular : bool
         True when the solution sits on a singularity (e.g. the wrist axes 4 and 6 aligned):
         it is one representative of a family of solutions.
@@ -74,11 +76,16 @@ class IKResult:
     complete: bool = True
     extra: dict = field(default_factory=dict, compare=False, repr=False)
 
+    def __bool__(self) -> bool:
+        """Truth follows :attr:`success`: ``if arm.ik(T):`` is true only for a solved pose."""
+        return bool(self.success)
+
     @property
     def error(self) -> float:
         """The paper's synthetical error e = ‖dP‖ + ‖dAng‖ (metres + radians)."""
         return self.position_error + self.orientation_error
 
     def message(self) -> str:
-        """A one-line description: the reason and its detail."""
+        """One line: the reason, then its detail (``"solutions exist but violate the joint
+        limits: the nearest violates q3 (joint3) by 0.05 rad"``)."""
         return f"{self.reason.value}: {self.detail}" if self.detail else self.reason.value

@@ -33,13 +33,13 @@ returned.  (Constants: :mod:`offsetik.config`.)
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 
 from dataclasses import dataclass
 
 from . import _core
+from .caller import warn
 from .errors import InvalidInputError
 from .results import IKResult, Reason
 
@@ -47,6 +47,7 @@ __all__ = [
     "SEEDS",
     "AnalyticSolution",
     "OrthonormalizationWarning",
+    "ReferenceWarning",
     "Solver",
     "angle_of",
     "check_options",
@@ -101,6 +102,12 @@ def _pose44(R: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 class OrthonormalizationWarning(UserWarning):
     """A target rotation was slightly off orthonormal and has been re-orthonormalised."""
+
+
+class ReferenceWarning(UserWarning):
+    """A reference configuration (``q_ref``, ``q_start``) lies further outside a joint's
+    limits than a whole turn explains: most likely degrees where radians are expected.
+    The solve goes on (the in-limit solution nearest the reference is returned)."""
 
 
 def parse_pose(T) -> tuple[np.ndarray, np.ndarray]:
@@ -158,11 +165,10 @@ def parse_pose(T) -> tuple[np.ndarray, np.ndarray]:
             )
         U, _, Vt = np.linalg.svd(R)
         R = U @ Vt
-        warnings.warn(
+        warn(
             f"pose rotation was off orthonormal by {dev:.3g} (tolerance {ORTHO_TOL:g}); "
             "re-orthonormalised",
             OrthonormalizationWarning,
-            stacklevel=3,
         )
     return np.ascontiguousarray(R), A[:3, 3].copy()
 
@@ -226,6 +232,22 @@ class Solver:
         self._lower = np.asarray(arm.lower)
         self._upper = np.asarray(arm.upper)
         self._mid = 0.5 * (self._lower + self._upper)
+        # a reference beyond these is more than a turn outside the limits
+        self._far = tuple(zip((self._lower - _TWO_PI).tolist(), (self._upper + _TWO_PI).tolist()))
+
+    def check_reference(self, q, name: str = "q_ref") -> None:
+        """Warn (:class:`ReferenceWarning`) when a reference configuration ``q`` (radians,
+        shape (6,), already checked) is more than a turn outside a joint's limits."""
+        for i, (x, (lo, hi)) in enumerate(zip(q.tolist(), self._far)):
+            if x < lo or x > hi:
+                names = self.arm.joint_names
+                lower, upper = self._lower[i], self._upper[i]
+                off = lower - x if x < lower else x - upper
+                warn(f"{name}[{i}] ({names[i]}) = {x:.6g} rad is {off:.6g} rad outside its limits "
+                     f"[{lower:.6g}, {upper:.6g}] rad, more than a turn: degrees? (angles are "
+                     f"radians: pass numpy.radians({name})); solving for the in-limit solution "
+                     f"nearest to it anyway", ReferenceWarning)
+                return
 
     # ----------------------------------------------------------------- kernel calls
     def seeds(self, R: np.ndarray, p: np.ndarray, seed: str = "exact", hint=None):
@@ -272,12 +294,18 @@ class Solver:
 
     # ----------------------------------------------------------------- API
     def ik(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
-           seed: str = "exact", best_effort: bool = False, nearest: bool = True) -> IKResult:
-        """Solve one pose: see :meth:`offsetik.model.Arm.ik` for the parameters and the result."""
+           seed: str = "exact", best_effort: bool = False, nearest: bool = True,
+           check_ref: bool = True) -> IKResult:
+        """Solve one pose: see :meth:`offsetik.model.Arm.ik` for the parameters and the result.
+
+        ``check_ref=False`` skips the :class:`ReferenceWarning` check of ``q_ref`` (for callers
+        that checked their reference already)."""
         check_options(tol, max_iter, seed)
         if not isinstance(nearest, (bool, np.bool_)):
             raise InvalidInputError(f"nearest must be True or False, got {nearest!r}")
         qr = None if q_ref is None else self.arm.check_q(q_ref, "q_ref")
+        if qr is not None and check_ref:
+            self.check_reference(qr)
         args = (qr, float(tol), int(max_iter), _SEED_CODE[seed], bool(nearest))
         st = None
         if type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4):
@@ -352,13 +380,11 @@ class Solver:
                 q=_ro(qb), success=False, iterations=it, position_error=pe,
                 orientation_error=oe, branch=br, reason=Reason.MAX_ITER,
                 detail=(f"best residual {pe + oe:.3g} m+rad after {it} iterations, above "
-                        f"tol {tol:g}: raise max_iter, or loosen tol (double precision "
-                        f"reaches about 1e-15)"))
+                        f"tol {tol:g} (double precision reaches about 1e-15)"))
         if outside:
             viol, qw, it, pe, oe, br = min(outside, key=lambda t: t[0])
             j, v = self._violation(qw)
-            detail = (f"outside joint limits: nearest solution violates q{j + 1} "
-                      f"({self.arm.joint_names[j]}) by {v:.6g} rad")
+            detail = f"the nearest violates q{j + 1} ({self.arm.joint_names[j]}) by {v:.6g} rad"
             return IKResult(q=_ro(qw), success=False, iterations=it, position_error=pe,
                             orientation_error=oe, branch=br,
                             reason=Reason.OUTSIDE_LIMITS, detail=detail)
@@ -367,6 +393,8 @@ class Solver:
         else:
             excess = self.reach_excess(R, p, seed)
         if best_effort or best is None:
+            # the plain answer's configuration (below) is a start: LM only descends from it,
+            # so best effort is never further from the pose than the plain answer
             starts = [s.q for s in self.seeds(R, p, seed)]
             if best is not None:
                 starts.insert(0, self._wrap_into_limits(best[1])[0])
@@ -376,11 +404,19 @@ class Solver:
                             branch="least-squares", reason=Reason.BEST_EFFORT,
                             detail=_reach_detail(excess, pe, oe))
         _, q, it, pe, oe, br = best
-        qw, _ = self._wrap_into_limits(q)
+        qw, viol = self._wrap_into_limits(q)
+        if viol > 0:  # report an in-limit configuration: the best attempt clipped into the limits
+            qw = np.clip(qw, self._lower, self._upper)
+            pe, oe = self._pose_error(qw, R, p)
         reason = Reason.OUT_OF_REACH if excess > 0 else Reason.NO_SOLUTION
         return IKResult(q=_ro(qw), success=False, iterations=it, position_error=pe,
                         orientation_error=oe, branch=br, reason=reason,
                         detail=_reach_detail(excess, pe, oe))
+
+    def _pose_error(self, q, R, p) -> tuple[float, float]:
+        """(‖dP‖ m, ‖dAng‖ rad) of configuration ``q`` against the target (R, p)."""
+        Tq, _ = self._fk_jac(q)
+        return float(np.linalg.norm(p - Tq[:3, 3])), angle_of(Tq[:3, :3].T @ R)
 
     def reach_excess(self, R, p, seed: str = "exact") -> float:
         """How far (metres) joints 1–3 fall short of placing the wrist centre (0 if they can).
@@ -438,6 +474,8 @@ class Solver:
         """Every distinct in-limit solution of one pose: see :meth:`offsetik.model.Arm.ik_all`."""
         check_options(tol, max_iter, seed)
         qr = self.arm.check_q(q_ref, "q_ref") if q_ref is not None else None
+        if qr is not None:
+            self.check_reference(qr)
         if not (type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4)
                 and _core.pose_is_clean(T)):
             T = _pose44(*parse_pose(T))  # names what is wrong, or repairs and warns
@@ -484,7 +522,7 @@ def _ro(q: np.ndarray) -> np.ndarray:
 
 def _reach_detail(excess: float, pe: float, oe: float) -> str:
     if excess > 0:
-        return f"out of reach by {excess:.6g} m (best residual {pe:.3g} m, {oe:.3g} rad)"
+        return f"short by {excess:.6g} m (best residual {pe:.3g} m, {oe:.3g} rad)"
     return f"best residual {pe:.3g} m, {oe:.3g} rad"
 
 

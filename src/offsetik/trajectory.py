@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .caller import keyword_options
 from .errors import InvalidInputError, PoseFileError
 from .paths import as_poses
 from .results import Reason
@@ -77,7 +78,7 @@ _ARRAY_KEYS = (
 
 @dataclass(frozen=True)
 class TrajectoryResult:
-    """The solution of a path, point by point.
+    """The solution of a path, point by point; true when every point was solved (``all_solved``).
 
     Attributes
     ----------
@@ -150,6 +151,11 @@ class TrajectoryResult:
     # ------------------------------------------------------------------ derived values
     def __len__(self) -> int:
         return len(self.q)
+
+    def __bool__(self) -> bool:
+        """Truth follows :attr:`all_solved` (not the length): ``if arm.track(poses):`` is true
+        only when every point was solved."""
+        return self.all_solved
 
     @property
     def n_points(self) -> int:
@@ -370,6 +376,7 @@ def _step(q: np.ndarray, q_ref: np.ndarray | None) -> float:
     return float(np.max(np.abs(q - q_ref)))
 
 
+@keyword_options
 def track(
     arm,
     poses,
@@ -378,7 +385,10 @@ def track(
     tol: float = 1e-10,
     max_step: float | None = None,
     progress=None,
-    **ik_options,
+    max_iter: int = 30,
+    seed: str = "exact",
+    nearest: bool = True,
+    best_effort: bool = False,
 ) -> TrajectoryResult:
     """Solve a path of poses point by point, each seeded by the previous solution.
 
@@ -404,8 +414,8 @@ def track(
     progress : None, bool or callable
         ``True`` draws a :class:`ProgressBar` on stderr; a callable is called as
         ``progress(done, total)`` after every point; ``None``/``False`` is silent.
-    **ik_options
-        Passed on to ``arm.ik`` (e.g. ``max_iter``, ``seed``).
+    max_iter, seed, nearest, best_effort :
+        Passed on to ``arm.ik`` for every point (see :meth:`offsetik.model.Arm.ik`).
 
     Returns
     -------
@@ -419,6 +429,8 @@ def track(
     T_all = as_poses(poses)
     n = len(T_all)
     q0 = None if q_start is None else arm.check_q(q_start, "q_start")
+    if q0 is not None:
+        arm._solver().check_reference(q0, "q_start")
     try:
         tol = float(tol)
     except (TypeError, ValueError) as exc:
@@ -446,9 +458,16 @@ def track(
     reasons: list[str] = []
     branches: list[str] = []
 
-    ik = arm.ik
+    ik_options = {"max_iter": max_iter}
+    if seed != "exact" or not nearest or best_effort:
+        ik_options.update(seed=seed, nearest=nearest, best_effort=best_effort)
+    solver = arm._solver()
+
+    def ik(T, q_ref, **kw):  # q_start was checked above
+        return solver.ik(T, q_ref, check_ref=False, **kw)
+
     # continuation (Newton from the last good point) when only max_iter is customised
-    follow = arm._solver().follow if set(ik_options) <= {"max_iter"} else None
+    follow = solver.follow if set(ik_options) <= {"max_iter"} else None
     q_good = q0
     q_prev = q0  # q of the previous point, good or not, for joint_step
     gap = 0

@@ -52,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .caller import keyword_options, warn
 from .errors import InvalidInputError, MissingDependencyError, ViewerError
 
 __all__ = [
@@ -434,18 +435,17 @@ def _build_visuals(arm, skeleton: bool | None):
         geom = pin.buildGeomFromUrdfString(full, text, pin.GeometryType.VISUAL,
                                            package_dirs=[str(p) for p in arm.package_dirs])
     except Exception as exc:  # an unreadable mesh file: show the skeleton alone
-        warnings.warn(f"cannot load the visuals of {path}: {exc}; showing a kinematic skeleton",
-                      MeshNotFoundWarning, stacklevel=3)
+        warn(f"cannot load the visuals of {path}: {exc}; showing a kinematic skeleton",
+             MeshNotFoundWarning)
         geom = pin.GeometryModel()
         has_visuals = False
     if missing:
         listed = "; ".join(missing)
-        warnings.warn(
+        warn(
             f"{len(missing)} visual mesh(es) of {path.name} not found: {listed} "
             f"(searched package_dirs [{', '.join(str(p) for p in arm.package_dirs)}], "
             "ROS_PACKAGE_PATH and the URDF's parent folders); drawing a kinematic skeleton",
             MeshNotFoundWarning,
-            stacklevel=3,
         )
     lock = [full.getJointId(name) for name in arm.locked_joints]
     if lock:
@@ -587,6 +587,7 @@ class Viewer:
         The server this viewer uses, when it was started by offsetik.
     """
 
+    @keyword_options
     def __init__(self, arm, zmq_url: str | None = None, open: bool = False, *,
                  server: MeshcatServer | None = None, skeleton: bool | None = None,
                  web_port: int | None = None, timeout: float = 10.0):
@@ -749,6 +750,7 @@ class Viewer:
         self.vis[f"{path}/origin"].set_object(
             mg.Sphere(1.8 * radius), mg.MeshLambertMaterial(color=0xFFFFFF))
 
+    @keyword_options
     def show_solutions(self, qs, T=None, *, layout: str = "side", spacing: float | None = None,
                        period: float = 1.5) -> None:
         """Show several joint vectors for one pose (e.g. every IK solution).
@@ -800,6 +802,7 @@ class Viewer:
             self._instances.append(viz)
         self.set_camera((1.0 + 0.45 * (n - 1)) * self._reach * _CAMERA_DIRECTION)
 
+    @keyword_options
     def show_trajectory(self, q, poses=None, success=None, *, fps: float = 30.0,
                         play: bool = True, repetitions: int = 1) -> None:
         """Draw a solved path and animate the arm along it.
@@ -956,6 +959,7 @@ def _hex(rgb) -> int:
     return (r << 16) | (g << 8) | b
 
 
+@keyword_options
 def view_trajectory(arm, trajectory, *, poses=None, success=None, fps: float = 30.0,
                     viewer: Viewer | None = None, zmq_url: str | None = None,
                     open: bool = False, block: bool = False, file=None) -> Viewer:
