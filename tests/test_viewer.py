@@ -9,11 +9,13 @@ stopped in fixtures' teardown; subprocesses have timeouts and are killed in ``fi
 from __future__ import annotations
 
 import os
+import socket
 import subprocess
 import sys
 import time
 import urllib.request
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -385,7 +387,8 @@ def test_view_trajectory_draws_into_a_given_viewer(viewer, hsr, tmp_path):
 
 
 # ----------------------------------------------------------------------------- CLI
-def test_cli_view_once_prints_the_url_then_exits(capsys, tmp_path, hsr):
+def test_cli_view_once_draws_then_exits_without_a_dead_url(capsys, tmp_path, hsr):
+    """--once stops its server on exit: printing the page's URL would leave a dead link."""
     from offsetik.cli import main
 
     Q = quintic(Q_B, Q_A, 10)
@@ -396,8 +399,11 @@ def test_cli_view_once_prints_the_url_then_exits(capsys, tmp_path, hsr):
                "--port", str(port)])
     out, err = capsys.readouterr()
     assert rc == 0, err
-    assert out.splitlines()[0] == f"http://127.0.0.1:{port}/static/"
+    assert "http" not in out and "http" not in err
     assert "trajectory: 10 points, 10 solved" in err
+    assert "--once stops the server" in err
+    with pytest.raises(OSError):  # and indeed nothing serves there any more
+        urllib.request.urlopen(f"http://127.0.0.1:{port}/static/", timeout=5)
 
 
 def test_cli_view_pose_all(capsys, monkeypatch):
@@ -408,7 +414,7 @@ def test_cli_view_pose_all(capsys, monkeypatch):
                "--deg", "--all", "--port", str(free_port())])
     out, err = capsys.readouterr()
     assert rc == 0, err
-    assert out.startswith("http://127.0.0.1:")
+    assert "http" not in out  # --once (from the environment): no dead URL
     assert "IK solution(s)" in err or "no solver" in err
 
 
@@ -514,3 +520,66 @@ def _alive(pid: str) -> bool:
             return "zombie" not in f.read()
     except FileNotFoundError:
         return False
+
+
+# ----------------------------------------------------------------------------- network exposure
+def _listening_addresses(port: int) -> set[str]:
+    """Local addresses the kernel reports in LISTEN state on ``port`` (/proc/net/tcp{,6})."""
+    found = set()
+    for name, width in (("tcp", 8), ("tcp6", 32)):
+        try:
+            lines = Path(f"/proc/net/{name}").read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            fields = line.split()
+            addr, hexport = fields[1].split(":")
+            if fields[3] == "0A" and int(hexport, 16) == port:
+                found.add(addr if len(addr) == width else "?")
+    return found
+
+
+LOOPBACK_V4 = "0100007F"  # 127.0.0.1 as /proc/net/tcp writes it
+ANY_V4 = "00000000"
+
+
+@pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux's /proc/net/tcp to see listening sockets")
+def test_the_server_listens_on_loopback_only_by_default():
+    """Item 11: meshcat's own server listens on 0.0.0.0 and [::]; ours on 127.0.0.1 only
+    (web page and command socket), as the printed URL says."""
+    web, zmq_port = free_port(), free_port()
+    with viewer_mod.start_server(zmq_port=zmq_port, web_port=web, timeout=30) as srv:
+        assert srv.web_url == f"http://127.0.0.1:{web}/static/"
+        assert _listening_addresses(web) == {LOOPBACK_V4}
+        assert _listening_addresses(zmq_port) == {LOOPBACK_V4}
+        with urllib.request.urlopen(srv.web_url, timeout=10) as page:
+            assert page.status == 200
+
+
+@pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux's /proc/net/tcp to see listening sockets")
+def test_another_host_exposes_the_page_deliberately_with_a_warning():
+    web, zmq_port = free_port(), free_port()
+    with pytest.warns(viewer_mod.ExposedServerWarning, match="served on 0.0.0.0"):
+        srv = viewer_mod.start_server(host="0.0.0.0", zmq_port=zmq_port, web_port=web, timeout=30)
+    with srv:
+        assert _listening_addresses(web) == {ANY_V4}
+        assert _listening_addresses(zmq_port) == {LOOPBACK_V4}  # drawing stays local
+        assert srv.web_url == f"http://{socket.gethostname()}:{web}/static/"
+        with urllib.request.urlopen(f"http://127.0.0.1:{web}/static/", timeout=10) as page:
+            assert page.status == 200
+
+
+def test_cli_view_host_option_reaches_the_server(monkeypatch):
+    seen = {}
+
+    def fake_start(host="127.0.0.1", web_port=None, **kw):
+        seen["host"] = host
+        raise viewer_mod.ViewerError("stop here")
+
+    monkeypatch.setattr(viewer_mod, "start_server", fake_start)
+    from offsetik.cli import main
+
+    assert main(["view", "hsr_br606", "--once", "--host", "192.0.2.7"]) == 1
+    assert seen == {"host": "192.0.2.7"}
+    assert main(["view", "hsr_br606", "--once"]) == 1
+    assert seen == {"host": "127.0.0.1"}

@@ -41,6 +41,7 @@ import math
 import os
 import queue
 import re
+import socket
 import subprocess
 import sys
 import tempfile
@@ -56,6 +57,7 @@ from .caller import keyword_options, warn
 from .errors import InvalidInputError, MissingDependencyError, ViewerError
 
 __all__ = [
+    "ExposedServerWarning",
     "MeshNotFoundWarning",
     "MeshcatServer",
     "Viewer",
@@ -80,6 +82,13 @@ _INSTALL_HINT = "pip install meshcat (or: pip install offsetik, which depends on
 
 class MeshNotFoundWarning(UserWarning):
     """A visual mesh of the URDF could not be found; the arm is drawn as a skeleton."""
+
+
+class ExposedServerWarning(UserWarning):
+    """The meshcat page is served beyond this machine (``host`` other than loopback)."""
+
+
+_LOOPBACK = ("127.0.0.1", "localhost", "::1")
 
 
 def _require_meshcat():
@@ -159,8 +168,16 @@ def _orphan_watch():
     os._exit(0)
 threading.Thread(target=_orphan_watch, daemon=True).start()
 from meshcat.servers.zmqserver import ZMQWebSocketBridge
-host, zmq_url, port = sys.argv[1], sys.argv[2] or None, sys.argv[3]
-bridge = ZMQWebSocketBridge(zmq_url=zmq_url, host=host, port=int(port) if port else None)
+host, zmq_url, port, shown = sys.argv[1], sys.argv[2] or None, sys.argv[3], sys.argv[4]
+class Bridge(ZMQWebSocketBridge):  # meshcat's web server listens on every interface: not here
+    def make_app(self):
+        app = super().make_app()
+        listen = app.listen
+        app.listen = lambda port, **kw: listen(port, address=host, **kw)
+        return app
+# the command socket stays on loopback: only this machine draws
+bridge = Bridge(zmq_url=zmq_url, host="127.0.0.1", port=int(port) if port else None)
+bridge.web_url = bridge.web_url.replace("//127.0.0.1:", "//" + shown + ":", 1)
 print("zmq_url=" + bridge.zmq_url, flush=True)
 print("web_url=" + bridge.web_url, flush=True)
 try:
@@ -177,8 +194,10 @@ def start_server(host: str = "127.0.0.1", zmq_port: int | None = None,
     Parameters
     ----------
     host : str
-        Address of the ZMQ socket and host name in the page URL.  (meshcat's web server
-        listens on every interface of the machine.)
+        Address the web page is served on: ``"127.0.0.1"`` (default) serves this machine
+        only; another address of the machine, or ``"0.0.0.0"`` (every interface), exposes
+        the page to the network, with an :class:`ExposedServerWarning`.  The command socket
+        always listens on 127.0.0.1.
     zmq_port, web_port : int, optional
         Ports for the command socket and the web page.  By default meshcat takes the first
         free port from 6000 and from 7000 up.
@@ -197,9 +216,15 @@ def start_server(host: str = "127.0.0.1", zmq_port: int | None = None,
         The server exited or did not start within ``timeout`` (the message holds its stderr).
     """
     _require_meshcat()
-    zmq_url = f"tcp://{host}:{int(zmq_port)}" if zmq_port is not None else ""
+    zmq_url = f"tcp://127.0.0.1:{int(zmq_port)}" if zmq_port is not None else ""
+    host = str(host)
+    shown = socket.gethostname() if host in ("0.0.0.0", "::", "") else host
+    if host not in _LOOPBACK:
+        warn(f"the viewer's page is served on {host or 'every interface'}: anyone who can reach "
+             f"this machine can open it (and watch the scene); use host='127.0.0.1' to keep it "
+             "local", ExposedServerWarning)
     args = [sys.executable, "-u", "-c", _SERVER_CODE, host, zmq_url,
-            "" if web_port is None else str(int(web_port))]
+            "" if web_port is None else str(int(web_port)), shown]
     stderr = tempfile.TemporaryFile()
     # a new session: Ctrl-C in a terminal reaches the caller, which stops the server itself
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=stderr, stdin=subprocess.PIPE,
@@ -573,6 +598,9 @@ class Viewer:
         has no visuals.
     web_port : int, optional
         Web port of the server started here (default: the first free port from 7000).
+    host : str
+        Address the server started here serves the page on (default ``"127.0.0.1"``: this
+        machine only; see :func:`start_server`).
     timeout : float
         Seconds to wait for the server to start and to answer each command.
 
@@ -590,7 +618,7 @@ class Viewer:
     @keyword_options
     def __init__(self, arm, zmq_url: str | None = None, open: bool = False, *,
                  server: MeshcatServer | None = None, skeleton: bool | None = None,
-                 web_port: int | None = None, timeout: float = 10.0):
+                 web_port: int | None = None, host: str = "127.0.0.1", timeout: float = 10.0):
         meshcat = _require_meshcat()
         import pinocchio as pin
 
@@ -600,7 +628,7 @@ class Viewer:
         self._timeout = float(timeout)
         self._owns_server = server is None and zmq_url is None
         if self._owns_server:
-            server = start_server(web_port=web_port, timeout=max(timeout, 20.0))
+            server = start_server(host=host, web_port=web_port, timeout=max(timeout, 20.0))
         self.server = server
         try:
             if server is not None:

@@ -1,9 +1,11 @@
 """``offsetik view ROBOT``: show an arm, a pose or a solved trajectory in the browser.
 
 Starts a meshcat server (or uses the one at ``--zmq-url``), prints the page's URL on its own
-line as soon as it serves, draws the scene and keeps serving until Ctrl-C.  ``--once`` (or
-the environment variable ``OFFSETIK_VIEW_ONCE=1``) draws and exits, stopping the server; with
-``--zmq-url`` the command always returns after drawing, the scene staying on that server.
+line as soon as it serves, draws the scene and keeps serving until Ctrl-C.  The page is served
+on 127.0.0.1 only, unless ``--host`` names another address (``0.0.0.0``: every interface,
+with a warning).  ``--once`` (or the environment variable ``OFFSETIK_VIEW_ONCE=1``) draws and
+exits, stopping the server, and prints no URL (it would be dead); with ``--zmq-url`` the
+command prints that server's URL and returns after drawing, the scene staying on that server.
 
 * ``--trajectory result.npz``: a :class:`~offsetik.trajectory.TrajectoryResult` saved by
   ``offsetik track --out``: target path, tool points reached and the animated arm.
@@ -53,6 +55,9 @@ def register(parser) -> None:
                      help="use the meshcat server at this ZMQ URL instead of starting one")
     srv.add_argument("--port", type=int, default=None,
                      help="web port of the server started here (default: first free from 7000)")
+    srv.add_argument("--host", default="127.0.0.1",
+                     help="address the page is served on (default 127.0.0.1: this machine only; "
+                          "0.0.0.0 exposes it to the network, with a warning)")
     srv.add_argument("--open", action="store_true", help="open the page in the web browser")
     srv.add_argument("--once", action="store_true",
                      help=f"draw and exit instead of serving until Ctrl-C (also: {ONCE_ENV}=1)")
@@ -139,8 +144,9 @@ def run(args) -> int:
     viewer = None
     try:
         if args.zmq_url is None:
-            server = start_server(web_port=args.port)
-            print(server.web_url, flush=True)
+            server = start_server(host=args.host, web_port=args.port)
+            if not once:  # --once stops the server: its URL would be dead
+                print(server.web_url, flush=True)
         else:
             print(_request_web_url(args.zmq_url, timeout=10.0), flush=True)
         viewer = Viewer(arm, zmq_url=args.zmq_url, server=server,
@@ -148,7 +154,11 @@ def run(args) -> int:
         _draw(viewer, arm, args, out)
         if args.open:
             viewer.open()
-        if once or server is None:
+        if server is None:
+            return 0
+        if once:
+            print("drawn; --once stops the server, so there is no page to open (leave out "
+                  "--once to serve it)", file=out)
             return 0
         print("serving the scene; press Ctrl-C to stop", file=out, flush=True)
         with _sigterm_as_interrupt():
