@@ -88,7 +88,7 @@ def check(name: str, n: int, seed: int, tmp: Path, max_listed: int = 10) -> dict
             every[len(allres)] += 1
             if len(allres) % 2:
                 # real solutions of a generic pose come in an even number (roots of a real
-                # polynomial of even degree, ERRATA item 4): an odd count hides a miss, so
+                # polynomial of even degree, docs/errata.md item 4): an odd count hides a miss, so
                 # ask the oracle (damped Newton from random starts, ~0.2 s)
                 ora = O.all_solutions(free_chain, T, 1000, rng=len(odd))
                 odd.append((q, len(allres), len(O.dedup(ora, 1e-4))))

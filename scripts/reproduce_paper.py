@@ -432,7 +432,7 @@ def section_32(arm, cfg, plt, out: Path) -> tuple[list[str], dict, dict]:
     alt = arm.fk(np.radians((0.0, 90.0, 0.0, -90.0, 0.0, 0.0)))[:3, 2]
     lines = ["## Sec. 3.2 — Motion planning (the 0.5 m rectangle)", ""]
     lines += [
-        "**The start pose.**  The paper gives five angles, \"0° 90° 0° −90° 0°\" (ERRATA item "
+        "**The start pose.**  The paper gives five angles, \"0° 90° 0° −90° 0°\" (docs/errata.md item "
         "6).  Appending the sixth as θ6 = 0, i.e. (0, 90, 0, −90, 0, 0)°, puts the tool axis "
         f"along ({', '.join(f'{v:+.3f}' for v in alt)}): horizontal, whatever θ6 is, since θ6 "
         "turns about that axis.  Reading the missing value as one of the two zeros in the "
@@ -851,7 +851,7 @@ def main(argv: list[str] | None = None) -> int:
         *[[name, v, "–"] for name, v in vers.items()],
     ]) + [""]
     head += [
-        "Units: metres and radians throughout; the paper's figures (ERRATA item 9) are quoted "
+        "Units: metres and radians throughout; the paper's figures (docs/errata.md item 9) are quoted "
         "beside ours, as ratios where the work is the same.  Timings are wall-clock on a "
         "machine that may be shared; medians are given beside means where outliers matter.",
         "",

@@ -110,7 +110,7 @@ def homog(R=None, p=None) -> np.ndarray:
 
 
 def zyx_pose(A: float, B: float, C: float, X: float, Y: float, Z: float) -> np.ndarray:
-    """Eq. (3) of the paper, read as in ERRATA item 8: rotation ZYX Euler (A, B, C)."""
+    """Eq. (3) of the paper, read as in docs/errata.md item 8: rotation ZYX Euler (A, B, C)."""
     return homog(rot_z(A) @ rot_y(B) @ rot_x(C), (X, Y, Z))
 
 

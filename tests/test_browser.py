@@ -34,7 +34,7 @@ Image = pytest.importorskip("PIL.Image")
 
 ARTIFACTS = REPO / "test-artifacts"
 SIZE = (1024, 768)
-#: the paper's rectangle start (Section 3.2; ERRATA 6: joint 6 taken as 0)
+#: the paper's rectangle start (Section 3.2; docs/errata.md item 6: joint 6 taken as 0)
 Q_RECT_START = np.radians([0.0, 90.0, 0.0, 0.0, -90.0, 0.0])
 Q_MOVED = np.array([1.1, 1.3, -0.3, 0.0, 0.6, 0.0])
 

@@ -97,7 +97,7 @@ def test_counts_agree_with_the_oracle_other_geometry(other_arm):
 
 
 def test_more_than_eight_solutions_exist_and_are_found(hsr):
-    """ERRATA item 4: the offset-wrist arm can have more than 8 solutions (no limits).  An
+    """docs/errata.md item 4: the offset-wrist arm can have more than 8 solutions (no limits).  An
     unlimited copy of the HSR (continuous joints) must return them all."""
     unlimited = O.Chain.from_mdh(O.HSR_ROWS)
     import tempfile
@@ -273,7 +273,7 @@ RECT_T6 = (0.0, 30.0, -60.0, -120.0, 150.0, 180.0)
 
 def test_rectangle_start_pose(hsr):
     """Section 3.2's start pose (0, 90, 0, -90, 0, theta6) deg; theta6 is missing in the
-    paper (ERRATA item 6), so several values are tried.  theta5 = 0 aligns axes 4 and 6,
+    paper (docs/errata.md item 6), so several values are tried.  theta5 = 0 aligns axes 4 and 6,
     and at this q the Jacobian is singular (a double root: two solutions merge), with
     theta4 exactly on its -90 deg limit (there the root is only known to ~sqrt(eps) along
     the null direction and lands ~1e-8 rad past the limit: Solver._onto_limits puts it back

@@ -100,7 +100,7 @@ def test_fk_accepts_lists_and_returns_new_arrays(hsr):
 
 # ----------------------------------------------------------------------------- wrist centre
 def test_wrist_centre_relation_offset_wrist(hsr, rng):
-    """O4 = p - d6 a - d5 Z5 for the real (offset-wrist) HSR-BR606 (ERRATA item 3)."""
+    """O4 = p - d6 a - d5 Z5 for the real (offset-wrist) HSR-BR606 (docs/errata.md item 3)."""
     d5, d6 = 0.091, 0.122
     for q in _hsr_random(rng, 100):
         frames = mdh_frames(HSR_MDH_M, q)
@@ -127,7 +127,7 @@ def _eq6(q, a2, d2, d3, d4, y_sign):
 
 
 def test_eq6_wrist_centre_of_simplified_structure(hsr, rng):
-    """Eq. (6) with the corrected Y row, for the virtual wrist (d5 = 0), ERRATA item 1."""
+    """Eq. (6) with the corrected Y row, for the virtual wrist (d5 = 0), docs/errata.md item 1."""
     rows = list(HSR_MDH_MM)
     rows[4] = (0.0, -math.pi / 2, 0.0)  # d5 = 0: axes 4, 5, 6 meet at one point
     a2, d2, d3, d4, d6 = 726.0, 96.0, 126.5, 630.5, 122.0
@@ -139,7 +139,7 @@ def test_eq6_wrist_centre_of_simplified_structure(hsr, rng):
         # the wrist centre is O4 = O5 = origin of frame 4 in the simplified structure
         np.testing.assert_allclose(lhs, mdh_frames(rows, q)[3][:3, 3], rtol=0, atol=1e-9)
 
-    # the check value of ERRATA item 1 (mm)
+    # the check value of docs/errata.md item 1 (mm)
     q = np.radians([20, 90, 30, 10, -90, 0])
     O4_true = mdh_frames(HSR_MDH_MM, q)[3][:3, 3]
     np.testing.assert_allclose(O4_true, [589.199, -22.329, 1041.25], atol=1e-3)

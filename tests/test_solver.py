@@ -111,7 +111,7 @@ def test_reference_fk_agrees_with_yourdfpy(ur5, ur5_chain, odd_case):
 
 
 def test_hsr_table_one_reference_point():
-    """ERRATA item 1: FK of Table I at Pose A puts O4 at (589.199, -22.329, 1041.25) mm."""
+    """docs/errata.md item 1: FK of Table I at Pose A puts O4 at (589.199, -22.329, 1041.25) mm."""
     frames, _ = HSR_CHAIN.frames(POSE_A[None])
     np.testing.assert_allclose(frames[3][0, :3, 3] * 1e3, (589.199, -22.329, 1041.25), atol=2e-3)
 
@@ -379,11 +379,11 @@ def pure_newton_batch(chain: O.Chain, q0: np.ndarray, T: np.ndarray, tol: float 
 
 
 def test_exact_seed_needs_no_more_iterations_than_the_papers(hsr):
-    """Both seeds converge; the exact seed (ERRATA item 3) is at least as good.
+    """Both seeds converge; the exact seed (docs/errata.md item 3) is at least as good.
 
     Two measurements over random poses within the Table II limits:
     1. the public ``ik`` with ``seed="paper"`` / ``"exact"``: success rate, mean iterations;
-    2. ERRATA item 5's: the test's own Newton (the paper's undamped iteration) started from
+    2. docs/errata.md item 5's: the test's own Newton (the paper's undamped iteration) started from
        the seed nearest the generating configuration; how often it converges back to it,
        and in how many iterations.
     """
@@ -428,7 +428,7 @@ def test_exact_seed_needs_no_more_iterations_than_the_papers(hsr):
 
 
 def test_paper_seed_is_eq_10_at_theta6_zero(hsr):
-    """At theta6 = 0 the paper's shift (-d5 along Y6) is exact (ERRATA item 3), so the paper
+    """At theta6 = 0 the paper's shift (-d5 along Y6) is exact (docs/errata.md item 3), so the paper
     seed of the branch of q is q itself; away from 0 it is not."""
     solver = hsr._solver()
     rng = np.random.default_rng(3)
@@ -500,7 +500,7 @@ def reach_sphere_distance(T: np.ndarray) -> float:
     """HSR: distance (m) from the nearest wrist centre O4 compatible with T to the sphere
     that bounds what joints 1-3 reach.
 
-    O4 = p - d6 a - d5 (sin t6 n + cos t6 o) over t6 (ERRATA item 3).  Joints 1-3 place O4
+    O4 = p - d6 a - d5 (sin t6 n + cos t6 o) over t6 (docs/errata.md item 3).  Joints 1-3 place O4
     at in-plane distance rho = sqrt(|O4|^2 - (d2+d3)^2) <= a2 + d4 from axis 2 (which passes
     through the base origin), i.e. inside the sphere |O4| <= R = sqrt((a2+d4)^2 + (d2+d3)^2).
     """

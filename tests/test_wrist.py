@@ -88,7 +88,7 @@ def test_hsr_is_offset_with_d5(hsr):
     np.testing.assert_allclose(w.center, o4, atol=1e-9)
     np.testing.assert_allclose(w.o5, o5, atol=1e-9)
     np.testing.assert_allclose(w.offset, o5 - o4, atol=1e-9)
-    # the offset is along axis 5 (ERRATA item 3: O5 = O4 + d5 Z5)
+    # the offset is along axis 5 (docs/errata.md item 3: O5 = O4 + d5 Z5)
     assert np.linalg.norm(np.cross(w.offset, w5)) < 1e-9
 
 

@@ -95,20 +95,25 @@ def run(args) -> int:
         print("| quantity | value |")
         print("|---|---|")
         print(f"| points solved | {summary['solved']} / {n} |")
-        print(f"| equal to the interpolated joints (1e-6 rad) | {summary['same_as_interpolated']} / {n} |")
+        same = summary["same_as_interpolated"]
+        print(f"| solutions on the interpolated joints' branch / on another branch (both exact: "
+              f"ik without a reference returns its default branch) | {same} / {n - same} |")
         print(f"| position error max / mean | {perr.max():.2e} / {perr.mean():.2e} m |")
         print(f"| orientation error max / mean | {oerr.max():.2e} / {oerr.mean():.2e} rad |")
         print(f"| Newton iterations max / mean | {iters.max()} / {iters.mean():.2f} |")
         print(f"| time per solve median / mean | {summary['time_per_solve_median_us']:.1f} / "
               f"{summary['time_per_solve_mean_us']:.1f} us |")
         print(f"| whole trajectory | {summary['time_total_s'] * 1e3:.1f} ms |")
-        print(f"| tracked (arm.track, previous point as reference): solved / equal to the "
-              f"interpolated joints | {summary['tracked_solved']} / {track_same} of {n}, "
-              f"{track_time * 1e3:.1f} ms |")
+        print(f"| arm.track (each point's reference: the previous solution) | "
+              f"{summary['tracked_solved']} of {n} solved, {track_same} on the interpolated "
+              f"joints' branch, {track_time * 1e3:.1f} ms |")
         print()
-        print("Without a reference, ik returns its documented default branch, often another "
-              "exact solution of the same pose; arm.track follows the interpolated branch.")
+        print("Every point is solved exactly either way; with the previous point as reference "
+              "(arm.track) the solutions stay on the interpolated branch.")
         print("paper (MATLAB, i5-7400, tol 1e-6): 0.346 ms per solve, max 9 iterations")
+        if not (args.out or args.view):
+            print("nothing saved: --out FILE.npz saves the solved trajectory (then `offsetik "
+                  "view hsr_br606 --trajectory FILE.npz`), --view shows it in the browser now")
     if args.out or args.view:
         _save_or_view(arm, out_q, poses, ok, perr, oerr, iters, times, args)
     return 0 if ok.all() else 1
