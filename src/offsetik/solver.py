@@ -233,17 +233,22 @@ class Solver:
         self._upper = np.asarray(arm.upper)
         self._mid = 0.5 * (self._lower + self._upper)
         # a reference beyond these is more than a turn outside the limits
-        self._far = tuple(zip((self._lower - _TWO_PI).tolist(), (self._upper + _TWO_PI).tolist()))
+        self._far = ((self._lower - _TWO_PI).tolist(), (self._upper + _TWO_PI).tolist())
 
     def check_reference(self, q, name: str = "q_ref") -> None:
         """Warn (:class:`ReferenceWarning`) when a reference configuration ``q`` (radians,
         shape (6,), already checked) is more than a turn outside a joint's limits."""
-        for i, (x, (lo, hi)) in enumerate(zip(q.tolist(), self._far)):
-            if x < lo or x > hi:
+        x = q.tolist()
+        lo, hi = self._far
+        if lo[0] <= x[0] <= hi[0] and lo[1] <= x[1] <= hi[1] and lo[2] <= x[2] <= hi[2] \
+                and lo[3] <= x[3] <= hi[3] and lo[4] <= x[4] <= hi[4] and lo[5] <= x[5] <= hi[5]:
+            return
+        for i in range(6):
+            if not lo[i] <= x[i] <= hi[i]:
                 names = self.arm.joint_names
                 lower, upper = self._lower[i], self._upper[i]
-                off = lower - x if x < lower else x - upper
-                warn(f"{name}[{i}] ({names[i]}) = {x:.6g} rad is {off:.6g} rad outside its limits "
+                off = lower - x[i] if x[i] < lower else x[i] - upper
+                warn(f"{name}[{i}] ({names[i]}) = {x[i]:.6g} rad is {off:.6g} rad outside its limits "
                      f"[{lower:.6g}, {upper:.6g}] rad, more than a turn: degrees? (angles are "
                      f"radians: pass numpy.radians({name})); solving for the in-limit solution "
                      f"nearest to it anyway", ReferenceWarning)

@@ -221,7 +221,7 @@ def start_server(host: str = "127.0.0.1", zmq_port: int | None = None,
     shown = socket.gethostname() if host in ("0.0.0.0", "::", "") else host
     if host not in _LOOPBACK:
         warn(f"the viewer's page is served on {host or 'every interface'}: anyone who can reach "
-             f"this machine can open it (and watch the scene); use host='127.0.0.1' to keep it "
+             f"this machine can open it (and watch the scene); serve on 127.0.0.1 to keep it "
              "local", ExposedServerWarning)
     args = [sys.executable, "-u", "-c", _SERVER_CODE, host, zmq_url,
             "" if web_port is None else str(int(web_port)), shown]
