@@ -27,7 +27,8 @@ double wrap_into_limits(const ArmConstants& arm, const double* q, const double* 
         // the smallest representative >= lo, and the largest one below it
         const double above = x[i] + std::ceil((lo - x[i]) / kTwoPi) * kTwoPi, below = above - kTwoPi;
         if (above <= hi) {
-            // inside: the nearest to ref is the smallest in-limit one from below, the largest from above
+            // x (the turn nearest ref) lies below the range: the smallest in-limit value is
+            // the nearest to ref; above the range: the largest
             double top = above;
             while (top + kTwoPi <= hi) top += kTwoPi;
             x[i] = x[i] < lo ? above : top;
