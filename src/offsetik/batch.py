@@ -361,7 +361,14 @@ def _solve_serial(arm, T, repair, Qr, tol, max_iter, seed, best_effort, progress
     details: dict = {}
     others: dict = {}
     total = n if total is None else total
-    if n:
+    if n and arm.solver_class.kind == "numeric":  # no kernel stage: each pose by arm.ik
+        for i in range(n):
+            r = arm.ik(T[i], None if Qr is None else Qr[i], tol=tol, max_iter=max_iter,
+                       seed=seed, best_effort=best_effort, nearest=nearest)
+            _store(out, details, others, i, r)
+            if progress is not None and (i + 1) % 256 == 0:
+                progress(offset + i + 1, total)
+    elif n:
         st = _kernel_stage(arm, T, Qr, tol, max_iter, seed, nearest, workers)
         done = (st["status"] == 0) & ~repair
         out["q"][done] = st["q"][done]
@@ -459,9 +466,40 @@ def _run_chunks(fn, bounds, workers: int, progress=None, offset=0, total=None):
     return parts
 
 
+def _all_per_pose(arm, T, Qr, tol, max_iter, seed, progress, offset, total) -> BatchAllResult:
+    """ik_all_batch pose by pose through ``arm.ik_all`` (arms with a multi-start Newton)."""
+    n = T.shape[0]
+    rows, counts, others = [], np.zeros(n, np.int32), {}
+    for i in range(n):
+        rs = arm.ik_all(T[i], None if Qr is None else Qr[i], tol=tol, max_iter=max_iter, seed=seed)
+        counts[i] = len(rs)
+        rows += rs
+        if progress is not None and (i + 1) % 256 == 0:
+            progress(offset + i + 1, total)
+    offsets = np.zeros(n + 1, np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    branch = np.zeros(len(rows), np.int16)
+    for k, r in enumerate(rows):
+        branch[k] = _BRANCH_CODE.get(r.branch, -1)
+        if branch[k] < 0:
+            others[k] = r.branch
+    if progress is not None and n:
+        progress(offset + n, total)
+    return BatchAllResult(
+        solutions=np.array([r.q for r in rows], float).reshape(-1, 6), counts=counts,
+        offsets=offsets, iterations=np.array([r.iterations for r in rows], np.int32),
+        position_error=np.array([r.position_error for r in rows], float),
+        orientation_error=np.array([r.orientation_error for r in rows], float), branch=branch,
+        reason=np.array([_REASON_CODE[r.reason] for r in rows], np.int8),
+        singular=np.array([r.singular for r in rows], bool),
+        complete=np.array([r.complete for r in rows], bool), other_branches=others)
+
+
 def _all_serial(arm, T, Qr, tol, max_iter, seed, progress, offset=0, total=None, workers=1):
     n = T.shape[0]
     total = n if total is None else total
+    if arm.solver_class.kind != "analytic":  # what arm.ik_all adds to the kernel's search
+        return _all_per_pose(arm, T, Qr, tol, max_iter, seed, progress, offset, total)
     k = arm._kernel
     code = _solver_mod._SEED_CODE[seed]
 

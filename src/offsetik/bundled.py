@@ -89,7 +89,7 @@ def resolve_robot(name: str) -> tuple[Path, str, list[str]]:
     return path, tip, [str(share.parent)]
 
 
-def load(name: str, tip: str | None = None, base: str | None = None):
+def load(name: str, tip: str | None = None, base: str | None = None, locked: dict | None = None):
     """Load a bundled robot, or any URDF file, as an :class:`~offsetik.Arm`.
 
     Parameters
@@ -97,7 +97,10 @@ def load(name: str, tip: str | None = None, base: str | None = None):
     name : str
         A bundled name (``hsr_br606``, ``ur3``, ``ur5``, ``ur10``) or a path to a URDF file.
     tip, base : str, optional
-        Override the chain's end links (default: the robot's ``tool0`` and its root link).
+        Override the chain's end links (default: a bundled robot's ``tool0``; for a URDF
+        path, the end of the serial chain; the base is the root link).
+    locked : dict of str to float, optional
+        Chain joints fixed at a value (radians), as for :meth:`offsetik.Arm.from_urdf`.
 
     Returns
     -------
@@ -107,6 +110,6 @@ def load(name: str, tip: str | None = None, base: str | None = None):
 
     p = Path(name)
     if p.suffix.lower() == ".urdf" or p.exists():
-        return Arm.from_urdf(p, tip=tip or "tool0", base=base)
+        return Arm.from_urdf(p, tip=tip, base=base, locked=locked)
     path, default_tip, pkg = resolve_robot(name)
-    return Arm.from_urdf(path, tip=tip or default_tip, base=base, package_dirs=pkg)
+    return Arm.from_urdf(path, tip=tip or default_tip, base=base, package_dirs=pkg, locked=locked)

@@ -21,6 +21,7 @@ from .errors import (
     URDFParseError,
     UnsupportedJointError,
 )
+from .urdf import chain_between, chain_xml, default_tip, parse_urdf
 
 __all__ = ["Arm", "JointInfo"]
 
@@ -53,122 +54,6 @@ class JointInfo:
     point: np.ndarray
 
 
-@dataclass(frozen=True)
-class _Limit:
-    lower: float | None
-    upper: float | None
-
-
-@dataclass(frozen=True)
-class _Joint:
-    name: str
-    type: str
-    parent: str
-    child: str
-    limit: _Limit | None
-    mimic: str | None
-
-
-@dataclass(frozen=True)
-class _Robot:
-    name: str
-    links: tuple
-    joints: tuple
-
-
-def _float_attr(el, key: str, where: str) -> float | None:
-    if el is None or el.get(key) is None:
-        return None
-    try:
-        return float(el.get(key))
-    except ValueError as exc:
-        raise URDFParseError(f"{where}: {key}={el.get(key)!r} is not a number") from exc
-
-
-def _parse_urdf(path: Path) -> _Robot:
-    """Read the kinematic skeleton of a URDF (links, joints, limits, mimic tags).
-
-    Uses the standard library's XML parser: strict (malformed XML is an error, not
-    silently "recovered") and light (no mesh library is imported to load an arm).
-    Pinocchio then builds the model from the same file.
-    """
-    import xml.etree.ElementTree as ET
-
-    if not path.exists():
-        raise URDFParseError(f"URDF file not found: {path}")
-    try:
-        root = ET.parse(str(path)).getroot()
-    except ET.ParseError as exc:
-        raise URDFParseError(f"cannot parse URDF {path}: malformed XML: {exc}") from exc
-    except OSError as exc:
-        raise URDFParseError(f"cannot read URDF {path}: {exc}") from exc
-    if root.tag != "robot":
-        raise URDFParseError(f"{path} is not a URDF: its root element is <{root.tag}>, not <robot>")
-    links = tuple(el.get("name") for el in root.findall("link"))
-    if not links:
-        raise URDFParseError(f"URDF {path} defines no links")
-    if any(n is None for n in links):
-        raise URDFParseError(f"URDF {path}: a <link> has no name")
-    joints = []
-    for el in root.findall("joint"):
-        name = el.get("name")
-        kind = el.get("type")
-        parent = el.find("parent")
-        child = el.find("child")
-        where = f"URDF {path}, joint {name!r}"
-        if name is None or kind is None or parent is None or child is None:
-            raise URDFParseError(f"{where}: a joint needs a name, a type, <parent> and <child>")
-        lim = el.find("limit")
-        mimic = el.find("mimic")
-        joints.append(_Joint(
-            name=name, type=kind, parent=parent.get("link"), child=child.get("link"),
-            limit=None if lim is None else _Limit(_float_attr(lim, "lower", where),
-                                                  _float_attr(lim, "upper", where)),
-            mimic=None if mimic is None else mimic.get("joint"),
-        ))
-    known = set(links)
-    for j in joints:
-        for end in (j.parent, j.child):
-            if end not in known:
-                raise URDFParseError(
-                    f"URDF {path}: joint {j.name!r} refers to link {end!r}, which is not defined"
-                )
-    return _Robot(name=root.get("name", path.stem), links=links, joints=tuple(joints))
-
-
-def _chain(robot, base: str | None, tip: str):
-    """The URDF joints from ``base`` to ``tip`` (base first) and the base link's name."""
-    links = list(robot.links)
-    children = {j.child for j in robot.joints}
-    roots = [name for name in links if name not in children]
-    if len(roots) != 1:
-        raise URDFParseError(f"URDF must have exactly one root link, found {roots}")
-    root = roots[0]
-    if base is None:
-        base = root
-    for role, name in (("tip", tip), ("base", base)):
-        if name not in links:
-            raise LinkNotFoundError(
-                f"{role} link {name!r} is not in the URDF; its links are: {', '.join(links)}",
-                link=name,
-                available=tuple(links),
-            )
-    by_child = {j.child: j for j in robot.joints}
-    chain = []
-    link = tip
-    while link != base:
-        joint = by_child.get(link)
-        if joint is None:
-            raise ChainError(
-                f"base link {base!r} is not an ancestor of tip link {tip!r}: "
-                f"walking up from {tip!r} reached the root {root!r}"
-            )
-        chain.append(joint)
-        link = joint.parent
-    chain.reverse()
-    return chain, base
-
-
 class Arm:
     """A 6-revolute-joint serial arm loaded from a URDF into Pinocchio.
 
@@ -193,17 +78,29 @@ class Arm:
     urdf_path : Path
         The file the arm was loaded from (the viewer reads its visuals).
     locked_joints : tuple of str
-        URDF joints that were locked (grippers, fingers, joints outside the chain).
+        URDF joints outside the arm's 6 (grippers, fingers, joints off the chain, and the
+        ``locked`` ones), fixed at 0 or at their ``locked`` value.
+    locked_values : dict of str to float
+        The ``locked`` chain joints and their values (radians).
+    tip_choice : str or None
+        When no tip was given: which link was chosen as the end of the serial chain, and why.
     """
 
-    def __init__(self, urdf_path: str | Path, tip: str = "tool0", base: str | None = None,
-                 package_dirs: list[str] | None = None):
+    def __init__(self, urdf_path: str | Path, tip: str | None = None, base: str | None = None,
+                 package_dirs: list[str] | None = None, locked: dict | None = None):
         import pinocchio as pin
 
         path = Path(urdf_path)
-        robot = _parse_urdf(path)
-        chain, base = _chain(robot, base, tip)
-        moving = [j for j in chain if j.type != "fixed"]
+        tree = parse_urdf(path)
+        locked = _check_locked_arg(locked)
+        self.tip_choice = None
+        if tip is None:
+            choice = default_tip(tree, locked, base)
+            tip = choice.tip
+            self.tip_choice = choice.reason
+        chain, base = chain_between(tree, base, tip)
+        locked = _lock_values(tree, chain, base, tip, locked)
+        moving = [j for j in chain if j.movable and j.name not in locked]
         kinds = {}
         for j in moving:
             kinds[j.type] = kinds.get(j.type, 0) + 1
@@ -212,7 +109,8 @@ class Arm:
             names = ", ".join(f"{j.name} ({j.type})" for j in bad)
             raise UnsupportedJointError(
                 f"the chain {base!r} -> {tip!r} has non-revolute joints: {names}; "
-                "offsetik solves 6-revolute arms (choose a tip/base that excludes them)"
+                "offsetik solves 6-revolute arms (choose a tip/base that excludes them, or lock "
+                "them with locked={name: value})"
             )
         mimic = [j for j in moving if j.mimic is not None]
         if mimic:
@@ -223,13 +121,23 @@ class Arm:
         if len(moving) != 6:
             found = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items())) or "none"
             names = ", ".join(j.name for j in moving) or "-"
+            more = (f"; lock {len(moving) - 6} of them with locked={{name: value}} "
+                    "(--lock NAME=VALUE)") if len(moving) > 6 else ""
             raise ChainError(
                 f"the chain {base!r} -> {tip!r} has {len(moving)} moving joints ({found}: "
-                f"{names}); offsetik needs exactly 6 revolute joints"
+                f"{names}); offsetik needs exactly 6 revolute joints{more}"
             )
+        for j in moving:
+            if j.type == "revolute" and j.lower == j.upper:
+                raise URDFParseError(
+                    f"URDF {path}: joint {j.name!r} has the range [{j.lower:g}, {j.upper:g}] rad: it "
+                    "cannot move (a <limit> without lower and upper is [0, 0] by the URDF "
+                    "specification); give its limits, make it continuous, or lock it"
+                )
 
+        # Pinocchio builds the chain from the root to the tip only (see offsetik.urdf)
         try:
-            full = pin.buildModelFromUrdf(str(path))
+            full = pin.buildModelFromXML(chain_xml(tree, tip))
         except Exception as exc:
             raise URDFParseError(f"Pinocchio cannot build a model from {path}: {exc}") from exc
         chain_names = [j.name for j in moving]
@@ -239,18 +147,25 @@ class Arm:
             if full.names[jid] not in chain_names
         ]
         q0 = pin.neutral(full)
+        for name, value in locked.items():
+            jm = full.joints[full.getJointId(name)]
+            if jm.nq == 2:
+                q0[jm.idx_q:jm.idx_q + 2] = (math.cos(value), math.sin(value))
+            else:
+                q0[jm.idx_q] = value
         model = pin.buildReducedModel(full, lock, q0) if lock else full
         self.model = model
         self.data = model.createData()
-        self.name = robot.name
+        self.name = tree.name
         self.urdf_path = path.resolve()
         self.package_dirs = list(package_dirs or [])
         self.base = base
         self.tip = tip
-        self.locked_joints = tuple(full.names[jid] for jid in lock)
+        self.locked_joints = tuple(j.name for j in tree.joints if j.movable and j.name not in chain_names)
+        self.locked_values = dict(locked)
         self.joint_names = tuple(chain_names)
-        self._tip_id = model.getFrameId(tip)
-        self._base_id = model.getFrameId(base)
+        self._tip_id = model.getFrameId(tip, pin.BODY)
+        self._base_id = model.getFrameId(base, pin.BODY)
         if self._tip_id >= model.nframes or self._base_id >= model.nframes:
             raise LinkNotFoundError(f"Pinocchio model has no frame for {tip!r} or {base!r}")
 
@@ -267,14 +182,8 @@ class Arm:
         )
         self._qpin = pin.neutral(model)
 
-        lower, upper = [], []
-        for j in moving:
-            if j.type == "continuous" or j.limit is None or j.limit.lower is None:
-                lower.append(-math.pi)
-                upper.append(math.pi)
-            else:
-                lower.append(float(j.limit.lower))
-                upper.append(float(j.limit.upper))
+        lower = [-math.pi if j.type == "continuous" else j.lower for j in moving]
+        upper = [math.pi if j.type == "continuous" else j.upper for j in moving]
         self.lower = np.array(lower)
         self.upper = np.array(upper)
         self.lower.setflags(write=False)
@@ -293,20 +202,25 @@ class Arm:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_urdf(cls, path: str | Path, tip: str = "tool0", base: str | None = None,
-                  package_dirs: list[str] | None = None) -> "Arm":
+    def from_urdf(cls, path: str | Path, tip: str | None = None, base: str | None = None,
+                  package_dirs: list[str] | None = None, locked: dict | None = None) -> "Arm":
         """Load an arm from a URDF file.
 
         Parameters
         ----------
         path : str or Path
             The URDF file.
-        tip : str
-            Link whose pose is solved for (default ``"tool0"``).
+        tip : str, optional
+            Link whose pose is solved for.  Default: the end of the serial chain (see
+            :func:`offsetik.urdf.default_tip`; ``arm.tip_choice`` says which and why).
         base : str, optional
             Link that poses are expressed in.  Default: the URDF's root link.
         package_dirs : list of str, optional
             Folders searched for ``package://`` meshes (used by the viewer only).
+        locked : dict of str to float, optional
+            Chain joints fixed at a value (radians), e.g. ``{"joint3": 0.0}`` to make a
+            7-joint arm a 6-joint chain.  ``arm.fk`` then equals the full arm's FK with those
+            joints at their values.
 
         Returns
         -------
@@ -315,15 +229,17 @@ class Arm:
         Raises
         ------
         URDFParseError
-            The file is missing or does not parse.
+            The file is missing, does not parse, or holds a wrong value (see
+            :mod:`offsetik.urdf`: the message names the joint and the value).
         LinkNotFoundError
             ``tip`` or ``base`` is not a link of the URDF.
         ChainError
-            The chain between them does not have exactly 6 revolute joints.
+            The chain between them does not have exactly 6 revolute joints, the tip is
+            ambiguous, or a ``locked`` joint is not on the chain or outside its limits.
         UnsupportedJointError
             The chain holds a prismatic (or other non-revolute) joint.
         """
-        return cls(path, tip=tip, base=base, package_dirs=package_dirs)
+        return cls(path, tip=tip, base=base, package_dirs=package_dirs, locked=locked)
 
     # ------------------------------------------------------------------ queries
     @property
@@ -514,6 +430,24 @@ class Arm:
         return self._wrist
 
     @property
+    def solver_class(self):
+        """Which solver applies (:class:`~offsetik.wrist.SolverClass`): analytic + complete,
+        analytic seed + Newton, or numeric only, and why.  Decided from the geometry alone."""
+        sc = getattr(self, "_solver_class", None)
+        if sc is None:
+            from . import _core
+            from .errors import UnsupportedGeometryError
+            from .wrist import classify_solver
+
+            try:  # the kernel refuses the analytic seed of an arm outside its class
+                _core.seeds(self._kernel, np.eye(4), 0, None)
+                why = None
+            except UnsupportedGeometryError as exc:
+                why = str(exc)
+            sc = self._solver_class = classify_solver(self.wrist, why)
+        return sc
+
+    @property
     def _kernel(self):
         """The compiled kernel's constants for this arm (offsetik._core.Kernel), built once.
 
@@ -538,6 +472,7 @@ class Arm:
                              np.ascontiguousarray(self.upper, dtype=float), kind,
                              np.ascontiguousarray(W.center, dtype=float),
                              np.ascontiguousarray(shifts, dtype=float), hess)
+            self._hess_bound = hess
             self._kernel_obj = k
         return k
 
@@ -656,7 +591,8 @@ class Arm:
         return ik_all_batch(self, poses, q_ref, **options)
 
     def __repr__(self) -> str:
-        return f"Arm({self.name!r}, base={self.base!r}, tip={self.tip!r}, joints={list(self.joint_names)})"
+        return (f"Arm({self.name!r}, base={self.base!r}, tip={self.tip!r}, "
+                f"joints={list(self.joint_names)}, solver={self.solver_class.label!r})")
 
 
 def _shift_to(S: np.ndarray, i: int, c: np.ndarray) -> np.ndarray:
@@ -665,3 +601,41 @@ def _shift_to(S: np.ndarray, i: int, c: np.ndarray) -> np.ndarray:
     p = np.cross(w, S[:3, i])
     r = c - p
     return r - np.dot(r, w) * w
+
+
+def _check_locked_arg(locked) -> dict:
+    """``locked`` as a dict of joint name -> finite float (InvalidInputError otherwise)."""
+    if locked is None:
+        return {}
+    if not isinstance(locked, dict):
+        raise InvalidInputError(f"locked must be a dict of joint name -> angle (radians), got {locked!r}")
+    out = {}
+    for name, value in locked.items():
+        if not isinstance(name, str):
+            raise InvalidInputError(f"locked: joint names must be strings, got {name!r}")
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+                or not math.isfinite(value):
+            raise InvalidInputError(f"locked: the value of joint {name!r} must be a finite number "
+                                    f"(radians), got {value!r}")
+        out[name] = float(value)
+    return out
+
+
+def _lock_values(tree, chain, base: str, tip: str, locked: dict) -> dict:
+    """Check that every locked joint is a movable joint of the chain, within its limits."""
+    on_chain = {j.name: j for j in chain if j.movable}
+    known = {j.name: j for j in tree.joints}
+    for name, value in locked.items():
+        listed = ", ".join(on_chain) or "-"
+        if name not in known:
+            raise ChainError(f"cannot lock joint {name!r}: the URDF has no such joint; the chain "
+                             f"{base!r} -> {tip!r} has {listed}")
+        if name not in on_chain:
+            why = "it is fixed" if not known[name].movable else "it is not on the chain"
+            raise ChainError(f"cannot lock joint {name!r}: {why} {base!r} -> {tip!r}, whose movable "
+                             f"joints are {listed}")
+        j = on_chain[name]
+        if j.lower is not None and not (j.lower <= value <= j.upper):
+            raise ChainError(f"cannot lock joint {name!r} at {value:g} rad: outside its limits "
+                             f"[{j.lower:g}, {j.upper:g}]")
+    return dict(locked)

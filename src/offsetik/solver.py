@@ -226,6 +226,15 @@ class Solver:
         self._lower = np.asarray(arm.lower)
         self._upper = np.asarray(arm.upper)
         self._mid = 0.5 * (self._lower + self._upper)
+        # outside the analytic class: multi-start Newton only; general wrists: it backs up
+        # the analytic seed when the seeds fail, and adds to what ik_all finds
+        kind = arm.solver_class.kind
+        self._numeric = kind == "numeric"
+        self._multi = None
+        if kind != "analytic":
+            from .multistart import MultiStart
+
+            self._multi = MultiStart(self)
 
     # ----------------------------------------------------------------- kernel calls
     def seeds(self, R: np.ndarray, p: np.ndarray, seed: str = "exact", hint=None):
@@ -278,6 +287,9 @@ class Solver:
         if not isinstance(nearest, (bool, np.bool_)):
             raise InvalidInputError(f"nearest must be True or False, got {nearest!r}")
         qr = None if q_ref is None else self.arm.check_q(q_ref, "q_ref")
+        if self._numeric:
+            return self._multi.ik(_pose44(*parse_pose(T)), qr, float(tol), int(max_iter),
+                                  bool(best_effort), bool(nearest))
         args = (qr, float(tol), int(max_iter), _SEED_CODE[seed], bool(nearest))
         st = None
         if type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4):
@@ -288,6 +300,11 @@ class Solver:
             R, p = parse_pose(T)  # names what is wrong, or repairs the rotation and warns
             Tt = _pose44(R, p)
             st = _core.ik_one(self._k, Tt, *args)
+        if st[0] != 0 and self._multi is not None:  # general wrist: the seeds failed
+            r = self._multi.ik(np.ascontiguousarray(Tt), qr, float(tol), int(max_iter), False,
+                               bool(nearest), diagnose=False)
+            if r is not None:
+                return r
         return self._finish(Tt, qr, st, tol, max_iter, seed, best_effort)
 
     def _finish(self, Tt, qr, st, tol, max_iter, seed, best_effort) -> IKResult:
@@ -441,12 +458,17 @@ class Solver:
         if not (type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4)
                 and _core.pose_is_clean(T)):
             T = _pose44(*parse_pose(T))  # names what is wrong, or repairs and warns
+        if self._numeric:
+            out = self._multi.ik_all(T, qr, float(tol), int(max_iter))
+            return self._expand(out) if expand_turns else out
         found, _, _ = _core.solve_all(self._k, T, qr, float(tol), int(max_iter), _SEED_CODE[seed],
                                       bool(extra_seeds))
         complete = self.wrist.kind != "general"
         out = [self._result(np.array(q), it, pe, oe, tol, _origin_label(origin, branch), singular=singular,
                             complete=complete)
                for q, it, pe, oe, origin, branch, singular in found]
+        if self._multi is not None:  # general wrist: add what a multi-start Newton finds
+            out = self._multi.more(T, qr, float(tol), int(max_iter), out)
         return self._expand(out) if expand_turns else out
 
     def _expand(self, results: list[IKResult]) -> list[IKResult]:

@@ -457,7 +457,7 @@ def _build_visuals(arm, skeleton: bool | None):
     if skeleton is None:
         skeleton = bool(missing) or not has_visuals
     if skeleton:
-        tip = model.getFrameId(arm.tip)
+        tip = model.getFrameId(arm.tip, pin.BODY)
         _add_skeleton(model, geom, tip, radius=0.018 * _reach(model, tip))
     return model, geom
 

@@ -21,7 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["LINE_TOL", "PARALLEL_TOL", "WristGeometry", "classify_wrist", "line_distance"]
+__all__ = ["LINE_TOL", "PARALLEL_TOL", "SolverClass", "WristGeometry", "classify_solver",
+           "classify_wrist", "line_distance"]
 
 #: Two axis lines closer than this (metres) are taken to intersect.
 LINE_TOL = 1e-7
@@ -174,3 +175,60 @@ def classify_wrist(arm, tol: float = LINE_TOL) -> WristGeometry:
         "general", (d45, d56, d46), c, None, -shift6, float(np.linalg.norm(shift6)),
         moved=tuple(moved), tolerance=tol,
     )
+
+
+@dataclass(frozen=True)
+class SolverClass:
+    """Which solver applies to an arm, decided at load time from its geometry.
+
+    Attributes
+    ----------
+    kind : {"analytic", "analytic-seed", "numeric"}
+        ``"analytic"``: closed form (spherical wrist) or the analytic seed made complete by
+        the θ6 search (offset wrist); ``"analytic-seed"``: the virtual-wrist seed polished by
+        Newton (general wrist); ``"numeric"``: a multi-start Newton (joints 1-3 or the wrist
+        are outside the structure the analytic seed handles).
+    complete : bool
+        Whether ``ik_all`` is guaranteed to return every solution (``IKResult.complete``).
+    reason : str
+        Why, in one sentence.
+    """
+
+    kind: str
+    complete: bool
+    reason: str
+
+    @property
+    def label(self) -> str:
+        """Short name for people: "analytic + complete", "analytic seed + Newton" or "numeric only"."""
+        return {"analytic": "analytic + complete", "analytic-seed": "analytic seed + Newton",
+                "numeric": "numeric only"}[self.kind]
+
+    def as_dict(self) -> dict:
+        """A JSON-friendly description."""
+        return {"kind": self.kind, "label": self.label, "complete": self.complete,
+                "reason": self.reason}
+
+
+def classify_solver(wrist: WristGeometry, unsupported: str | None) -> SolverClass:
+    """The :class:`SolverClass` of an arm from its wrist and the kernel's verdict on joints 1-3.
+
+    Parameters
+    ----------
+    wrist : WristGeometry
+    unsupported : str or None
+        The analytic seed's reason for refusing the arm (None when it applies).
+    """
+    if unsupported:
+        return SolverClass("numeric", False,
+                           f"{unsupported}: ik and ik_all use a multi-start Newton, which may miss "
+                           "solutions (complete=False)")
+    if wrist.kind == "spherical":
+        return SolverClass("analytic", True, "spherical wrist: closed form, every solution")
+    if wrist.kind == "offset":
+        return SolverClass("analytic", True, "offset wrist: the analytic seed made complete by "
+                                             "the θ6 search, every solution")
+    return SolverClass("analytic-seed", False,
+                       "general wrist (axes 4, 5, 6 do not meet as an offset wrist's do): the "
+                       "virtual-wrist seed polished by Newton, which may miss solutions "
+                       "(complete=False)")

@@ -13,8 +13,27 @@ __all__ = ["add_progress_arguments", "add_robot_argument", "load_robot"]
 def add_robot_argument(parser: argparse.ArgumentParser) -> None:
     """Add the ``ROBOT`` positional argument and ``--tip``/``--base`` options."""
     parser.add_argument("robot", metavar="ROBOT", help="a bundled robot name or a URDF path")
-    parser.add_argument("--tip", default=None, help="tip link (default: tool0)")
+    parser.add_argument("--tip", default=None,
+                        help="tip link (default: a bundled robot's tool0; for a URDF, the end of "
+                             "the serial chain)")
     parser.add_argument("--base", default=None, help="base link (default: the URDF root)")
+    parser.add_argument("--lock", metavar="NAME=VALUE", action="append", default=[], type=_lock_pair,
+                        help="fix a chain joint at VALUE radians (repeat for several), e.g. "
+                             "--lock joint3=0 to make a 7-joint arm a 6-joint chain")
+
+
+def _lock_pair(text: str) -> tuple[str, float]:
+    """``NAME=VALUE`` of ``--lock`` as (name, radians)."""
+    import math
+
+    name, sep, value = text.partition("=")
+    try:
+        v = float(value)
+    except ValueError:
+        v = math.nan
+    if not sep or not name or not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE with VALUE in radians, got {text!r}")
+    return name, v
 
 
 def add_progress_arguments(parser) -> None:
@@ -27,8 +46,15 @@ def add_progress_arguments(parser) -> None:
                      help="never draw a progress bar")
 
 
-def load_robot(args: argparse.Namespace):
-    """Load the arm named by ``args.robot``/``--tip``/``--base``."""
+def load_robot(args: argparse.Namespace, announce: bool = True):
+    """Load the arm named by ``args.robot``/``--tip``/``--base``/``--lock``; when the tip was
+    chosen by offsetik (a URDF without ``--tip``), say which on stderr."""
+    import sys
+
     from ..bundled import load
 
-    return load(args.robot, tip=args.tip, base=args.base)
+    arm = load(args.robot, tip=args.tip, base=args.base,
+               locked=dict(getattr(args, "lock", None) or ()) or None)
+    if announce and arm.tip_choice and not getattr(args, "json", False):
+        print(f"offsetik: {arm.tip_choice}", file=sys.stderr)
+    return arm

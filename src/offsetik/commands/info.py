@@ -22,7 +22,9 @@ def _describe(arm) -> dict:
         "urdf": str(arm.urdf_path),
         "base": arm.base,
         "tip": arm.tip,
+        "tip_choice": arm.tip_choice,
         "locked_joints": list(arm.locked_joints),
+        "locked_values": dict(arm.locked_values),
         "joints": [
             {
                 "name": j.name,
@@ -43,20 +45,24 @@ def _describe(arm) -> dict:
         wrist = None
     if wrist is not None:
         info["wrist"] = wrist.as_dict()
+        info["solver"] = arm.solver_class.as_dict()
     return info
 
 
 def run(args) -> int:
     """Print the description of the robot."""
-    arm = load_robot(args)
+    arm = load_robot(args, announce=False)  # the tip choice is part of the description
     info = _describe(arm)
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
     print(f"robot  {info['name']}   ({info['urdf']})")
     print(f"chain  {info['base']} -> {info['tip']}")
+    if info["tip_choice"]:
+        print(f"       ({info['tip_choice']})")
     if info["locked_joints"]:
-        print(f"locked {', '.join(info['locked_joints'])}")
+        at = info["locked_values"]
+        print("locked " + ", ".join(f"{n} = {at[n]:g} rad" if n in at else n for n in info["locked_joints"]))
     print()
     print(f"{'joint':<22} {'kind':<10} {'lower (rad / deg)':>22} {'upper (rad / deg)':>22}   axis at q=0 (base frame)        point on axis (m)")
     for j in info["joints"]:
@@ -71,5 +77,7 @@ def run(args) -> int:
         w = info["wrist"]
         print()
         print(f"wrist  {w['kind']}: {w['summary']}")
+        sc = info["solver"]
+        print(f"solver {sc['label']}: {sc['reason']}")
     _ = np
     return 0
