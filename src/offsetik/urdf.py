@@ -400,9 +400,23 @@ class TipChoice:
     reason: str
 
 
-def _is_gripper(j: UrdfJoint) -> bool:
+def _gripper_like(j: UrdfJoint) -> bool:
     return j.mimic is not None or j.type == "prismatic" or bool(_GRIPPER.search(j.name)) \
         or bool(_GRIPPER.search(j.child))
+
+
+def _arm_below(tree: UrdfTree, start: str) -> dict:
+    """Link -> whether its subtree holds a revolute joint that is not gripper-like."""
+    order, stack = [], [start]
+    while stack:
+        link = stack.pop()
+        order.append(link)
+        stack.extend(j.child for j in tree.children[link])
+    below: dict = {}
+    for link in reversed(order):
+        below[link] = any(below[j.child] or (j.type in ("revolute", "continuous") and not _gripper_like(j))
+                          for j in tree.children[link])
+    return below
 
 
 def default_tip(tree: UrdfTree, locked=(), base: str | None = None) -> TipChoice:
@@ -411,7 +425,7 @@ def default_tip(tree: UrdfTree, locked=(), base: str | None = None) -> TipChoice
     Walking down from the root, fixed joints (and ``locked`` ones) extend the current
     candidate; a movable joint after at least one arm joint that belongs to a gripper
     (a mimic or prismatic joint, or one whose name or child says gripper, finger, hand, claw
-    or jaw) ends the arm there.  Among the ends found, those with 6 arm joints are preferred,
+    or jaw, with no other revolute joint below it) ends the arm there.  Among the ends found, those with 6 arm joints are preferred,
     then those with the most; one that is an ancestor of another is dropped; ``tool0`` wins a
     remaining tie.
 
@@ -430,6 +444,7 @@ def default_tip(tree: UrdfTree, locked=(), base: str | None = None) -> TipChoice
     """
     locked = set(locked)
     start = tree.root if base is None or base not in tree.link_elements else base
+    below = _arm_below(tree, start)
     # per link: (arm joints above it, candidate end, inside a gripper)
     state = {start: (0, start, False)}
     stack = [start]
@@ -444,7 +459,7 @@ def default_tip(tree: UrdfTree, locked=(), base: str | None = None) -> TipChoice
                 state[j.child] = (count, cand, True)
             elif j.type == "fixed" or j.name in locked:
                 state[j.child] = (count, j.child, False)
-            elif count > 0 and _is_gripper(j):
+            elif count > 0 and _gripper_like(j) and not below[j.child]:
                 state[j.child] = (count, cand, True)
             else:
                 state[j.child] = (count + (j.type in ("revolute", "continuous")), j.child, False)
@@ -454,6 +469,8 @@ def default_tip(tree: UrdfTree, locked=(), base: str | None = None) -> TipChoice
         count, cand, _ = state[leaf]
         if count > 0:
             ends[cand] = count
+    if not ends and start != tree.root:  # nothing below the base: let the chain walk say why
+        return default_tip(tree, locked)
     if not ends:
         raise ChainError(f"URDF {tree.path} has no revolute joints below {start!r}")
     best = [c for c, n in ends.items() if n == 6] or \
