@@ -6,6 +6,7 @@ URDF FK, and central finite differences.
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -366,3 +367,121 @@ def test_so3_log_helper_is_correct():
         K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
         R = np.eye(3) + math.sin(th) * K + (1 - math.cos(th)) * K @ K
         np.testing.assert_allclose(so3_log(R), w, atol=1e-9)
+
+
+# ----------------------------------------------------------------------------- default tip, locked joints
+def _erd(rel: str):
+    from offsetik.bundled import example_robot_data_dir
+
+    return example_robot_data_dir() / "robots" / rel
+
+
+Z1 = "z1_description/urdf/z1.urdf"
+XARM7 = "xarm_description/urdf/xarm7.urdf"
+PANDA = "panda_description/urdf/panda.urdf"
+
+
+def _pin_fk(path, cfg: dict, tip: str, base: str | None = None):
+    """Pose of ``tip`` (in ``base``, default the world) from Pinocchio's model of the whole file."""
+    import pinocchio as pin
+
+    m = pin.buildModelFromUrdf(str(path))
+    d = m.createData()
+    q = pin.neutral(m)
+    for name, v in cfg.items():
+        q[m.joints[m.getJointId(name)].idx_q] = v
+    pin.framesForwardKinematics(m, d, q)
+    T = d.oMf[m.getFrameId(tip, pin.BODY)].homogeneous
+    if base is not None:
+        T = np.linalg.inv(d.oMf[m.getFrameId(base, pin.BODY)].homogeneous) @ T
+    return T
+
+
+def test_default_tip_of_z1_is_the_end_of_the_arm(rng):
+    """Before: "tip link 'tool0' is not in the URDF".  The gripper's own joint stays locked."""
+    path = _erd(Z1)
+    arm = offsetik.Arm.from_urdf(path)
+    assert arm.tip == "gripperStator" and "gripperStator" in arm.tip_choice
+    assert arm.joint_names == tuple(f"joint{i}" for i in range(1, 7))
+    assert arm.locked_joints == ("jointGripper",)
+    for q in rng.uniform(arm.lower, arm.upper, size=(10, 6)):
+        cfg = dict(zip(arm.joint_names, q))
+        assert_transforms_close(arm.fk(q), _pin_fk(path, cfg, "gripperStator"), 1e-12, 1e-12)
+
+
+def test_default_tip_of_xarm7_and_a_locked_joint(rng):
+    """xarm7 ends at link_eef; 7 joints ask for a lock; with joint3 locked at 0.4 rad the FK is
+    the whole arm's (Pinocchio, full file) with joint3 = 0.4."""
+    path = _erd(XARM7)
+    with pytest.raises(offsetik.ChainError, match=r"'link_eef' has 7 moving joints.*lock 1 of them"):
+        offsetik.Arm.from_urdf(path)
+    arm = offsetik.Arm.from_urdf(path, locked={"joint3": 0.4})
+    assert arm.tip == "link_eef" and "joint3" not in arm.joint_names
+    assert arm.locked_values == {"joint3": 0.4} and "joint3" in arm.locked_joints
+    for q in rng.uniform(arm.lower, arm.upper, size=(10, 6)):
+        cfg = dict(zip(arm.joint_names, q), joint3=0.4)
+        assert_transforms_close(arm.fk(q), _pin_fk(path, cfg, "link_eef"), 1e-12, 1e-12)
+        J = arm.jacobian(q)
+        np.testing.assert_allclose(J, fd_jacobian(arm.fk, q), atol=1e-6)
+    # and it solves: every answer reproduces the pose
+    q = rng.uniform(arm.lower, arm.upper)
+    r = arm.ik(arm.fk(q))
+    assert r.success and np.abs(_pin_fk(path, dict(zip(arm.joint_names, r.q), joint3=0.4), "link_eef")
+                                - arm.fk(q)).max() < 1e-9
+
+
+@pytest.mark.parametrize("locked, match", [
+    ({"nope": 0.0}, "no such joint"),
+    ({"joint_eef": 0.0}, "it is fixed"),
+    ({"joint2": 3.0}, r"outside its limits \[-2.059, 2.0944\]"),
+])
+def test_bad_lock_is_named(locked, match):
+    with pytest.raises(offsetik.ChainError, match=match):
+        offsetik.Arm.from_urdf(_erd(XARM7), locked=locked)
+
+
+@pytest.mark.parametrize("value", [math.nan, math.inf, "0.3", True])
+def test_lock_value_must_be_a_number(value):
+    with pytest.raises(offsetik.InvalidInputError, match="joint3"):
+        offsetik.Arm.from_urdf(_erd(XARM7), locked={"joint3": value})
+
+
+def test_ambiguous_tip_lists_the_candidates(write_urdf):
+    """Two arms on one base: no tip can be guessed; the message lists both ends."""
+    def arm(prefix):
+        text = serial_urdf(["revolute"] * 6)
+        body = text[text.index("<robot"):].split(">", 1)[1].replace("</robot>", "")
+        return body.replace('"base_link"', f'"{prefix}base"').replace('name="link', f'name="{prefix}link') \
+            .replace('link="link', f'link="{prefix}link').replace('"tool0"', f'"{prefix}tool"') \
+            .replace('name="q', f'name="{prefix}q').replace('name="tool0_joint"', f'name="{prefix}tj"')
+    text = ('<robot name="two"><link name="torso"/>' + arm("l_") + arm("r_")
+            + '<joint name="tl" type="fixed"><parent link="torso"/><child link="l_base"/></joint>'
+            + '<joint name="tr" type="fixed"><parent link="torso"/><child link="r_base"/></joint></robot>')
+    with pytest.raises(offsetik.ChainError, match=r"ambiguous.*l_tool \(6 joints\), r_tool \(6 joints\)"):
+        offsetik.Arm.from_urdf(write_urdf(text))
+    assert offsetik.Arm.from_urdf(write_urdf(text), tip="r_tool").joint_names[0] == "r_q1"
+
+
+def test_tool0_wins_a_tie_of_tool_frames():
+    """example-robot-data's UR5 ends in both ee_link and tool0 on wrist_3_link."""
+    from offsetik.bundled import resolve_robot
+
+    arm = offsetik.Arm.from_urdf(resolve_robot("ur5")[0])
+    assert arm.tip == "tool0" and arm.tip_choice
+
+
+def test_cli_lock_and_default_tip(capsys):
+    from offsetik.cli import main
+
+    assert main(["info", str(_erd(XARM7)), "--lock", "joint3=0.4", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["tip"] == "link_eef" and info["locked_values"] == {"joint3": 0.4}
+    assert [j["name"] for j in info["joints"]] == ["joint1", "joint2", "joint4", "joint5", "joint6", "joint7"]
+    assert main(["info", str(_erd(Z1))]) == 0
+    out = capsys.readouterr().out
+    assert "world -> gripperStator" in out and "end of the serial chain" in out
+    assert main(["info", str(_erd(XARM7))]) == 1
+    assert "--lock NAME=VALUE" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["info", str(_erd(XARM7)), "--lock", "joint3"])
+    assert "NAME=VALUE" in capsys.readouterr().err
