@@ -485,3 +485,22 @@ def test_cli_lock_and_default_tip(capsys):
     with pytest.raises(SystemExit):
         main(["info", str(_erd(XARM7)), "--lock", "joint3"])
     assert "NAME=VALUE" in capsys.readouterr().err
+
+
+def test_viewer_model_of_a_locked_arm_has_the_locked_value(rng):
+    """The viewer rebuilds the model from the file: the locked joint must sit at its value."""
+    import warnings
+
+    import pinocchio as pin
+
+    from offsetik.viewer import _build_visuals
+
+    arm = offsetik.Arm.from_urdf(_erd(XARM7), locked={"joint3": 0.4})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # meshes may be missing: the kinematics is what is tested
+        model, _ = _build_visuals(arm, skeleton=True)
+    data = model.createData()
+    q = rng.uniform(arm.lower, arm.upper)
+    pin.framesForwardKinematics(model, data, q)
+    T = data.oMf[model.getFrameId("link_eef", pin.BODY)].homogeneous
+    assert_transforms_close(T, arm.fk(q), 1e-12, 1e-12)

@@ -448,8 +448,12 @@ def _build_visuals(arm, skeleton: bool | None):
             stacklevel=3,
         )
     lock = [full.getJointId(name) for name in arm.locked_joints]
+    q0 = pin.neutral(full)
+    for name, value in getattr(arm, "locked_values", {}).items():  # joints locked by the user
+        jm = full.joints[full.getJointId(name)]
+        q0[jm.idx_q:jm.idx_q + jm.nq] = (np.cos(value), np.sin(value)) if jm.nq == 2 else value
     if lock:
-        model, geom = pin.buildReducedModel(full, geom, lock, pin.neutral(full))
+        model, geom = pin.buildReducedModel(full, geom, lock, q0)
     else:
         model = full
     if list(model.names) != list(arm.model.names) or model.nq != arm.model.nq:
