@@ -290,3 +290,33 @@ def test_model_values_are_finite_after_load(write_urdf):
 def test_chain_errors_are_chain_errors(write_urdf):
     with pytest.raises(ChainError):
         offsetik.Arm.from_urdf(write_urdf(serial_urdf(["revolute"] * 5)))
+
+
+def test_huge_limits_are_refused_on_the_arm_only(write_urdf):
+    """±1e16 ("unlimited", as Gazebo models write) on a joint off the chain is fine; on an
+    arm joint it is refused, naming it."""
+    side = ('<link name="rotor"/><joint name="spin" type="revolute"><parent link="base_link"/>'
+            '<child link="rotor"/><axis xyz="0 0 1"/>'
+            '<limit lower="-1e16" upper="1e16" effort="1" velocity="1"/></joint>')
+    text = serial_urdf(SIX).replace("</robot>", side + "</robot>")
+    arm = offsetik.Arm.from_urdf(write_urdf(text), tip="tool0")
+    assert "spin" in arm.locked_joints
+    text = _with_joint(serial_urdf(SIX), "q2", 'lower="-2.5" upper="2.5"', 'lower="-1e16" upper="1e16"')
+    _raises(write_urdf(text, name="h.urdf"), "'q2'", "MAX_ANGLE", "continuous")
+
+
+def test_every_example_robot_data_urdf_reads_or_says_why():
+    """71 real URDFs: all but two parse (one is a xacro wrapper without links; our check is the
+    same one as before), none raises anything but URDFParseError."""
+    from offsetik.bundled import example_robot_data_dir
+
+    files = sorted((example_robot_data_dir() / "robots").rglob("*.urdf"))
+    assert len(files) > 50
+    refused = []
+    for f in files:
+        try:
+            U.parse_urdf(f)
+        except URDFParseError as exc:
+            refused.append((f.name, str(exc)))
+    assert [n for n, _ in refused] == ["ur3.urdf"], refused
+    assert "defines no links" in refused[0][1]

@@ -37,7 +37,7 @@ from .results import IKResult, Reason
 from .solver import OrthonormalizationWarning
 from .trajectory import TrajectoryResult
 from .viewer import MeshNotFoundWarning, Viewer, view_trajectory
-from .wrist import WristGeometry
+from .wrist import SolverClass, WristGeometry
 
 __version__ = "0.1.0"
 
@@ -59,6 +59,7 @@ __all__ = [
     "PoseNormalizationWarning",
     "Reason",
     "RobotNotFoundError",
+    "SolverClass",
     "TrajectoryResult",
     "URDFParseError",
     "UnsupportedGeometryError",

@@ -21,7 +21,7 @@ from .errors import (
     URDFParseError,
     UnsupportedJointError,
 )
-from .urdf import chain_between, chain_xml, default_tip, parse_urdf
+from .urdf import MAX_ANGLE, chain_between, chain_xml, default_tip, parse_urdf
 
 __all__ = ["Arm", "JointInfo"]
 
@@ -128,6 +128,12 @@ class Arm:
                 f"{names}); offsetik needs exactly 6 revolute joints{more}"
             )
         for j in moving:
+            if j.type == "revolute" and max(abs(j.lower), abs(j.upper)) > MAX_ANGLE:
+                raise URDFParseError(
+                    f"URDF {path}: joint {j.name!r} has the limits [{j.lower:g}, {j.upper:g}] rad, "
+                    f"beyond {MAX_ANGLE:g} rad (offsetik.urdf.MAX_ANGLE); if it turns freely, "
+                    "make it continuous"
+                )
             if j.type == "revolute" and j.lower == j.upper:
                 raise URDFParseError(
                     f"URDF {path}: joint {j.name!r} has the range [{j.lower:g}, {j.upper:g}] rad: it "

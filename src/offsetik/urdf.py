@@ -21,7 +21,9 @@ which is what Pinocchio builds (so the rest of the tree costs nothing).
 Limits (documented, checked before anything is built)
 -----------------------------------------------------
 MAX_LINKS = 10,000 links in the file; MAX_DEPTH = 1,000 links from the root to the tip;
-MAX_LENGTH = 1e4 m for any origin coordinate; MAX_ANGLE = 1e3 rad for any rpy angle or limit.
+MAX_LENGTH = 1e4 m for any origin coordinate; MAX_ANGLE = 1e3 rad for any rpy angle, and for
+the limits of the arm's own joints (checked when the arm is loaded: files such as Gazebo
+models write ±1e16 for "unlimited" on joints that are not an arm's).
 """
 
 from __future__ import annotations
@@ -79,6 +81,8 @@ class UrdfJoint:
         The joint this one mimics.
     axis : tuple of float
         The axis as written (default ``(1, 0, 0)``).
+    element : xml.etree.ElementTree.Element
+        The joint's XML, copied as it is into the chain's URDF (:func:`chain_xml`).
     """
 
     name: str
@@ -118,6 +122,8 @@ class UrdfTree:
         Link name -> the joint whose child it is (the root has none).
     children : dict
         Link name -> the joints whose parent it is.
+    link_elements : dict
+        Link name -> its XML element.
     """
 
     name: str
@@ -211,7 +217,7 @@ def _read_joint(el, path: Path) -> UrdfJoint:
     origin = el.find("origin")
     _triple(origin, "xyz", (0.0, 0.0, 0.0), f"{where} <origin>", path, MAX_LENGTH, "m")
     _triple(origin, "rpy", (0.0, 0.0, 0.0), f"{where} <origin>", path, MAX_ANGLE, "rad")
-    axis = _triple(el.find("axis"), "xyz", (1.0, 0.0, 0.0), f"{where} <axis>", path, math.inf, "")
+    axis = _triple(el.find("axis"), "xyz", (1.0, 0.0, 0.0), f"{where} <axis>", path, MAX_LENGTH, "")
     if kind != "fixed" and math.sqrt(sum(a * a for a in axis)) < 1e-9:
         raise _fail(path, f"{where}: <axis xyz=\"{el.find('axis').get('xyz')}\"> is zero; "
                           "give the joint's axis direction")
@@ -219,7 +225,7 @@ def _read_joint(el, path: Path) -> UrdfJoint:
     lower = upper = None
     if lim is not None:
         for key in ("effort", "velocity"):
-            if _number(lim, key, f"{where} <limit>", path) is None and kind in ("revolute", "prismatic"):
+            if _number(lim, key, f"{where} <limit>", path) is None:
                 raise _fail(path, f"{where}: <limit> has no {key} (the URDF specification requires "
                                   "effort and velocity)")
     if kind in ("revolute", "prismatic"):
@@ -232,8 +238,6 @@ def _read_joint(el, path: Path) -> UrdfJoint:
         upper = 0.0 if hi is None else hi
         if lower > upper:
             raise _fail(path, f"{where}: <limit> lower={lower:g} is above upper={upper:g}")
-        if kind == "revolute" and max(abs(lower), abs(upper)) > MAX_ANGLE:
-            raise _fail(path, f"{where}: <limit> [{lower:g}, {upper:g}] exceeds {MAX_ANGLE:g} rad")
     mimic = el.find("mimic")
     return UrdfJoint(name=name, type=kind, parent=parent.get("link"), child=child.get("link"),
                      lower=lower, upper=upper, has_limit=lim is not None,
@@ -297,9 +301,6 @@ def parse_urdf(path: str | Path) -> UrdfTree:
                               f"{parent_joint[j.child].name!r} and {j.name!r}; a URDF is a tree")
         parent_joint[j.child] = j
         children[j.parent].append(j)
-    for j in joints:
-        if j.mimic is not None and j.mimic not in names:
-            raise _fail(path, f"joint {j.name!r} mimics joint {j.mimic!r}, which is not defined")
     _check_cycles(path, links, parent_joint, children)
     roots = [name for name in links if name not in parent_joint]
     if len(roots) != 1:
