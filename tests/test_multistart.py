@@ -73,6 +73,11 @@ def test_info_says_which_solver(capsys):
     assert main(["info", "hsr_br606", "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
     assert info["solver"]["label"] == "analytic + complete" and info["solver"]["complete"]
+    args = ["solve", str(PANDA), "--lock", "panda_joint7=0.3", "--xyz", "0.4", "0.1", "0.5",
+            "--rpy", "180", "0", "0", "--deg", "--all"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "solution(s) for panda" in out and "numeric only: not proven complete" in out
 
 
 def test_ik_reaches_the_pose_by_pinocchio(panda, pin_fk):

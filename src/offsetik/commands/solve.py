@@ -100,6 +100,8 @@ def run(args) -> int:
         print("best attempt (rad): " + " ".join(f"{x:+.6f}" for x in r.q))
         return 1
     print(f"{len(results)} solution(s) for {arm.name}; joints: {', '.join(arm.joint_names)}")
+    if args.all and not all(r.complete for r in results):
+        print(f"  (found by {arm.solver_class.label}: not proven complete, others may exist)")
     for k, r in enumerate(results, start=1):
         flag = "  (singular: one of a family)" if r.singular else ""
         print(f"[{k}] rad  " + " ".join(f"{x:+9.5f}" for x in r.q))
