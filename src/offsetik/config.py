@@ -29,6 +29,9 @@ globals().update(KERNEL)
 #: Numeric-only arms (outside the analytic class): Newton starts per pose, spread within the
 #: limits by a fixed generator (the same poses give the same answers), plus q_ref when given.
 NUMERIC_STARTS = 64
+#: Numeric-only arms, ik: further starts tried when none of the first NUMERIC_STARTS gave an
+#: in-limit solution (a solution near tight limits has a small basin), before failing.
+NUMERIC_RETRY_STARTS = 192
 #: Numeric-only arms: Newton iterations per start, at least (a random start is far away).
 NUMERIC_ITER = 100
 #: Numeric-only arms, ik without q_ref: starts tried per round before the first in-limit
@@ -38,5 +41,6 @@ NUMERIC_ROUND = 16
 #: Between ORTHO_TOL and this, the rotation is re-orthonormalised with a warning; above, rejected.
 ORTHO_REPAIR_TOL = 1e-4
 
-__all__ = sorted([*KERNEL, "KERNEL", "NUMERIC_ITER", "NUMERIC_ROUND", "NUMERIC_STARTS",
+__all__ = sorted([*KERNEL, "KERNEL", "NUMERIC_ITER", "NUMERIC_RETRY_STARTS", "NUMERIC_ROUND",
+                  "NUMERIC_STARTS",
                   "ORTHO_REPAIR_TOL", "ORTHO_TOL"])

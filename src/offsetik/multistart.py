@@ -5,7 +5,8 @@ parallel, or two consecutive wrist axes are parallel; ``arm.solver_class.kind ==
 "numeric"``), :class:`~offsetik.solver.Solver` hands each pose to :class:`MultiStart`.  It
 starts the kernel's Newton (``offsetik._core.newton_many``, the same Newton every other path
 uses) from :data:`~offsetik.config.NUMERIC_STARTS` configurations spread within the limits
-by a fixed generator (and from ``q_ref`` first when one is given), wraps the converged ones
+by a fixed generator (and from ``q_ref`` first when one is given; ``ik`` tries
+:data:`~offsetik.config.NUMERIC_RETRY_STARTS` more before it fails), wraps the converged ones
 into the limits with the kernel's ``wrap_limits``, and keeps the distinct ones.  Results are
 :class:`~offsetik.results.IKResult` as usual, with ``complete=False``: nothing proves that no
 solution was missed.  Limits are handled as on the analytic path (only in-limit solutions
@@ -23,6 +24,7 @@ from .config import (
     DEDUP_TOL,
     NEAR_SOLUTION,
     NUMERIC_ITER,
+    NUMERIC_RETRY_STARTS,
     NUMERIC_ROUND,
     NUMERIC_STARTS,
     WARM_RADIUS,
@@ -32,14 +34,14 @@ from .results import IKResult, Reason
 __all__ = ["MultiStart"]
 
 
-def _starts(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """The middle of the limits, then NUMERIC_STARTS - 1 points drawn in the limits (each
-    range cut to one turn about its middle) by a generator with a fixed seed."""
+def _starts(lower: np.ndarray, upper: np.ndarray, n: int) -> np.ndarray:
+    """The middle of the limits, then n - 1 points drawn in the limits (each range cut to one
+    turn about its middle) by a generator with a fixed seed."""
     mid = 0.5 * (lower + upper)
     lo = np.maximum(lower, mid - math.pi)
     hi = np.minimum(upper, mid + math.pi)
     rng = np.random.default_rng(20241216)
-    pts = rng.uniform(lo, hi, size=(NUMERIC_STARTS - 1, 6))
+    pts = rng.uniform(lo, hi, size=(n - 1, 6))
     return np.ascontiguousarray(np.vstack([mid, pts]))
 
 
@@ -55,7 +57,9 @@ class MultiStart:
     def __init__(self, solver):
         self.solver = solver
         self.k = solver._k
-        self.starts = _starts(solver._lower, solver._upper)
+        every = _starts(solver._lower, solver._upper, NUMERIC_STARTS + NUMERIC_RETRY_STARTS)
+        self.starts = every[:NUMERIC_STARTS]
+        self.retry = every[NUMERIC_STARTS:]  # ik only, when the first starts all failed
         self.hess_bound = solver.arm._hess_bound
 
     # ------------------------------------------------------------------ kernel runs
@@ -106,6 +110,12 @@ class MultiStart:
                           [f"numeric:{i}" for i in range(a, b)], found, outside, best)
                 if found:
                     return self._result(found[0], tol)
+        if self.retry.shape[0]:
+            self._run(T, self.retry, tol, iters, qr,
+                      [f"numeric:{n + i}" for i in range(self.retry.shape[0])], found, outside, best)
+            if found:
+                key = (lambda f: 0.0) if qr is None else (lambda f: float(np.linalg.norm(f[0] - qr)))
+                return self._result(min(found, key=key), tol)
         if not diagnose:
             return None
         return self._failure(T, outside, best[0], tol, iters, best_effort)
