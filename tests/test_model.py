@@ -504,3 +504,14 @@ def test_viewer_model_of_a_locked_arm_has_the_locked_value(rng):
     pin.framesForwardKinematics(model, data, q)
     T = data.oMf[model.getFrameId("link_eef", pin.BODY)].homogeneous
     assert_transforms_close(T, arm.fk(q), 1e-12, 1e-12)
+
+
+def test_tool0_is_kept_when_fixed_links_hang_beyond_it(write_urdf):
+    """A camera fixed below tool0: the default tip stays tool0 (as before the default became
+    the end of the chain); without tool0 the camera is the end."""
+    text = serial_urdf(["revolute"] * 6).replace(
+        "</robot>", '<link name="camera"/><joint name="cam" type="fixed"><parent link="tool0"/>'
+                    '<child link="camera"/><origin xyz="0 0 0.05"/></joint></robot>')
+    assert offsetik.Arm.from_urdf(write_urdf(text)).tip == "tool0"
+    renamed = text.replace('"tool0"', '"flange"')
+    assert offsetik.Arm.from_urdf(write_urdf(renamed, name="r.urdf")).tip == "camera"

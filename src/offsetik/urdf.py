@@ -427,8 +427,9 @@ def default_tip(tree: UrdfTree, locked=(), base: str | None = None) -> TipChoice
     candidate; a movable joint after at least one arm joint that belongs to a gripper
     (a mimic or prismatic joint, or one whose name or child says gripper, finger, hand, claw
     or jaw, with no other revolute joint below it) ends the arm there.  Among the ends found, those with 6 arm joints are preferred,
-    then those with the most; one that is an ancestor of another is dropped; ``tool0`` wins a
-    remaining tie.
+    then those with the most; one that is an ancestor of another is dropped.  ``tool0`` (the
+    ROS-Industrial tool frame) is taken when it ends the same arm: when the end found lies
+    beyond it through fixed joints (a camera on the flange), or to break a tie.
 
     Parameters
     ----------
@@ -480,13 +481,16 @@ def default_tip(tree: UrdfTree, locked=(), base: str | None = None) -> TipChoice
     for c in best:
         ancestors.update(_path_to_root(tree, c)[1:])
     best = sorted(c for c in best if c not in ancestors)
-    if len(best) > 1 and "tool0" in best:
-        best = ["tool0"]
+    tool0 = state.get("tool0")
+    if tool0 is not None and not tool0[2] and tool0[1] == "tool0" and \
+            all(tool0[0] == ends[c] and (c == "tool0" or "tool0" in _path_to_root(tree, c)
+                                         or len(best) > 1) for c in best):
+        best = ["tool0"]  # the ROS-Industrial tool frame, when it ends the same arm
     if len(best) > 1:
         listed = ", ".join(f"{c} ({ends[c]} joints)" for c in best)
         raise ChainError(f"URDF {tree.path}: the end of the arm is ambiguous; choose the tip link "
                          f"with tip=... (--tip): candidates are {listed}")
     tip = best[0]
-    n = ends[tip]
+    n = state[tip][0]
     return TipChoice(tip, f"tip {tip!r} chosen as the end of the serial chain ({n} movable joints "
                           f"from {start!r}); choose another with tip=... (--tip)")
