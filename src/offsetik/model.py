@@ -84,6 +84,8 @@ class Arm:
         The ``locked`` chain joints and their values (radians).
     tip_choice : str or None
         When no tip was given: which link was chosen as the end of the serial chain, and why.
+    solver_class : SolverClass
+        Which solver applies (analytic + complete, analytic seed + Newton, numeric only) and why.
     """
 
     def __init__(self, urdf_path: str | Path, tip: str | None = None, base: str | None = None,
