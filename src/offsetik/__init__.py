@@ -38,7 +38,7 @@ from .results import IKResult, Reason
 from .solver import OrthonormalizationWarning, ReferenceWarning
 from .trajectory import TrajectoryResult
 from .viewer import MeshNotFoundWarning, Viewer, view_trajectory
-from .wrist import WristGeometry
+from .wrist import SolverClass, WristGeometry
 
 __version__ = "0.1.0"
 
@@ -61,6 +61,7 @@ __all__ = [
     "Reason",
     "ReferenceWarning",
     "RobotNotFoundError",
+    "SolverClass",
     "TrajectoryResult",
     "URDFParseError",
     "UnknownOptionError",

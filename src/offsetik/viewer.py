@@ -473,8 +473,12 @@ def _build_visuals(arm, skeleton: bool | None):
             MeshNotFoundWarning,
         )
     lock = [full.getJointId(name) for name in arm.locked_joints]
+    q0 = pin.neutral(full)
+    for name, value in getattr(arm, "locked_values", {}).items():  # joints locked by the user
+        jm = full.joints[full.getJointId(name)]
+        q0[jm.idx_q:jm.idx_q + jm.nq] = (np.cos(value), np.sin(value)) if jm.nq == 2 else value
     if lock:
-        model, geom = pin.buildReducedModel(full, geom, lock, pin.neutral(full))
+        model, geom = pin.buildReducedModel(full, geom, lock, q0)
     else:
         model = full
     if list(model.names) != list(arm.model.names) or model.nq != arm.model.nq:
@@ -482,7 +486,7 @@ def _build_visuals(arm, skeleton: bool | None):
     if skeleton is None:
         skeleton = bool(missing) or not has_visuals
     if skeleton:
-        tip = model.getFrameId(arm.tip)
+        tip = model.getFrameId(arm.tip, pin.BODY)
         _add_skeleton(model, geom, tip, radius=0.018 * _reach(model, tip))
     return model, geom
 
