@@ -15,6 +15,7 @@ __all__ = [
     "DescriptionError",
     "InvalidInputError",
     "LinkNotFoundError",
+    "MapChunkError",
     "MissingDependencyError",
     "OffsetIKError",
     "PoseFileError",
@@ -95,3 +96,7 @@ class ViewerError(OffsetIKError, RuntimeError):
 
 class KernelError(OffsetIKError, RuntimeError):
     """The compiled kernel refused its input or failed (a bug in offsetik: please report it)."""
+
+
+class MapChunkError(OffsetIKError, RuntimeError):
+    """A chunk of a capability map (:mod:`offsetik.reach`) failed; the message names its voxel range."""

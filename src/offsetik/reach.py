@@ -1,0 +1,685 @@
+"""Reachability and capability maps, computed on Dask and stored in Zarr.
+
+A capability map (Zacharias et al., 2007; ROS's *reuleaux*) samples the workspace on a grid of
+voxels and, at every voxel centre, a fixed set of tool orientations.  Each (position ×
+orientation) pose is solved with :meth:`Arm.ik_all <offsetik.model.Arm.ik_all>` (every
+in-limit solution), and per voxel the map keeps:
+
+``reachable``
+    how many of the K orientations have at least one in-limit solution;
+``index``
+    the reachability index, ``reachable / K`` (0 to 1);
+``solutions``
+    the total number of in-limit solutions over the K orientations;
+``solutions_per_reachable``
+    ``solutions / reachable`` (0 where nothing is reachable);
+``manipulability`` (optional)
+    the largest Yoshikawa manipulability ``|det J|`` over every solution at the voxel
+    (geometric Jacobian, metres and radians; 0 where nothing is reachable).
+
+Orientations
+------------
+:func:`so3_orientations` gives K rotations spread uniformly over SO(3) by the super-Fibonacci
+spiral of Alexa (CVPR 2022, "Super-Fibonacci spirals: fast, low-discrepancy sampling of SO(3)"):
+deterministic, any K, low discrepancy with respect to the Haar measure.
+:func:`cone_orientations` gives K rotations whose tool z axis lies within a half-angle of a
+given direction (a Fibonacci spiral on the spherical cap, the spin about the tool axis by the
+golden ratio), for "which approach directions reach this fixture" maps.
+
+Computation
+-----------
+The voxels are cut into chunks; a chunk of C voxels is one call of the batch kernel on C·K poses
+(:func:`offsetik.batch.ik_all_batch`).  The chunks are the blocks of a :mod:`dask.array`
+computation run on a ``dask.distributed.Client`` (a local cluster by default, or the one you
+pass).  The arm (its URDF text, tip and base) and the orientation set go to every worker once,
+by a :class:`~distributed.diagnostics.plugin.WorkerPlugin`; each worker process loads the arm
+once (a cache keyed by the SHA-256 of the URDF, tip, base and orientations) and every task
+then only carries its voxel numbers.  Results come back to the client, which writes them chunk
+by chunk into the Zarr store, and marks each chunk done after its data is written: a map
+whose computation was interrupted (Ctrl-C, a lost client, ``max_chunks``) is completed with
+``resume=True`` without recomputing the chunks already written.  A worker that dies has its
+chunks recomputed by Dask on another worker; the kernel is deterministic, so the store is
+identical, byte for byte, to that of an uninterrupted run.  A chunk that raises is reported as
+:class:`~offsetik.errors.MapChunkError` naming its voxel range.
+
+Store layout (a Zarr group)
+---------------------------
+``stats``  (V, S) float32, chunks (C, S)
+    one row per voxel (flat index, x slowest, z fastest), one column per statistic
+    (names in the ``columns`` attribute);
+``done``  (number of chunks,) uint8
+    1 when the chunk's row block is written;
+``orientations``  (K, 3, 3) float64
+    the rotations of the tool, in the base frame.
+
+The group's attributes hold the grid (``origin``, ``voxel``, ``shape``), the orientation
+set's description, the robot's name, tip and base, the SHA-256 of its URDF, offsetik's
+version, ``tol``, ``max_iter`` and the chunk size.  :func:`load_map` reads a store back as a
+:class:`CapabilityMap`.
+
+Dask and Zarr are in the optional extra ``scale`` (``pip install "offsetik[scale]"``); this
+module imports them only when a map is computed or read.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InvalidInputError, MapChunkError, MissingDependencyError
+
+__all__ = [
+    "COLUMNS",
+    "FORMAT",
+    "CapabilityMap",
+    "VoxelGrid",
+    "capability_map",
+    "cone_orientations",
+    "load_map",
+    "so3_orientations",
+    "workspace_box",
+]
+
+#: The ``format`` attribute of a map store (bumped when the layout changes).
+FORMAT = "offsetik.capability_map/1"
+#: The statistics columns, in order (``manipulability`` only when asked for).
+COLUMNS = ("reachable", "index", "solutions", "solutions_per_reachable", "manipulability")
+#: Poses (voxels × orientations) aimed at per chunk when ``chunk`` is not given: one kernel call
+#: of about 10-25 s on one core, long enough that Dask's per-task cost (~1 ms) is negligible.
+POSES_PER_CHUNK = 40000
+#: Super-Fibonacci constants (Alexa 2022): φ = √2 and ψ, the real root of ψ⁴ = ψ + 4.
+_PHI = math.sqrt(2.0)
+_PSI = 1.533751168755204288118041
+#: Golden ratio (cone spin).
+_GOLDEN = (1.0 + math.sqrt(5.0)) / 2.0
+
+
+def _need_scale():
+    """Import dask.array, distributed and zarr, or say what to install."""
+    try:
+        import dask  # noqa: F401
+        import dask.array  # noqa: F401
+        import zarr  # noqa: F401
+    except ImportError as exc:
+        raise MissingDependencyError(
+            f"capability maps need Dask and Zarr ({exc.name} is missing): "
+            'pip install "offsetik[scale]"') from exc
+    import dask.array as da
+    import zarr
+
+    return da, zarr
+
+
+# ============================================================================ sampling
+def workspace_box(arm, samples: int = 4000, margin: float = 0.05, rng=0) -> np.ndarray:
+    """Bounding box (2, 3) of the tip positions of random in-limit configurations, grown by
+    ``margin`` times its size on each side (metres).
+
+    Parameters
+    ----------
+    arm : Arm
+    samples : int
+        Random configurations drawn.
+    margin : float
+        Growth on each side, as a fraction of the box's size.
+    rng : int or numpy.random.Generator
+        Seed; the same seed gives the same box.
+
+    Returns
+    -------
+    ndarray (2, 3)
+        ``[lower, upper]`` corners.
+    """
+    if not (margin >= 0):
+        raise InvalidInputError(f"margin must be >= 0, got {margin}")
+    Q = arm.random_q(int(samples), np.random.default_rng(rng))
+    P = arm.fk_batch(Q)[:, :3, 3]
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    pad = margin * (hi - lo)
+    return np.stack([lo - pad, hi + pad])
+
+
+def _check_count(n, what: str) -> int:
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise InvalidInputError(f"{what} must be a whole number >= 1, got {n!r}")
+    return int(n)
+
+
+def so3_orientations(n: int) -> np.ndarray:
+    """``n`` rotations spread uniformly over SO(3) (super-Fibonacci spiral, Alexa 2022).
+
+    Sample i (i = 0 … n−1) is the unit quaternion ``(r sin α, r cos α, R sin β, R cos β)``
+    with ``s = i + ½``, ``r = √(s/n)``, ``R = √(1 − s/n)``, ``α = 2π s/φ``, ``β = 2π s/ψ``
+    (φ = √2, ψ⁴ = ψ + 4), taken as ``(x, y, z, w)``.  Deterministic: the same ``n`` always
+    gives the same set.
+
+    Parameters
+    ----------
+    n : int
+
+    Returns
+    -------
+    ndarray (n, 3, 3)
+        Rotation matrices.
+    """
+    from .paths import quaternion_to_matrix
+
+    n = _check_count(n, "the number of orientations")
+    s = np.arange(n, dtype=float) + 0.5
+    r = np.sqrt(s / n)
+    R = np.sqrt(1.0 - s / n)
+    a = 2.0 * math.pi * s / _PHI
+    b = 2.0 * math.pi * s / _PSI
+    xyzw = np.column_stack([r * np.sin(a), r * np.cos(a), R * np.sin(b), R * np.cos(b)])
+    return np.ascontiguousarray(quaternion_to_matrix(xyzw[:, [3, 0, 1, 2]]))
+
+
+def cone_orientations(n: int, axis=(0.0, 0.0, -1.0), half_angle: float = math.pi / 4) -> np.ndarray:
+    """``n`` rotations whose tool z axis lies within ``half_angle`` of ``axis``.
+
+    The z axes follow a Fibonacci spiral on the spherical cap (uniform in area: ``cos θ``
+    evenly spaced in ``[cos half_angle, 1]``, the azimuth advancing by the golden angle); the
+    spin about the tool axis advances by 2π/golden-ratio per sample.
+
+    Parameters
+    ----------
+    n : int
+    axis : array_like (3,)
+        Direction of the cone's axis in the base frame (need not be unit length); the
+        default points down.
+    half_angle : float
+        Radians, in (0, π].
+
+    Returns
+    -------
+    ndarray (n, 3, 3)
+    """
+    n = _check_count(n, "the number of orientations")
+    a = np.asarray(axis, dtype=float)
+    if a.shape != (3,) or not np.isfinite(a).all() or np.linalg.norm(a) < 1e-12:
+        raise InvalidInputError(f"the cone axis must be a non-zero 3-vector, got {axis!r}")
+    if not (0.0 < half_angle <= math.pi):
+        raise InvalidInputError(f"the cone half-angle must be in (0, pi] radians, got {half_angle!r}")
+    a = a / np.linalg.norm(a)
+    s = np.arange(n, dtype=float) + 0.5
+    cos_t = 1.0 - (1.0 - math.cos(half_angle)) * s / n
+    sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t**2))
+    az = 2.0 * math.pi * s / _GOLDEN**2
+    spin = 2.0 * math.pi * s / _GOLDEN
+    # frame of the cone: e3 = axis, e1, e2 completing it
+    helper = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(a, helper)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(a, e1)
+    z = (sin_t * np.cos(az))[:, None] * e1 + (sin_t * np.sin(az))[:, None] * e2 + cos_t[:, None] * a
+    # x axis: a reference orthogonal to z, turned by the spin about z
+    ref = np.where(np.abs(z @ e1)[:, None] < 0.9, e1, e2)
+    x0 = ref - (ref * z).sum(1)[:, None] * z
+    x0 /= np.linalg.norm(x0, axis=1)[:, None]
+    y0 = np.cross(z, x0)
+    x = np.cos(spin)[:, None] * x0 + np.sin(spin)[:, None] * y0
+    y = np.cross(z, x)
+    return np.ascontiguousarray(np.stack([x, y, z], axis=2))
+
+
+@dataclasses.dataclass(frozen=True)
+class VoxelGrid:
+    """A regular grid of voxel centres.
+
+    Voxel ``(i, j, k)`` has its centre at ``origin + voxel * (i, j, k)``; its flat index is
+    ``(i * ny + j) * nz + k`` (x slowest).
+
+    Attributes
+    ----------
+    origin : tuple of float
+        Centre of voxel (0, 0, 0), metres.
+    voxel : float
+        Edge length, metres.
+    shape : tuple of int
+        Voxels along x, y, z.
+    """
+
+    origin: tuple
+    voxel: float
+    shape: tuple
+
+    @classmethod
+    def from_box(cls, box, voxel: float) -> "VoxelGrid":
+        """The grid of ``voxel``-sized cells covering ``box`` ((2, 3), metres), centred on it."""
+        b = np.asarray(box, dtype=float)
+        if b.shape != (2, 3) or not np.isfinite(b).all() or (b[1] < b[0]).any():
+            raise InvalidInputError(f"the region must be a (2, 3) box [lower, upper] with lower <= upper, got {box!r}")
+        if not (isinstance(voxel, (int, float, np.floating)) and math.isfinite(voxel) and voxel > 0):
+            raise InvalidInputError(f"the voxel size must be > 0 metres, got {voxel!r}")
+        voxel = float(voxel)
+        shape = np.maximum(1, np.ceil((b[1] - b[0]) / voxel - 1e-9)).astype(int)
+        origin = 0.5 * (b[0] + b[1]) - 0.5 * (shape - 1) * voxel
+        return cls(tuple(float(v) for v in origin), voxel, tuple(int(v) for v in shape))
+
+    @property
+    def size(self) -> int:
+        """Number of voxels."""
+        return int(np.prod(self.shape))
+
+    def centres(self, ids=None) -> np.ndarray:
+        """Centres (M, 3) of the voxels with flat indices ``ids`` (default: all), metres."""
+        ids = np.arange(self.size) if ids is None else np.asarray(ids, dtype=np.int64)
+        ijk = np.stack(np.unravel_index(ids, self.shape), axis=1).astype(float)
+        return np.asarray(self.origin) + self.voxel * ijk
+
+    def attrs(self) -> dict:
+        """The grid as JSON-ready attributes."""
+        return {"origin": list(self.origin), "voxel": self.voxel, "shape": list(self.shape)}
+
+
+# ============================================================================ per worker
+#: job key -> (arm, rotations): what each process has loaded (once per process).
+_JOBS: dict = {}
+#: job key -> payload, registered by the worker plugin (or in this process for serial runs).
+_PAYLOADS: dict = {}
+#: How many times this process loaded an arm for a map (tests check "once per worker").
+LOADS = {"count": 0}
+
+
+def _job_for(key: str):
+    job = _JOBS.get(key)
+    if job is None:
+        payload = _PAYLOADS.get(key)
+        if payload is None:
+            raise MapChunkError(f"this worker has no arm for map job {key[:12]}: the worker "
+                                "plugin that ships it was not registered (use capability_map)")
+        job = _load_job(payload)
+        _JOBS[key] = job
+    return job
+
+
+def _load_job(payload: dict):
+    import tempfile
+
+    from .model import Arm
+
+    with tempfile.TemporaryDirectory(prefix="offsetik-map-") as tmp:
+        path = Path(tmp) / "robot.urdf"
+        path.write_text(payload["urdf"], encoding="utf-8")
+        arm = Arm.from_urdf(path, tip=payload["tip"], base=payload["base"])
+        arm._kernel  # build the kernel's constants now, once
+    LOADS["count"] += 1
+    R = np.asarray(payload["rotations"], dtype=float)
+    R.setflags(write=False)
+    return arm, R
+
+
+def _block_stats(ids, *, key: str, grid: VoxelGrid, tol: float, max_iter: int,
+                 manipulability: bool) -> np.ndarray:
+    """Statistics (n, S) float32 of the voxels ``ids``: one call of the batch kernel."""
+    ids = np.asarray(ids)
+    if ids.size == 0:
+        return np.zeros((0, len(_columns(manipulability))), np.float32)
+    lo, hi = int(ids[0]), int(ids[-1])
+    try:
+        arm, R = _job_for(key)
+        return _solve_voxels(arm, R, grid.centres(ids), tol, max_iter, manipulability)
+    except MapChunkError:
+        raise
+    except Exception as exc:  # report which chunk failed, keep the cause
+        raise MapChunkError(f"the chunk of voxels {lo}..{hi} failed: {type(exc).__name__}: {exc}") from exc
+
+
+def _solve_voxels(arm, R, P, tol, max_iter, manipulability) -> np.ndarray:
+    from .batch import ik_all_batch
+
+    n, K = P.shape[0], R.shape[0]
+    T = np.zeros((n, K, 4, 4))
+    T[:, :, :3, :3] = R[None]
+    T[:, :, :3, 3] = P[:, None, :]
+    T[:, :, 3, 3] = 1.0
+    res = ik_all_batch(arm, T.reshape(-1, 4, 4), tol=tol, max_iter=max_iter)
+    c = res.counts.reshape(n, K).astype(np.int64)
+    reachable = (c > 0).sum(axis=1)
+    sols = c.sum(axis=1)
+    cols = [reachable, reachable / K, sols, np.where(reachable > 0, sols / np.maximum(reachable, 1), 0.0)]
+    if manipulability:
+        best = np.zeros(n)
+        if res.total:
+            m = np.array([abs(np.linalg.det(arm.jacobian(q))) for q in res.solutions])
+            voxel_of = np.repeat(np.arange(n * K), res.counts) // K
+            np.maximum.at(best, voxel_of, m)
+        cols.append(best)
+    return np.column_stack(cols).astype(np.float32)
+
+
+def _columns(manipulability: bool) -> tuple:
+    return COLUMNS if manipulability else COLUMNS[:-1]
+
+
+# ============================================================================ the map
+@dataclasses.dataclass(frozen=True)
+class CapabilityMap:
+    """A capability map read from its Zarr store (see :func:`load_map`).
+
+    Attributes
+    ----------
+    path : Path
+        The store.
+    grid : VoxelGrid
+    orientations : ndarray (K, 3, 3)
+    columns : tuple of str
+        Names of the columns of ``stats``.
+    stats : ndarray (V, S) float32
+        One row per voxel (flat index); rows of chunks not yet computed are 0.
+    done : ndarray (number of chunks,) of bool
+        The chunks written.
+    chunk : int
+        Voxels per chunk.
+    attrs : dict
+        The store's attributes (robot, urdf_sha256, offsetik_version, tol, ...).
+    computed_chunks : tuple of int
+        Chunks computed by the :func:`capability_map` call that returned this map (empty
+        from :func:`load_map`).
+    """
+
+    path: Path
+    grid: VoxelGrid
+    orientations: np.ndarray
+    columns: tuple
+    stats: np.ndarray
+    done: np.ndarray
+    chunk: int
+    attrs: dict
+    computed_chunks: tuple = dataclasses.field(default=(), compare=False)
+
+    @property
+    def complete(self) -> bool:
+        """True when every chunk is computed."""
+        return bool(self.done.all())
+
+    @property
+    def robot(self) -> str:
+        """The robot's name."""
+        return str(self.attrs["robot"])
+
+    def column(self, name: str) -> np.ndarray:
+        """One statistic (V,) as float64 (``"index"``, ``"reachable"``, ...)."""
+        if name not in self.columns:
+            raise InvalidInputError(f"the map has no column {name!r}; it has {', '.join(self.columns)}")
+        return self.stats[:, self.columns.index(name)].astype(float)
+
+    def volume(self, name: str = "index") -> np.ndarray:
+        """One statistic on the grid, shape ``grid.shape`` (indexed ``[i, j, k]``)."""
+        return self.column(name).reshape(self.grid.shape)
+
+    def voxel_done(self) -> np.ndarray:
+        """(V,) bool: the voxels whose chunk is computed."""
+        return np.repeat(self.done, self.chunk)[: self.grid.size]
+
+    def centres(self) -> np.ndarray:
+        """Voxel centres (V, 3), metres."""
+        return self.grid.centres()
+
+
+def _urdf_text(arm) -> str:
+    return Path(arm.urdf_path).read_text(encoding="utf-8")
+
+
+def _rotations(orientations, cone) -> tuple[np.ndarray, dict]:
+    if isinstance(orientations, (int, np.integer)) and not isinstance(orientations, bool):
+        if cone is None:
+            return so3_orientations(int(orientations)), {"method": "super-fibonacci", "n": int(orientations)}
+        axis, half = cone
+        R = cone_orientations(int(orientations), axis, half)
+        return R, {"method": "cone", "n": int(orientations),
+                   "axis": [float(v) for v in np.asarray(axis, float)], "half_angle": float(half)}
+    if cone is not None:
+        raise InvalidInputError("cone= needs orientations given as a count, not as rotations")
+    R = np.asarray(orientations, dtype=float)
+    if R.ndim != 3 or R.shape[1:] != (3, 3) or R.shape[0] < 1 or not np.isfinite(R).all():
+        raise InvalidInputError(f"orientations must be a count or (K, 3, 3) rotations, got shape {np.shape(orientations)}")
+    dev = np.abs(np.einsum("kji,kjl->kil", R, R) - np.eye(3)).max()
+    if dev > 1e-9 or (np.linalg.det(R) < 0).any():
+        raise InvalidInputError(f"orientations must be rotation matrices (max |RᵀR − I| = {dev:.2e})")
+    return np.ascontiguousarray(R), {"method": "given", "n": int(R.shape[0])}
+
+
+def _open_client(client):
+    """(client, owned): the client to use and whether we started (and must close) it."""
+    if client is None:
+        from distributed import Client, LocalCluster
+
+        cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        return Client(cluster), True
+    if isinstance(client, str):
+        from distributed import Client
+
+        return Client(client), True
+    return client, False
+
+
+def _create_store(zarr, path, attrs, grid, R, chunk, ncol):
+    root = zarr.open_group(str(path), mode="w")
+    make = getattr(root, "create_array", None) or root.create_dataset
+    nchunks = -(-grid.size // chunk)
+    make("stats", shape=(grid.size, ncol), chunks=(chunk, ncol), dtype="float32", fill_value=0.0)
+    make("done", shape=(nchunks,), chunks=(1,), dtype="uint8", fill_value=0)
+    orient = make("orientations", shape=R.shape, chunks=R.shape, dtype="float64", fill_value=0.0)
+    orient[...] = R
+    root.attrs.update(attrs)
+    return root
+
+
+def _same_map(old: dict, new: dict) -> list:
+    keys = ("format", "urdf_sha256", "tip", "base", "grid", "orientation_set", "orientations_sha256",
+            "tol", "max_iter", "chunk", "columns")
+    return [k for k in keys if old.get(k) != new.get(k)]
+
+
+def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, out,
+                   cone=None, manipulability: bool = False, client=None, chunk: int | None = None,
+                   resume: bool = False, overwrite: bool = False, tol: float = 1e-10,
+                   max_iter: int = 30, retries: int = 2, max_chunks: int | None = None,
+                   progress=None) -> CapabilityMap:
+    """Compute a reachability / capability map of ``arm`` into a Zarr store.
+
+    Parameters
+    ----------
+    arm : Arm
+    region : array_like (2, 3) or VoxelGrid, optional
+        The box ``[lower, upper]`` (metres) to cover with voxels, or a ready grid.  Default:
+        :func:`workspace_box` of the arm.
+    voxel : float
+        Voxel edge, metres (ignored when ``region`` is a :class:`VoxelGrid`).
+    orientations : int or array_like (K, 3, 3)
+        A count (:func:`so3_orientations`, or :func:`cone_orientations` with ``cone``) or the
+        rotations themselves.
+    out : str or Path
+        The Zarr store (a directory) to write.
+    cone : (axis, half_angle), optional
+        Restrict the orientations to tool z axes within ``half_angle`` radians of ``axis``.
+    manipulability : bool
+        Also store the best ``|det J|`` per voxel (one Jacobian per solution: slower).
+    client : distributed.Client, str or "serial", optional
+        Where to compute: a client you made, a scheduler address (``"tcp://host:8786"``), or
+        ``"serial"`` (this process, Dask's synchronous scheduler).  Default: a local cluster
+        with one single-threaded worker process per core, closed at the end.
+    chunk : int, optional
+        Voxels per chunk (one kernel call of ``chunk × K`` poses).  Default: about
+        :data:`POSES_PER_CHUNK` poses per chunk.
+    resume : bool
+        Continue the map already in ``out``: only the chunks not yet written are computed.
+        The store must hold the same map (arm, grid, orientations, tolerance, chunk size).
+    overwrite : bool
+        Replace an existing store at ``out``.
+    tol, max_iter :
+        As for :meth:`Arm.ik_all <offsetik.model.Arm.ik_all>`.
+    retries : int
+        Times Dask re-runs a chunk that raised before giving up (a worker that dies does not
+        count: its chunks are recomputed elsewhere, up to Dask's
+        ``distributed.scheduler.allowed-failures``).
+    max_chunks : int, optional
+        Compute at most this many of the missing chunks, then return (the map is incomplete;
+        continue it with ``resume=True``).
+    progress : callable(done, total), optional
+        Called with the chunks written so far and the chunks to compute.
+
+    Returns
+    -------
+    CapabilityMap
+        The map as stored (``computed_chunks``: the chunks this call computed).
+
+    Raises
+    ------
+    InvalidInputError
+        Bad region, voxel, orientations or options; ``out`` exists without ``resume`` or
+        ``overwrite``; ``resume`` on a store of a different map.
+    MapChunkError
+        A chunk failed (the message names its voxel range).
+    MissingDependencyError
+        Dask or Zarr is not installed.
+    """
+    from . import __version__
+    from .batch import _check_options
+
+    da, zarr = _need_scale()
+    _check_options(tol, max_iter, "exact")
+    retries = int(retries)
+    if retries < 0:
+        raise InvalidInputError(f"retries must be >= 0, got {retries}")
+    if max_chunks is not None:
+        max_chunks = _check_count(max_chunks, "max_chunks")
+    grid = region if isinstance(region, VoxelGrid) else \
+        VoxelGrid.from_box(workspace_box(arm) if region is None else region, voxel)
+    R, orient_attrs = _rotations(orientations, cone)
+    K = R.shape[0]
+    chunk = max(1, POSES_PER_CHUNK // K) if chunk is None else _check_count(chunk, "chunk")
+    chunk = min(chunk, grid.size)
+    columns = _columns(bool(manipulability))
+    urdf = _urdf_text(arm)
+    urdf_sha = hashlib.sha256(urdf.encode("utf-8")).hexdigest()
+    rot_sha = hashlib.sha256(R.tobytes()).hexdigest()
+    attrs = {
+        "format": FORMAT, "robot": arm.name, "tip": arm.tip, "base": arm.base,
+        "urdf_sha256": urdf_sha, "offsetik_version": __version__, "grid": grid.attrs(),
+        "orientation_set": orient_attrs, "orientations_sha256": rot_sha, "tol": float(tol),
+        "max_iter": int(max_iter), "chunk": int(chunk), "columns": list(columns),
+        "voxels": grid.size, "manipulability": bool(manipulability),
+    }
+    path = Path(out)
+    exists = path.exists()
+    if exists and resume:
+        root = zarr.open_group(str(path), mode="a")
+        diff = _same_map(dict(root.attrs), attrs)
+        if diff:
+            raise InvalidInputError(f"{path} holds a different map (differs in {', '.join(diff)}); "
+                                    "resume with the same robot, grid, orientations and options, "
+                                    "or write to a new store")
+    elif exists and not overwrite:
+        raise InvalidInputError(f"{path} exists: pass resume=True (--resume) to continue that map, "
+                                "overwrite=True to replace it, or choose another path")
+    else:
+        root = _create_store(zarr, path, attrs, grid, R, chunk, len(columns))
+    done = np.asarray(root["done"][:]).astype(bool)
+    todo = [int(i) for i in np.nonzero(~done)[0]]
+    if max_chunks is not None:
+        todo = todo[:max_chunks]
+    if todo:
+        _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max_iter,
+                 bool(manipulability), client, retries, progress)
+    return dataclasses.replace(load_map(path), computed_chunks=tuple(todo))
+
+
+def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max_iter, manip,
+             client, retries, progress):
+    """Run the missing chunks on Dask and write each into the store as it arrives."""
+    key = hashlib.sha256("\0".join([attrs["urdf_sha256"], arm.tip, str(arm.base), rot_sha])
+                         .encode()).hexdigest()
+    payload = {"urdf": urdf, "tip": arm.tip, "base": arm.base, "rotations": R}
+    ids = da.arange(grid.size, chunks=chunk, dtype=np.int64)
+    sel = ids.blocks[todo]
+    ncol = len(_columns(manip))
+    stats = sel.map_blocks(_block_stats, key=key, grid=grid, tol=float(tol), max_iter=int(max_iter),
+                           manipulability=manip, new_axis=1, chunks=(sel.chunks[0], (ncol,)),
+                           dtype=np.float32, meta=np.zeros((0, ncol), np.float32))
+    blocks = stats.to_delayed().ravel()
+    S, D = root["stats"], root["done"]
+    total = len(todo)
+
+    def write(j, block):
+        c = todo[j]
+        a = c * chunk
+        S[a:a + block.shape[0]] = block
+        D[c:c + 1] = np.ones(1, np.uint8)
+
+    if progress is not None:
+        progress(0, total)
+    if isinstance(client, str) and client == "serial":
+        import dask
+
+        _PAYLOADS[key] = payload
+        for j, blk in enumerate(blocks):
+            (block,) = dask.compute(blk, scheduler="synchronous")
+            write(j, block)
+            if progress is not None:
+                progress(j + 1, total)
+        return
+    from distributed import as_completed
+
+    cl, owned = _open_client(client)
+    try:
+        from ._dask_plugin import ArmPlugin
+
+        cl.register_plugin(ArmPlugin(key, payload))
+        futures = cl.compute(list(blocks), retries=retries)
+        index = {f.key: j for j, f in enumerate(futures)}
+        n = 0
+        for fut, block in as_completed(futures, with_results=True):
+            write(index[fut.key], block)
+            n += 1
+            if progress is not None:
+                progress(n, total)
+    finally:
+        if owned:
+            cluster = getattr(cl, "cluster", None)
+            cl.close()
+            if cluster is not None:
+                cluster.close()
+
+
+def load_map(path) -> CapabilityMap:
+    """Read a capability map store written by :func:`capability_map`.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    CapabilityMap
+
+    Raises
+    ------
+    InvalidInputError
+        ``path`` is not a capability map store.
+    """
+    _, zarr = _need_scale()
+    p = Path(path)
+    if not p.exists():
+        raise InvalidInputError(f"no capability map at {p}")
+    try:
+        root = zarr.open_group(str(p), mode="r")
+        attrs = dict(root.attrs)
+    except Exception as exc:
+        raise InvalidInputError(f"{p} is not a Zarr store: {exc}") from exc
+    if attrs.get("format") != FORMAT:
+        raise InvalidInputError(f"{p} is not an offsetik capability map (format {attrs.get('format')!r}, "
+                                f"expected {FORMAT!r})")
+    g = attrs["grid"]
+    grid = VoxelGrid(tuple(float(v) for v in g["origin"]), float(g["voxel"]), tuple(int(v) for v in g["shape"]))
+    return CapabilityMap(path=p, grid=grid, orientations=np.asarray(root["orientations"][...]),
+                         columns=tuple(attrs["columns"]), stats=np.asarray(root["stats"][...]),
+                         done=np.asarray(root["done"][:]).astype(bool), chunk=int(attrs["chunk"]),
+                         attrs=attrs)
