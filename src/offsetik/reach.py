@@ -81,6 +81,8 @@ __all__ = [
     "capability_map",
     "cone_orientations",
     "load_map",
+    "local_cluster",
+    "plot_slice",
     "so3_orientations",
     "workspace_box",
 ]
@@ -92,6 +94,13 @@ COLUMNS = ("reachable", "index", "solutions", "solutions_per_reachable", "manipu
 #: Poses (voxels × orientations) aimed at per chunk when ``chunk`` is not given: one kernel call
 #: of about 10-25 s on one core, long enough that Dask's per-task cost (~1 ms) is negligible.
 POSES_PER_CHUNK = 40000
+#: ... and at least this many chunks when the map is large enough, so that every worker of a
+#: cluster gets work.
+MIN_CHUNKS = 256
+#: ... but not below this many poses per chunk (about a second of one core).
+MIN_POSES_PER_CHUNK = 2000
+#: Chunk flags per Zarr chunk of the ``done`` array.
+DONE_BLOCK = 4096
 #: Super-Fibonacci constants (Alexa 2022): φ = √2 and ψ, the real root of ψ⁴ = ψ + 4.
 _PHI = math.sqrt(2.0)
 _PSI = 1.533751168755204288118041
@@ -445,14 +454,32 @@ def _rotations(orientations, cone) -> tuple[np.ndarray, dict]:
     return np.ascontiguousarray(R), {"method": "given", "n": int(R.shape[0])}
 
 
-def _open_client(client):
+def local_cluster(workers: int | None = None):
+    """A ``distributed.LocalCluster`` for maps: ``workers`` single-threaded worker processes
+    (default: one per core) on the loopback interface, the dashboard on a free port.
+
+    Parameters
+    ----------
+    workers : int, optional
+
+    Returns
+    -------
+    distributed.LocalCluster
+        Close it (or use it as a context manager) when done.
+    """
+    from distributed import LocalCluster
+
+    n = (os.cpu_count() or 1) if workers is None else _check_count(workers, "workers")
+    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                        dashboard_address=":0")
+
+
+def _open_client(client, workers):
     """(client, owned): the client to use and whether we started (and must close) it."""
     if client is None:
-        from distributed import Client, LocalCluster
+        from distributed import Client
 
-        cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-        return Client(cluster), True
+        return Client(local_cluster(workers)), True
     if isinstance(client, str):
         from distributed import Client
 
@@ -465,7 +492,8 @@ def _create_store(zarr, path, attrs, grid, R, chunk, ncol):
     make = getattr(root, "create_array", None) or root.create_dataset
     nchunks = -(-grid.size // chunk)
     make("stats", shape=(grid.size, ncol), chunks=(chunk, ncol), dtype="float32", fill_value=0.0)
-    make("done", shape=(nchunks,), chunks=(1,), dtype="uint8", fill_value=0)
+    # flags in blocks of DONE_BLOCK: the client alone writes them (read-modify-write is safe)
+    make("done", shape=(nchunks,), chunks=(min(nchunks, DONE_BLOCK),), dtype="uint8", fill_value=0)
     orient = make("orientations", shape=R.shape, chunks=R.shape, dtype="float64", fill_value=0.0)
     orient[...] = R
     root.attrs.update(attrs)
@@ -480,7 +508,8 @@ def _same_map(old: dict, new: dict) -> list:
 
 def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, out,
                    cone=None, manipulability: bool = False, client=None, chunk: int | None = None,
-                   resume: bool = False, overwrite: bool = False, tol: float = 1e-10,
+                   workers: int | None = None, resume: bool = False, overwrite: bool = False,
+                   tol: float = 1e-10,
                    max_iter: int = 30, retries: int = 2, max_chunks: int | None = None,
                    progress=None) -> CapabilityMap:
     """Compute a reachability / capability map of ``arm`` into a Zarr store.
@@ -504,11 +533,14 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         Also store the best ``|det J|`` per voxel (one Jacobian per solution: slower).
     client : distributed.Client, str or "serial", optional
         Where to compute: a client you made, a scheduler address (``"tcp://host:8786"``), or
-        ``"serial"`` (this process, Dask's synchronous scheduler).  Default: a local cluster
-        with one single-threaded worker process per core, closed at the end.
+        ``"serial"`` (this process, one chunk after the other, without Dask).  Default: a
+        :func:`local_cluster` of ``workers`` processes, closed at the end.
     chunk : int, optional
         Voxels per chunk (one kernel call of ``chunk × K`` poses).  Default: about
-        :data:`POSES_PER_CHUNK` poses per chunk.
+        :data:`POSES_PER_CHUNK` poses per chunk, and at least :data:`MIN_CHUNKS` chunks.
+    workers : int, optional
+        Worker processes of the local cluster started when ``client`` is None (default: one
+        per core).
     resume : bool
         Continue the map already in ``out``: only the chunks not yet written are computed.
         The store must hold the same map (arm, grid, orientations, tolerance, chunk size).
@@ -555,7 +587,10 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         VoxelGrid.from_box(workspace_box(arm) if region is None else region, voxel)
     R, orient_attrs = _rotations(orientations, cone)
     K = R.shape[0]
-    chunk = max(1, POSES_PER_CHUNK // K) if chunk is None else _check_count(chunk, "chunk")
+    if chunk is None:
+        chunk = max(-(-MIN_POSES_PER_CHUNK // K), min(POSES_PER_CHUNK // K, -(-grid.size // MIN_CHUNKS)))
+    else:
+        chunk = _check_count(chunk, "chunk")
     chunk = min(chunk, grid.size)
     columns = _columns(bool(manipulability))
     urdf = _urdf_text(arm)
@@ -588,12 +623,12 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         todo = todo[:max_chunks]
     if todo:
         _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max_iter,
-                 bool(manipulability), client, retries, progress)
+                 bool(manipulability), client, workers, retries, progress)
     return dataclasses.replace(load_map(path), computed_chunks=tuple(todo))
 
 
 def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max_iter, manip,
-             client, retries, progress):
+             client, workers, retries, progress):
     """Run the missing chunks on Dask and write each into the store as it arrives."""
     key = hashlib.sha256("\0".join([attrs["urdf_sha256"], arm.tip, str(arm.base), rot_sha])
                          .encode()).hexdigest()
@@ -604,7 +639,6 @@ def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max
     stats = sel.map_blocks(_block_stats, key=key, grid=grid, tol=float(tol), max_iter=int(max_iter),
                            manipulability=manip, new_axis=1, chunks=(sel.chunks[0], (ncol,)),
                            dtype=np.float32, meta=np.zeros((0, ncol), np.float32))
-    blocks = stats.to_delayed().ravel()
     S, D = root["stats"], root["done"]
     total = len(todo)
 
@@ -617,24 +651,25 @@ def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max
     if progress is not None:
         progress(0, total)
     if isinstance(client, str) and client == "serial":
-        import dask
-
+        # the reference run: the same block function, called in this process without Dask
         _PAYLOADS[key] = payload
-        for j, blk in enumerate(blocks):
-            (block,) = dask.compute(blk, scheduler="synchronous")
-            write(j, block)
+        for j, c in enumerate(todo):
+            a = c * chunk
+            ids_j = np.arange(a, min(a + chunk, grid.size), dtype=np.int64)
+            write(j, _block_stats(ids_j, key=key, grid=grid, tol=float(tol), max_iter=int(max_iter),
+                                  manipulability=manip))
             if progress is not None:
                 progress(j + 1, total)
         return
-    from distributed import as_completed
+    from distributed import as_completed, futures_of
 
-    cl, owned = _open_client(client)
+    cl, owned = _open_client(client, workers)
     try:
         from ._dask_plugin import ArmPlugin
 
         cl.register_plugin(ArmPlugin(key, payload))
-        futures = cl.compute(list(blocks), retries=retries)
-        index = {f.key: j for j, f in enumerate(futures)}
+        futures = futures_of(cl.persist(stats, retries=retries))
+        index = {f.key: f.key[1] for f in futures}  # block keys are (name, j, 0)
         n = 0
         for fut, block in as_completed(futures, with_results=True):
             write(index[fut.key], block)
@@ -683,3 +718,62 @@ def load_map(path) -> CapabilityMap:
                          columns=tuple(attrs["columns"]), stats=np.asarray(root["stats"][...]),
                          done=np.asarray(root["done"][:]).astype(bool), chunk=int(attrs["chunk"]),
                          attrs=attrs)
+
+
+def plot_slice(cmap: CapabilityMap, path, *, z: float = 0.0, column: str = "index") -> Path:
+    """Save a PNG of one horizontal slice of a map (matplotlib), for reports.
+
+    The slice is the layer of voxels whose centre height is nearest ``z``; each voxel is a
+    square coloured by ``column`` (the reachability index by default, on 0 … 1), voxels of
+    chunks not yet computed are grey, and a colour bar gives the scale.
+
+    Parameters
+    ----------
+    cmap : CapabilityMap
+    path : str or Path
+        The PNG to write.
+    z : float
+        Height of the slice in the base frame, metres.
+    column : str
+        The statistic to plot.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    MissingDependencyError
+        matplotlib is not installed.
+    """
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError as exc:
+        raise MissingDependencyError('the slice plot needs matplotlib: pip install "offsetik[plots]"') from exc
+    g = cmap.grid
+    k = int(np.clip(round((z - g.origin[2]) / g.voxel), 0, g.shape[2] - 1))
+    vol = cmap.volume(column)[:, :, k]
+    known = cmap.voxel_done().reshape(g.shape)[:, :, k]
+    data = np.ma.masked_array(vol, mask=~known)
+    h = 0.5 * g.voxel
+    x0, y0 = g.origin[0] - h, g.origin[1] - h
+    extent = (x0, x0 + g.shape[0] * g.voxel, y0, y0 + g.shape[1] * g.voxel)
+    fig = Figure(figsize=(6.0, 5.0), dpi=120)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    colours = __import__("matplotlib").colormaps["viridis"].with_extremes(bad="0.75")
+    vmax = 1.0 if column == "index" else max(float(vol.max()), 1e-12)
+    im = ax.imshow(data.T, origin="lower", extent=extent, cmap=colours, vmin=0.0, vmax=vmax,
+                   interpolation="nearest")
+    fig.colorbar(im, ax=ax, label="reachability index" if column == "index" else column)
+    zc = g.origin[2] + k * g.voxel
+    K = cmap.orientations.shape[0]
+    ax.set_title(f"{cmap.robot}: {column} at z = {zc:.3f} m ({K} orientations)")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    out = Path(path)
+    fig.savefig(out)
+    return out

@@ -12,6 +12,13 @@ solutions) is printed.
 ``--out reach.npz`` saves ``points`` (M, 3) metres and ``counts`` (M,) int32 — a point
 cloud to colour by count — together with ``rotations`` (M, 3, 3), ``box`` (2, 3),
 ``orientation``, ``robot`` and ``histogram`` (index = number of solutions).
+
+Capability map (``--voxel M``): voxels of M metres over the box (or ``--box``), each with
+``--orientations K`` tool orientations (uniform over SO(3), or within a cone with ``--cone``),
+computed by :func:`offsetik.reach.capability_map` on Dask — a local cluster of ``--workers``
+processes (default: one per core) or the scheduler at ``--scheduler tcp://HOST:PORT`` — into
+the Zarr store ``--out map.zarr``; ``--resume`` completes an interrupted map, ``--slice
+FILE.png`` plots a slice of the reachability index (matplotlib).  Needs the ``scale`` extra.
 """
 
 from __future__ import annotations
@@ -23,6 +30,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..paths import quaternion_to_matrix
+from ..reach import workspace_box
 from . import add_progress_arguments, add_robot_argument, load_robot
 
 #: The "tool pointing down" rotation: tool z along base −z (a half turn about x).
@@ -37,6 +45,8 @@ def register(parser) -> None:
                      help="N positions per axis on a regular grid (N³ points; default 10)")
     how.add_argument("--random", type=int, metavar="N", default=None,
                      help="N positions drawn uniformly in the box")
+    how.add_argument("--voxel", type=float, metavar="M", default=None,
+                     help="capability map: voxels of M metres, written to --out MAP.zarr (Dask, Zarr)")
     parser.add_argument("--orientation", choices=("down", "any"), default="down",
                         help="tool pointing down (default) or a random rotation per point")
     parser.add_argument("--margin", type=float, default=0.05,
@@ -44,21 +54,34 @@ def register(parser) -> None:
     parser.add_argument("--rng", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--tol", type=float, default=1e-10,
                         help="tolerance, metres + radians (default 1e-10)")
-    parser.add_argument("--workers", type=int, default=1, help="threads (default 1)")
-    parser.add_argument("--out", metavar="FILE.npz", default=None,
-                        help="save points, counts and rotations (.npz)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="threads (default 1); with --voxel: local Dask worker processes "
+                             "(default: one per core)")
+    parser.add_argument("--out", metavar="FILE.npz|MAP.zarr", default=None,
+                        help="save points, counts and rotations (.npz); with --voxel: the map's Zarr store")
+    cap = parser.add_argument_group("capability map (with --voxel)")
+    cap.add_argument("--orientations", type=int, metavar="K", default=50,
+                     help="tool orientations per voxel (super-Fibonacci over SO(3); default 50)")
+    cap.add_argument("--cone", nargs=4, type=float, metavar=("AX", "AY", "AZ", "DEG"), default=None,
+                     help="orientations with the tool z axis within DEG degrees of (AX, AY, AZ)")
+    cap.add_argument("--box", nargs=6, type=float, metavar=("X0", "Y0", "Z0", "X1", "Y1", "Z1"),
+                     default=None, help="the region, metres (default: the arm's workspace box)")
+    cap.add_argument("--manipulability", action="store_true",
+                     help="also store the best |det J| per voxel")
+    cap.add_argument("--chunk", type=int, metavar="N", default=None,
+                     help="voxels per Dask task (default: about 40000 poses per task)")
+    cap.add_argument("--scheduler", metavar="ADDR", default=None,
+                     help="run on the Dask scheduler at ADDR (tcp://HOST:PORT), or 'serial' "
+                          "(this process); default: a local cluster")
+    cap.add_argument("--resume", action="store_true",
+                     help="complete the map already in --out (only missing chunks are computed)")
+    cap.add_argument("--overwrite", action="store_true", help="replace an existing --out store")
+    cap.add_argument("--slice", metavar="FILE.png", default=None,
+                     help="plot the reachability index on the horizontal slice through --slice-z")
+    cap.add_argument("--slice-z", type=float, metavar="Z", default=None,
+                     help="height of the slice, metres (default: the arm's base height, 0)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_progress_arguments(parser)
-
-
-def workspace_box(arm, samples: int = 4000, margin: float = 0.05, rng=0) -> np.ndarray:
-    """Bounding box (2, 3) of tip positions of random in-limit configurations, grown by
-    ``margin`` times its size on each side."""
-    Q = arm.random_q(samples, np.random.default_rng(rng))
-    P = arm.fk_batch(Q)[:, :3, 3]
-    lo, hi = P.min(axis=0), P.max(axis=0)
-    pad = margin * (hi - lo)
-    return np.stack([lo - pad, hi + pad])
 
 
 def sample_points(box: np.ndarray, grid: int | None = None, random: int | None = None,
@@ -109,8 +132,12 @@ def run(args) -> int:
     from ..trajectory import ProgressBar
     from .batch import want_progress
 
-    if args.workers < 1:
+    if args.workers is not None and args.workers < 1:
         raise InvalidInputError(f"--workers must be >= 1, got {args.workers}")
+    if args.voxel is not None:
+        return run_map(args)
+    if args.workers is None:
+        args.workers = 1
     arm = load_robot(args)
     T, pts, box = reach_poses(arm, args.grid, args.random, args.orientation, args.margin, args.rng)
     m = T.shape[0]
@@ -157,5 +184,76 @@ def run(args) -> int:
     if args.out:
         print()
         print(f"saved        {args.out}  (points (M, 3), counts (M,))")
+    sys.stdout.flush()
+    return 0
+
+
+def _quiet_dask() -> None:
+    """Dask's loggers say INFO about the cluster's life; show it only with -v (the root
+    logger's level, set by the command line)."""
+    import logging
+
+    import distributed  # noqa: F401  (sets up its loggers)
+
+    level = max(logging.getLogger().getEffectiveLevel(), logging.INFO)
+    for name in list(logging.Logger.manager.loggerDict):
+        if name == "distributed" or name.startswith("distributed."):
+            logging.getLogger(name).setLevel(level)
+
+
+def run_map(args) -> int:
+    """``--voxel``: compute (or resume) a capability map into a Zarr store, print a summary."""
+    import math
+    import time
+
+    from .. import reach
+    from ..trajectory import ProgressBar
+
+    if not args.out:
+        raise InvalidInputError("--voxel needs --out MAP.zarr, the store the map is written to")
+    arm = load_robot(args)
+    region = None if args.box is None else np.reshape(args.box, (2, 3))
+    if region is None:
+        region = reach.workspace_box(arm, margin=args.margin, rng=args.rng)
+    cone = None
+    if args.cone is not None:
+        cone = (args.cone[:3], math.radians(args.cone[3]))
+    _quiet_dask()
+    bar = None
+    if args.progress or (args.progress is None and sys.stderr.isatty()):
+        bar = ProgressBar(f"map {arm.name} (chunks)", interval=0.2)
+    t0 = time.perf_counter()
+    m = reach.capability_map(arm, region, args.voxel, args.orientations, out=args.out, cone=cone,
+                             manipulability=args.manipulability, client=args.scheduler,
+                             workers=args.workers, chunk=args.chunk, resume=args.resume,
+                             overwrite=args.overwrite, tol=args.tol, progress=bar)
+    elapsed = time.perf_counter() - t0
+    index = m.column("index")
+    K = m.orientations.shape[0]
+    solved = len(m.computed_chunks) * m.chunk * K
+    summary = {
+        "robot": arm.name, "voxels": m.grid.size, "grid": list(m.grid.shape), "voxel": m.grid.voxel,
+        "orientations": K, "chunks": int(m.done.size), "computed_chunks": len(m.computed_chunks),
+        "complete": m.complete, "reachable_voxels": int((index > 0).sum()),
+        "mean_index_reachable": float(index[index > 0].mean()) if (index > 0).any() else 0.0,
+        "max_index": float(index.max()), "seconds": elapsed,
+        "solves_per_second": solved / elapsed if elapsed > 0 else 0.0, "out": args.out,
+    }
+    if args.slice:
+        z = 0.0 if args.slice_z is None else args.slice_z
+        summary["slice"] = str(reach.plot_slice(m, args.slice, z=z))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    print(f"robot        {arm.name}")
+    print(f"grid         {m.grid.shape[0]} x {m.grid.shape[1]} x {m.grid.shape[2]} voxels of "
+          f"{m.grid.voxel:g} m, {K} orientations each ({m.grid.size * K} poses)")
+    print(f"computed     {len(m.computed_chunks)} of {m.done.size} chunks in {elapsed:.1f} s"
+          + ("" if m.complete else "  (incomplete: run again with --resume)"))
+    print(f"reachable    {summary['reachable_voxels']} / {m.grid.size} voxels; "
+          f"mean index {summary['mean_index_reachable']:.3f} where reachable, max {summary['max_index']:.3f}")
+    print(f"saved        {args.out}")
+    if args.slice:
+        print(f"slice        {summary['slice']}")
     sys.stdout.flush()
     return 0
