@@ -291,8 +291,9 @@ class VoxelGrid:
 _JOBS: dict = {}
 #: job key -> payload, registered by the worker plugin (or in this process for serial runs).
 _PAYLOADS: dict = {}
-#: How many times this process loaded an arm for a map (tests check "once per worker").
-LOADS = {"count": 0}
+#: What this process did for maps: arms loaded (``count``: once per worker) and chunks
+#: computed (``blocks``).
+LOADS = {"count": 0, "blocks": 0}
 
 
 def _job_for(key: str):
@@ -330,6 +331,7 @@ def _block_stats(ids, *, key: str, grid: VoxelGrid, tol: float, max_iter: int,
     if ids.size == 0:
         return np.zeros((0, len(_columns(manipulability))), np.float32)
     lo, hi = int(ids[0]), int(ids[-1])
+    LOADS["blocks"] += 1
     try:
         arm, R = _job_for(key)
         return _solve_voxels(arm, R, grid.centres(ids), tol, max_iter, manipulability)
@@ -664,6 +666,7 @@ def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max
     from distributed import as_completed, futures_of
 
     cl, owned = _open_client(client, workers)
+    futures = []
     try:
         from ._dask_plugin import ArmPlugin
 
@@ -677,6 +680,9 @@ def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max
             if progress is not None:
                 progress(n, total)
     finally:
+        pending = [f for f in futures if not f.done()]
+        if pending:  # a chunk failed (or Ctrl-C): do not leave the others running
+            cl.cancel(pending)
         if owned:
             cluster = getattr(cl, "cluster", None)
             cl.close()

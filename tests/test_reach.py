@@ -1,0 +1,280 @@
+"""Capability maps (offsetik.reach): sampling, the per-voxel statistics against ``ik_all``
+pose by pose, and the Dask runs on a real ``LocalCluster`` (2 worker processes on loopback,
+started and stopped here): same store as a serial run byte for byte, a worker killed by its
+PID mid-run, a resumed map computing only its missing chunks, a failing chunk reported by
+its voxel range.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import offsetik
+from offsetik import reach
+from offsetik.errors import InvalidInputError, MapChunkError
+
+from conftest import fd_jacobian
+
+distributed = pytest.importorskip("distributed", reason="capability maps need the 'scale' extra")
+
+#: A small map of the HSR-BR606: 4 x 3 x 4 = 48 voxels of 0.25 m, 12 orientations, 12 chunks.
+BOX = np.array([[-0.6, -0.4, -0.2], [0.4, 0.35, 0.8]])
+VOXEL = 0.25
+K = 12
+CHUNK = 4
+
+pytestmark = [
+    # Dask's own shutdown chatter, not offsetik's: a worker killed on purpose leaves its
+    # nanny's pipes to be reaped after the test (ResourceWarning), and the scheduler may
+    # still be closing comms when the cluster is torn down.
+    pytest.mark.filterwarnings("ignore::ResourceWarning"),
+    pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning"),
+]
+
+
+def store_files(path: Path) -> dict:
+    """Every file of a store, by relative path, as bytes."""
+    return {str(p.relative_to(path)): p.read_bytes() for p in sorted(path.rglob("*")) if p.is_file()}
+
+
+def small_map(hsr, out, **kw):
+    return reach.capability_map(hsr, BOX, VOXEL, K, out=out, chunk=CHUNK, **kw)
+
+
+# ----------------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="module")
+def cluster():
+    """A LocalCluster of 2 single-threaded worker processes on 127.0.0.1, and its client."""
+    from distributed import Client
+
+    c = reach.local_cluster(2)
+    client = Client(c)
+    try:
+        yield c, client
+    finally:
+        client.close()
+        c.close()
+
+
+@pytest.fixture(scope="module")
+def serial_store(hsr, tmp_path_factory):
+    """The small map computed serially in this process (the reference store)."""
+    out = tmp_path_factory.mktemp("serial") / "map.zarr"
+    m = small_map(hsr, out, client="serial")
+    assert m.complete and len(m.computed_chunks) == m.done.size == 12
+    return out
+
+
+def worker_counter(client, name: str) -> int:
+    return sum(client.run(lambda: __import__("offsetik.reach").reach.LOADS[name]).values())
+
+
+# ----------------------------------------------------------------------------- sampling
+def test_core_import_stays_light():
+    code = ("import sys, offsetik, offsetik.reach; "
+            "print(sorted(m for m in ('dask', 'distributed', 'zarr') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
+
+
+def test_so3_orientations_are_rotations_spread_like_the_haar_measure():
+    R = reach.so3_orientations(3000)
+    assert R.shape == (3000, 3, 3)
+    np.testing.assert_allclose(np.einsum("kji,kjl->kil", R, R), np.broadcast_to(np.eye(3), R.shape), atol=1e-12)
+    np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-12)
+    # Haar: E[R] = 0 and the rotation angle has density (1 - cos t) / pi on [0, pi]
+    assert np.abs(R.mean(axis=0)).max() < 0.01
+    angle = np.sort(np.arccos(np.clip((np.trace(R, axis1=1, axis2=2) - 1) / 2, -1, 1)))
+    cdf = (angle - np.sin(angle)) / math.pi
+    ks = np.abs(cdf - (np.arange(1, angle.size + 1) - 0.5) / angle.size).max()
+    assert ks < 0.01  # a random sample of 3000 has KS ~ 0.025; a low-discrepancy set is below
+    np.testing.assert_array_equal(reach.so3_orientations(3000), R)  # deterministic
+
+
+def test_cone_orientations_point_the_tool_within_the_cone():
+    axis = np.array([1.0, 1.0, -1.0]) / math.sqrt(3)
+    half = math.radians(30)
+    R = reach.cone_orientations(400, axis, half)
+    np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-12)
+    np.testing.assert_allclose(np.einsum("kji,kjl->kil", R, R), np.broadcast_to(np.eye(3), R.shape), atol=1e-12)
+    ang = np.arccos(np.clip(R[:, :, 2] @ axis, -1, 1))
+    assert ang.max() <= half + 1e-12 and ang.max() > 0.97 * half
+    # uniform in area on the cap: half the samples within the cap of half the area
+    half_area = math.acos(1 - (1 - math.cos(half)) / 2)
+    assert abs((ang <= half_area).mean() - 0.5) < 0.01
+    with pytest.raises(InvalidInputError, match="half-angle"):
+        reach.cone_orientations(4, axis, 0.0)
+
+
+def test_grid_covers_the_box_in_x_slowest_order():
+    g = reach.VoxelGrid.from_box(BOX, VOXEL)
+    assert g.shape == (4, 3, 4) and g.size == 48
+    C = g.centres()
+    assert (C >= BOX[0] - VOXEL / 2 - 1e-12).all() and (C <= BOX[1] + VOXEL / 2 + 1e-12).all()
+    np.testing.assert_allclose(C.mean(axis=0), BOX.mean(axis=0), atol=1e-12)
+    i, j, k = 2, 1, 3
+    np.testing.assert_allclose(C[(i * 3 + j) * 4 + k], np.asarray(g.origin) + VOXEL * np.array([i, j, k]))
+    with pytest.raises(InvalidInputError, match="voxel size"):
+        reach.VoxelGrid.from_box(BOX, -0.1)
+
+
+# ----------------------------------------------------------------------------- statistics
+def test_200_voxels_count_like_ik_all_pose_by_pose(hsr, tmp_path):
+    """reachable / solutions per voxel equal counts made with arm.ik_all on each pose; the
+    best manipulability equals max |det J| over those solutions, J by finite differences."""
+    box = np.array([[0.2, -0.5, -0.1], [1.2, 0.5, 1.5]])  # 5 x 5 x 8 voxels of 0.2 m
+    m = reach.capability_map(hsr, box, 0.2, 5, out=tmp_path / "m.zarr", client="serial",
+                             manipulability=True)
+    assert m.grid.size == 200 and m.complete
+    R = m.orientations
+    np.testing.assert_array_equal(R, reach.so3_orientations(5))
+    reach_n = np.zeros(200, int)
+    sols_n = np.zeros(200, int)
+    best = np.zeros(200)
+    P = m.centres()
+    for v in range(200):
+        for r in R:
+            T = np.eye(4)
+            T[:3, :3], T[:3, 3] = r, P[v]
+            sols = hsr.ik_all(T)
+            reach_n[v] += bool(sols)
+            sols_n[v] += len(sols)
+            if v % 25 == 0:  # the finite-difference Jacobians on a subset (cost)
+                for s in sols:
+                    best[v] = max(best[v], abs(np.linalg.det(fd_jacobian(hsr.fk, s.q))))
+    assert 20 < (reach_n > 0).sum() < 200  # the box straddles the workspace's boundary
+    np.testing.assert_array_equal(m.column("reachable"), reach_n)
+    np.testing.assert_array_equal(m.column("solutions"), sols_n)
+    np.testing.assert_allclose(m.column("index"), reach_n / 5, rtol=1e-7)
+    spr = np.where(reach_n > 0, sols_n / np.maximum(reach_n, 1), 0.0)
+    np.testing.assert_allclose(m.column("solutions_per_reachable"), spr, rtol=1e-6)
+    sub = np.arange(0, 200, 25)
+    np.testing.assert_allclose(m.column("manipulability")[sub], best[sub], rtol=1e-5, atol=1e-7)
+    assert m.attrs["robot"] == "hsr_br606" and m.attrs["offsetik_version"] == offsetik.__version__
+    assert m.attrs["urdf_sha256"] == __import__("hashlib").sha256(hsr.urdf_path.read_bytes()).hexdigest()
+
+
+def test_a_failing_chunk_is_reported_by_its_voxel_range(hsr, tmp_path, monkeypatch):
+    real = reach._solve_voxels
+
+    def flaky(arm, R, P, *a):
+        if np.allclose(P[0], reach.VoxelGrid.from_box(BOX, VOXEL).centres([8])[0]):
+            raise ValueError("boom")
+        return real(arm, R, P, *a)
+
+    monkeypatch.setattr(reach, "_solve_voxels", flaky)
+    with pytest.raises(MapChunkError, match=r"voxels 8\.\.11 failed: ValueError: boom"):
+        small_map(hsr, tmp_path / "m.zarr", client="serial")
+    m = reach.load_map(tmp_path / "m.zarr")  # the chunks before it are kept
+    assert m.done.tolist() == [True, True] + [False] * 10
+
+
+def test_store_mismatch_and_existing_store_are_refused(hsr, tmp_path, serial_store):
+    with pytest.raises(InvalidInputError, match="exists: pass resume=True"):
+        small_map(hsr, serial_store, client="serial")
+    with pytest.raises(InvalidInputError, match="differs in orientation_set"):
+        reach.capability_map(hsr, BOX, VOXEL, K + 1, out=serial_store, chunk=CHUNK, resume=True,
+                             client="serial")
+    (tmp_path / "x").mkdir()
+    with pytest.raises(InvalidInputError, match="is not a Zarr store"):
+        reach.load_map(tmp_path / "x")
+    import zarr
+
+    zarr.open_group(str(tmp_path / "g.zarr"), mode="w").attrs.update({"format": "other"})
+    with pytest.raises(InvalidInputError, match="not an offsetik capability map"):
+        reach.load_map(tmp_path / "g.zarr")
+
+
+# ----------------------------------------------------------------------------- on Dask
+def test_dask_map_equals_the_serial_map_byte_for_byte(hsr, tmp_path, cluster, serial_store):
+    _, client = cluster
+    out = tmp_path / "dask.zarr"
+    seen = []
+    m = small_map(hsr, out, client=client, progress=lambda d, t: seen.append((d, t)))
+    assert m.complete and seen[-1] == (12, 12) and seen[0] == (0, 12)
+    assert store_files(out) == store_files(serial_store)
+    # each worker loaded the arm once (by the plugin), not once per chunk
+    loads = client.run(lambda: __import__("offsetik.reach").reach.LOADS["count"])
+    assert sorted(loads.values()) == [1, 1]
+
+
+def test_resume_after_an_interrupted_run_computes_only_the_missing_chunks(
+        hsr, tmp_path, cluster, serial_store, capsys):
+    c, client = cluster
+    out = tmp_path / "m.zarr"
+    first = small_map(hsr, out, client=client, max_chunks=5)  # stopped after 5 chunks
+    assert not first.complete and first.done.sum() == 5
+    before = worker_counter(client, "blocks")
+    from offsetik.cli import main
+
+    rc = main(["reach", "hsr_br606", "--voxel", str(VOXEL), "--orientations", str(K),
+               "--box", *map(str, BOX.ravel()), "--chunk", str(CHUNK), "--out", str(out),
+               "--scheduler", c.scheduler_address, "--resume", "--json", "--no-progress"])
+    summary = json.loads(capsys.readouterr().out)
+    assert rc == 0 and summary["complete"] and summary["computed_chunks"] == 7
+    assert worker_counter(client, "blocks") - before == 7  # the workers computed 7 chunks
+    m = reach.load_map(out)
+    assert m.complete
+    assert store_files(out) == store_files(serial_store)
+
+
+def test_a_worker_killed_mid_run_loses_nothing(hsr, tmp_path, cluster, serial_store):
+    _, client = cluster
+    killed = []
+
+    def kill_one(done, total):
+        if done >= 1 and not killed:
+            busy = {w: ts for w, ts in client.processing().items() if ts}
+            pids = client.run(os.getpid, workers=list(busy)[:1])
+            (addr, pid), = pids.items()
+            os.kill(pid, signal.SIGKILL)
+            killed.append((addr, pid, done))
+
+    out = tmp_path / "killed.zarr"
+    m = small_map(hsr, out, client=client, progress=kill_one)
+    assert killed and killed[0][2] < 12, "the kill happened mid-run"
+    assert m.complete
+    assert store_files(out) == store_files(serial_store)
+    with pytest.raises(OSError):
+        os.kill(killed[0][1], 0)  # that process is gone
+    deadline = time.monotonic() + 60
+    while len(client.scheduler_info()["workers"]) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)  # the nanny restarts the worker
+
+
+def test_a_chunk_raising_on_a_worker_names_its_voxels(hsr, tmp_path, cluster):
+    _, client = cluster
+    bad = reach.VoxelGrid((math.nan, 0.0, 0.0), 0.3, (2, 2, 2))  # poses with NaN positions
+    with pytest.raises(MapChunkError, match=r"voxels (0\.\.3|4\.\.7) failed: InvalidInputError: .*NaN"):
+        reach.capability_map(hsr, bad, orientations=3, out=tmp_path / "bad.zarr", chunk=4,
+                             client=client, retries=0)
+
+
+# ----------------------------------------------------------------------------- slice plot
+def test_slice_png_colours_the_reachability_index(hsr, tmp_path, serial_store):
+    import matplotlib.image
+
+    m = reach.load_map(serial_store)
+    png = reach.plot_slice(m, tmp_path / "slice.png", z=0.3)
+    img = matplotlib.image.imread(png)
+    assert img.shape[:2] == (600, 720)
+    # the viridis colours of the slice's largest and smallest index are in the picture
+    import matplotlib
+
+    k = int(round((0.3 - m.grid.origin[2]) / m.grid.voxel))
+    layer = m.volume("index")[:, :, k]
+    rgb = img[..., :3].reshape(-1, 3)
+    for value in (layer.max(), layer.min()):
+        colour = np.array(matplotlib.colormaps["viridis"](float(value))[:3])
+        assert np.abs(rgb - colour).max(axis=1).min() < 0.02, value
