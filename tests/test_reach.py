@@ -278,3 +278,35 @@ def test_slice_png_colours_the_reachability_index(hsr, tmp_path, serial_store):
     for value in (layer.max(), layer.min()):
         colour = np.array(matplotlib.colormaps["viridis"](float(value))[:3])
         assert np.abs(rgb - colour).max(axis=1).min() < 0.02, value
+
+
+# ----------------------------------------------------------------------------- viewer
+def test_view_map_draws_reachable_voxels_coloured_by_index_with_a_legend(hsr, server, serial_store, capsys):
+    import matplotlib
+
+    from offsetik.cli import main
+    from offsetik.viewer import MAP_LEGEND_BINS, _make_window, _scene_commands
+
+    rc = main(["view", "hsr_br606", "--zmq-url", server.zmq_url, "--map", str(serial_store)])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    m = reach.load_map(serial_store)
+    index = m.column("index")
+    n = int((index > 0).sum())
+    assert f"map: {n} reachable voxels of 48" in err and 0 < n < 48
+    window = _make_window(server.zmq_url, server.web_url, 5.0)
+    try:
+        scene = _scene_commands(window)
+    finally:
+        window.close()
+    M = "/meshcat/offsetik/map"
+    obj = [c["object"] for c in scene if c["type"] == "set_object" and c["path"] == f"{M}/voxels"][-1]
+    attrs = obj["geometries"][0]["data"]["attributes"]
+    P = np.frombuffer(attrs["position"]["array"].data, np.float32).reshape(-1, 3)
+    C = np.frombuffer(attrs["color"]["array"].data, np.float32).reshape(-1, 3)
+    np.testing.assert_allclose(P, m.centres()[index > 0], atol=1e-6)
+    want = np.array([matplotlib.colormaps["viridis"](v)[:3] for v in index[index > 0]])
+    np.testing.assert_allclose(C, want, atol=0.02)
+    legend = {c["path"] for c in scene if c["type"] == "set_object" and c["path"].startswith(f"{M}/legend/bin")}
+    assert len(legend) == MAP_LEGEND_BINS
+    assert any(c["type"] == "set_object" and c["path"] == f"{M}/legend/labels" for c in scene)

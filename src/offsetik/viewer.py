@@ -900,6 +900,59 @@ class Viewer:
         self._animation = (anim, repetitions)
         self._playing = bool(play)
 
+    # ------------------------------------------------------------------ capability maps
+    def show_map(self, cmap, column: str = "index", *, legend: bool = True) -> int:
+        """Draw a capability map (:class:`offsetik.reach.CapabilityMap`) as voxels coloured by
+        ``column`` (the reachability index by default), with a colour legend beside it.
+
+        The computed voxels whose value is above 0 are drawn as cubes-sized points at
+        ``offsetik/map/voxels``, coloured with viridis on 0 … 1 (the index; other columns
+        are scaled by their maximum); the legend at ``offsetik/map/legend`` is a column of
+        :data:`MAP_LEGEND_BINS` boxes of the colours of 0.1 … 1.0, with a labelled board
+        when matplotlib is installed.
+
+        Returns
+        -------
+        int
+            The number of voxels drawn.
+        """
+        import meshcat.geometry as mg
+
+        values = cmap.column(column)
+        top = 1.0 if column == "index" else max(float(values.max()), 1e-12)
+        keep = cmap.voxel_done() & (values > 0)
+        P = cmap.centres()[keep]
+        node = self.vis[f"{ROOT}/map"]
+        node.delete()
+        colours = map_colours(values[keep] / top)
+        node["voxels"].set_object(mg.PointCloud(P.T.astype(np.float32), colours.T.astype(np.float32),
+                                                size=float(cmap.grid.voxel)))
+        node.set_transform(self._T_world_base)
+        if legend:
+            self._map_legend(node["legend"], cmap, column, top)
+        return int(keep.sum())
+
+    def _map_legend(self, node, cmap, column: str, top: float) -> None:
+        import meshcat.geometry as mg
+
+        g = cmap.grid
+        edge = max(g.voxel, 0.05)
+        x = g.origin[0] + (g.shape[0] + 1) * g.voxel + edge
+        y = g.origin[1]
+        z0 = g.origin[2]
+        for b in range(MAP_LEGEND_BINS):
+            v = (b + 1) / MAP_LEGEND_BINS
+            box = node[f"bin{b}"]
+            box.set_object(mg.Box([edge, edge, edge]),
+                           mg.MeshLambertMaterial(color=_hex(map_colours(np.array([v]))[0])))
+            box.set_transform(_translation(x, y, z0 + b * edge))
+        board = _legend_png(column, top)
+        if board is not None:
+            h = MAP_LEGEND_BINS * edge
+            mat = mg.MeshBasicMaterial(map=mg.ImageTexture(image=mg.PngImage(board)), transparent=True)
+            node["labels"].set_object(mg.Box([0.001, 0.6 * h, h]), mat)
+            node["labels"].set_transform(_translation(x + edge, y, z0 + 0.5 * h - 0.5 * edge))
+
     # ------------------------------------------------------------------ state
     def scene(self) -> list[dict]:
         """The commands the server holds for a newly opened page, decoded.
@@ -949,6 +1002,55 @@ def _scene_commands(window) -> list[dict]:
     html = window.get_scene()
     blobs = re.findall(r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"\)', html)
     return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+#: Boxes of the capability map's legend (values 0.1, 0.2, ..., 1.0).
+MAP_LEGEND_BINS = 10
+#: viridis at 0, 0.05, ..., 1 (matplotlib's table), so that the map needs no matplotlib.
+_VIRIDIS = np.array([
+    (0.267004, 0.004874, 0.329415), (0.280267, 0.073417, 0.397163), (0.282623, 0.140926, 0.457517),
+    (0.273006, 0.204520, 0.501721), (0.253935, 0.265254, 0.529983), (0.229739, 0.322361, 0.545706),
+    (0.206756, 0.371758, 0.553117), (0.183898, 0.422383, 0.556944), (0.163625, 0.471133, 0.558148),
+    (0.144759, 0.519093, 0.556572), (0.127568, 0.566949, 0.550556), (0.119423, 0.611141, 0.538982),
+    (0.134692, 0.658636, 0.517649), (0.185783, 0.704891, 0.485273), (0.266941, 0.748751, 0.440573),
+    (0.369214, 0.788888, 0.382914), (0.477504, 0.821444, 0.318195), (0.606045, 0.850733, 0.236712),
+    (0.741388, 0.873449, 0.149561), (0.876168, 0.891125, 0.095250), (0.993248, 0.906157, 0.143936)])
+
+
+def map_colours(values) -> np.ndarray:
+    """RGB (N, 3) in 0 … 1 of ``values`` on 0 … 1 (viridis, linear between 21 stops)."""
+    v = np.clip(np.asarray(values, dtype=float), 0.0, 1.0)
+    grid = np.linspace(0.0, 1.0, _VIRIDIS.shape[0])
+    return np.column_stack([np.interp(v, grid, _VIRIDIS[:, c]) for c in range(3)])
+
+
+def _translation(x, y, z) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = (x, y, z)
+    return T
+
+
+def _legend_png(column: str, top: float) -> bytes | None:
+    """A small labelled colour bar (PNG bytes), or None without matplotlib."""
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.colorbar import ColorbarBase
+        from matplotlib.colors import Normalize
+        from matplotlib.figure import Figure
+    except ImportError:
+        return None
+    import io
+
+    import matplotlib
+
+    fig = Figure(figsize=(1.2, 2.0), dpi=100)
+    FigureCanvasAgg(fig)
+    ax = fig.add_axes((0.1, 0.05, 0.25, 0.9))
+    ColorbarBase(ax, cmap=matplotlib.colormaps["viridis"], norm=Normalize(0.0, top),
+                 label="reachability index" if column == "index" else column)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", transparent=True)
+    return buf.getvalue()
 
 
 def _hex(rgb) -> int:

@@ -11,6 +11,8 @@ the environment variable ``OFFSETIK_VIEW_ONCE=1``) draws and exits, stopping the
   ``R = Rz(Y)·Ry(P)·Rx(R)`` as in URDF); the arm is shown at its IK solution, or with
   ``--all`` at every solution side by side.
 * ``--q Q1 .. Q6``: the arm at these joint angles.
+* ``--map MAP.zarr``: a capability map written by ``offsetik reach --voxel``, its voxels
+  coloured by reachability index, with a legend.
 
 Angles are radians unless ``--deg``.
 """
@@ -41,6 +43,8 @@ def register(parser) -> None:
                       default=None, help="a target pose: metres, then roll pitch yaw")
     what.add_argument("--q", nargs=6, type=float, metavar="Q", default=None,
                       help="show the arm at these joint angles")
+    what.add_argument("--map", metavar="MAP.zarr", default=None,
+                      help="a capability map (`offsetik reach --voxel`): voxels coloured by reachability index")
     parser.add_argument("--deg", action="store_true", help="angles of --pose/--q are in degrees")
     parser.add_argument("--all", action="store_true",
                         help="with --pose: every IK solution, side by side")
@@ -78,6 +82,15 @@ def _draw(viewer, arm, args, out) -> None:
         viewer.show_trajectory(q, poses, success, fps=args.fps)
         solved = f", {int(success.sum())} solved" if success is not None else ""
         print(f"trajectory: {len(q)} points{solved}", file=out)
+        return
+    if args.map is not None:
+        from ..reach import load_map
+
+        cmap = load_map(args.map)
+        n = viewer.show_map(cmap)
+        state = "" if cmap.complete else f" (incomplete: {int(cmap.done.sum())} of {cmap.done.size} chunks)"
+        print(f"map: {n} reachable voxels of {cmap.grid.size}{state}; colour = reachability index, "
+              "viridis from dark purple (0) to yellow (1)", file=out)
         return
     if args.q is not None:
         q = np.radians(args.q) if args.deg else np.array(args.q, dtype=float)
