@@ -211,6 +211,8 @@ def run_map(args) -> int:
 
     if not args.out:
         raise InvalidInputError("--voxel needs --out MAP.zarr, the store the map is written to")
+    if args.scheduler is not None and args.workers is not None:
+        raise InvalidInputError("--workers sizes the local cluster; it cannot be used with --scheduler")
     arm = load_robot(args)
     region = None if args.box is None else np.reshape(args.box, (2, 3))
     if region is None:
@@ -223,10 +225,15 @@ def run_map(args) -> int:
     if args.progress or (args.progress is None and sys.stderr.isatty()):
         bar = ProgressBar(f"map {arm.name} (chunks)", interval=0.2)
     t0 = time.perf_counter()
-    m = reach.capability_map(arm, region, args.voxel, args.orientations, out=args.out, cone=cone,
-                             manipulability=args.manipulability, client=args.scheduler,
-                             workers=args.workers, chunk=args.chunk, resume=args.resume,
-                             overwrite=args.overwrite, tol=args.tol, progress=bar)
+    try:
+        m = reach.capability_map(arm, region, args.voxel, args.orientations, out=args.out, cone=cone,
+                                 manipulability=args.manipulability, client=args.scheduler,
+                                 workers=args.workers, chunk=args.chunk, resume=args.resume,
+                                 overwrite=args.overwrite, tol=args.tol, progress=bar)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: the chunks written so far are kept in {args.out}; "
+              "run the same command with --resume to finish the map", file=sys.stderr)
+        return 130
     elapsed = time.perf_counter() - t0
     index = m.column("index")
     K = m.orientations.shape[0]
