@@ -310,3 +310,16 @@ def test_view_map_draws_reachable_voxels_coloured_by_index_with_a_legend(hsr, se
     legend = {c["path"] for c in scene if c["type"] == "set_object" and c["path"].startswith(f"{M}/legend/bin")}
     assert len(legend) == MAP_LEGEND_BINS
     assert any(c["type"] == "set_object" and c["path"] == f"{M}/legend/labels" for c in scene)
+
+
+def test_cli_map_usage_errors(capsys, serial_store):
+    from offsetik.cli import main
+
+    assert main(["reach", "hsr_br606", "--voxel", "0.3"]) == 1
+    assert "--voxel needs --out MAP.zarr" in capsys.readouterr().err
+    assert main(["reach", "hsr_br606", "--voxel", "0.3", "--out", str(serial_store),
+                 "--scheduler", "serial"]) == 1
+    assert "exists: pass resume=True (--resume)" in capsys.readouterr().err
+    assert main(["reach", "hsr_br606", "--voxel", "0.3", "--out", "x.zarr", "--scheduler", "serial",
+                 "--workers", "2"]) == 1
+    assert "cannot be used with --scheduler" in capsys.readouterr().err

@@ -926,20 +926,29 @@ class Viewer:
         node.delete()
         colours = map_colours(values[keep] / top)
         node["voxels"].set_object(mg.PointCloud(P.T.astype(np.float32), colours.T.astype(np.float32),
-                                                size=float(cmap.grid.voxel)))
+                                                size=MAP_POINT_SIZE * float(cmap.grid.voxel)))
         node.set_transform(self._T_world_base)
+        # step back so the whole grid is in view (the orbit centre stays the world origin)
+        g = cmap.grid
+        corners = np.abs(np.stack([np.asarray(g.origin), np.asarray(g.origin) + g.voxel * (np.asarray(g.shape) - 1)]))
+        radius = float(np.linalg.norm(corners.max(axis=0))) + g.voxel
+        d = _CAMERA_DIRECTION / np.linalg.norm(_CAMERA_DIRECTION)
+        self.set_camera(max(self._reach * float(np.linalg.norm(_CAMERA_DIRECTION)), 2.2 * radius) * d)
         if legend:
             self._map_legend(node["legend"], cmap, column, top)
         return int(keep.sum())
 
     def _map_legend(self, node, cmap, column: str, top: float) -> None:
+        """Boxes of the colours of 0.1 … 1.0 stacked beside the grid, as tall as it, and (with
+        matplotlib) a labelled colour bar facing the default camera."""
         import meshcat.geometry as mg
 
         g = cmap.grid
-        edge = max(g.voxel, 0.05)
-        x = g.origin[0] + (g.shape[0] + 1) * g.voxel + edge
-        y = g.origin[1]
-        z0 = g.origin[2]
+        height = max(g.shape[2] * g.voxel, 0.2)
+        edge = height / MAP_LEGEND_BINS
+        x = g.origin[0] + g.shape[0] * g.voxel + edge
+        y = g.origin[1] + g.shape[1] * g.voxel
+        z0 = g.origin[2] - 0.5 * g.voxel + 0.5 * edge
         for b in range(MAP_LEGEND_BINS):
             v = (b + 1) / MAP_LEGEND_BINS
             box = node[f"bin{b}"]
@@ -948,10 +957,19 @@ class Viewer:
             box.set_transform(_translation(x, y, z0 + b * edge))
         board = _legend_png(column, top)
         if board is not None:
-            h = MAP_LEGEND_BINS * edge
-            mat = mg.MeshBasicMaterial(map=mg.ImageTexture(image=mg.PngImage(board)), transparent=True)
-            node["labels"].set_object(mg.Box([0.001, 0.6 * h, h]), mat)
-            node["labels"].set_transform(_translation(x + edge, y, z0 + 0.5 * h - 0.5 * edge))
+            # a thin opaque box whose +z face (where three.js draws the texture upright) faces
+            # the default camera, "up" along the world's z, just right of the boxes on screen
+            phi = math.atan2(_CAMERA_DIRECTION[1], _CAMERA_DIRECTION[0])
+            right = np.array([-math.sin(phi), math.cos(phi), 0.0])
+            width = 0.6 * height
+            T = np.eye(4)
+            T[:3, 0] = right
+            T[:3, 1] = (0.0, 0.0, 1.0)
+            T[:3, 2] = (math.cos(phi), math.sin(phi), 0.0)
+            T[:3, 3] = np.array([x, y, z0 - 0.5 * edge + 0.5 * height]) + (0.5 * width + edge) * right
+            mat = mg.MeshBasicMaterial(map=mg.ImageTexture(image=mg.PngImage(board)))
+            node["labels"].set_object(mg.Box([width, height, 1e-3]), mat)
+            node["labels"].set_transform(T)
 
     # ------------------------------------------------------------------ state
     def scene(self) -> list[dict]:
@@ -1006,6 +1024,8 @@ def _scene_commands(window) -> list[dict]:
 
 #: Boxes of the capability map's legend (values 0.1, 0.2, ..., 1.0).
 MAP_LEGEND_BINS = 10
+#: Drawn size of a map voxel, as a fraction of its edge (gaps let the eye see the layers).
+MAP_POINT_SIZE = 0.5
 #: viridis at 0, 0.05, ..., 1 (matplotlib's table), so that the map needs no matplotlib.
 _VIRIDIS = np.array([
     (0.267004, 0.004874, 0.329415), (0.280267, 0.073417, 0.397163), (0.282623, 0.140926, 0.457517),
@@ -1049,7 +1069,7 @@ def _legend_png(column: str, top: float) -> bytes | None:
     ColorbarBase(ax, cmap=matplotlib.colormaps["viridis"], norm=Normalize(0.0, top),
                  label="reachability index" if column == "index" else column)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", transparent=True)
+    fig.savefig(buf, format="png", facecolor="white")
     return buf.getvalue()
 
 
