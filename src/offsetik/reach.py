@@ -585,6 +585,9 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         raise InvalidInputError(f"retries must be >= 0, got {retries}")
     if max_chunks is not None:
         max_chunks = _check_count(max_chunks, "max_chunks")
+    if workers is not None and client is not None:
+        raise InvalidInputError("workers= sizes the local cluster started when client is None; "
+                                "it cannot be used with a client or scheduler address")
     grid = region if isinstance(region, VoxelGrid) else \
         VoxelGrid.from_box(workspace_box(arm) if region is None else region, voxel)
     R, orient_attrs = _rotations(orientations, cone)
