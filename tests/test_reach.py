@@ -117,6 +117,16 @@ def test_cone_orientations_point_the_tool_within_the_cone():
         reach.cone_orientations(4, axis, 0.0)
 
 
+def test_a_cone_map_stores_its_orientation_set(hsr, tmp_path):
+    axis, half = (0.0, 0.0, -1.0), math.radians(20)
+    m = reach.capability_map(hsr, np.array([[0.6, -0.2, 0.4], [0.9, 0.1, 0.7]]), 0.3, 6,
+                             cone=(axis, half), out=tmp_path / "c.zarr", client="serial")
+    assert m.attrs["orientation_set"] == {"method": "cone", "n": 6, "axis": [0.0, 0.0, -1.0],
+                                          "half_angle": half}
+    np.testing.assert_array_equal(m.orientations, reach.cone_orientations(6, axis, half))
+    assert (m.orientations[:, 2, 2] <= -math.cos(half) + 1e-12).all()  # tool z within 20° of down
+
+
 def test_grid_covers_the_box_in_x_slowest_order():
     g = reach.VoxelGrid.from_box(BOX, VOXEL)
     assert g.shape == (4, 3, 4) and g.size == 48
