@@ -11,6 +11,12 @@
         <color rgba="0.35 0.35 0.4 1.0"/>
       </material>
     </visual>
+    <collision name="base_plate">
+      <geometry>
+        <box size="0.4032 0.4032 0.0672"/>
+      </geometry>
+      <origin xyz="0.0 0.0 -0.11256" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="link1">
     <visual name="link1_axis">
@@ -31,6 +37,12 @@
         <color rgba="1.0 0.45 0.0 1.0"/>
       </material>
     </visual>
+    <collision name="link1_rod1">
+      <geometry>
+        <cylinder radius="0.03696" length="0.096"/>
+      </geometry>
+      <origin xyz="0.0 -0.048 0.0" rpy="1.5707963267948966 1.5707963267948966 0.0"/>
+    </collision>
   </link>
   <link name="link2">
     <visual name="link2_axis">
@@ -60,6 +72,18 @@
         <color rgba="1.0 0.45 0.0 1.0"/>
       </material>
     </visual>
+    <collision name="link2_rod0">
+      <geometry>
+        <cylinder radius="0.03696" length="0.726"/>
+      </geometry>
+      <origin xyz="0.363 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+    </collision>
+    <collision name="link2_rod1">
+      <geometry>
+        <cylinder radius="0.03696" length="0.1265"/>
+      </geometry>
+      <origin xyz="0.726 0.0 0.06325" rpy="0.0 -0.0 -1.5707963267948966"/>
+    </collision>
   </link>
   <link name="link3">
     <visual name="link3_axis">
@@ -80,6 +104,12 @@
         <color rgba="1.0 0.45 0.0 1.0"/>
       </material>
     </visual>
+    <collision name="link3_rod1">
+      <geometry>
+        <cylinder radius="0.03696" length="0.6305"/>
+      </geometry>
+      <origin xyz="0.0 -0.31525 0.0" rpy="1.5707963267948966 1.5707963267948966 0.0"/>
+    </collision>
   </link>
   <link name="link4">
     <visual name="link4_axis">
@@ -100,6 +130,12 @@
         <color rgba="1.0 0.45 0.0 1.0"/>
       </material>
     </visual>
+    <collision name="link4_rod1">
+      <geometry>
+        <cylinder radius="0.03696" length="0.091"/>
+      </geometry>
+      <origin xyz="0.0 0.0455 0.0" rpy="-1.5707963267948966 -1.5707963267948966 0.0"/>
+    </collision>
   </link>
   <link name="link5">
     <visual name="link5_axis">
@@ -120,6 +156,12 @@
         <color rgba="1.0 0.45 0.0 1.0"/>
       </material>
     </visual>
+    <collision name="link5_rod1">
+      <geometry>
+        <cylinder radius="0.03696" length="0.122"/>
+      </geometry>
+      <origin xyz="0.0 -0.061 0.0" rpy="1.5707963267948966 1.5707963267948966 0.0"/>
+    </collision>
   </link>
   <link name="link6">
     <visual name="link6_axis">

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from . import paths
 from .bundled import bundled_robots, load
+from .collision import Collision, CollisionGeometryWarning, Scene
 from .description import DHRow, DHTable, load_dh_table
 from .errors import (
     ChainError,
@@ -26,6 +27,7 @@ from .errors import (
     OffsetIKError,
     PoseFileError,
     RobotNotFoundError,
+    SceneError,
     URDFParseError,
     UnsupportedGeometryError,
     UnsupportedJointError,
@@ -44,6 +46,8 @@ __version__ = "0.1.0"
 __all__ = [
     "Arm",
     "ChainError",
+    "Collision",
+    "CollisionGeometryWarning",
     "DHRow",
     "DHTable",
     "DescriptionError",
@@ -59,6 +63,8 @@ __all__ = [
     "PoseNormalizationWarning",
     "Reason",
     "RobotNotFoundError",
+    "Scene",
+    "SceneError",
     "TrajectoryResult",
     "URDFParseError",
     "UnsupportedGeometryError",

@@ -89,6 +89,13 @@ def resolve_robot(name: str) -> tuple[Path, str, list[str]]:
     return path, tip, [str(share.parent)]
 
 
+def bundled_srdf(name: str) -> Path | None:
+    """The SRDF (disabled self-collision pairs) shipped for a bundled robot, if any."""
+    path, _, _ = resolve_robot(name)
+    srdf = path.parent.parent / "srdf" / path.name.replace("_robot.urdf", ".srdf")
+    return srdf if srdf.is_file() else None
+
+
 def load(name: str, tip: str | None = None, base: str | None = None):
     """Load a bundled robot, or any URDF file, as an :class:`~offsetik.Arm`.
 
@@ -109,4 +116,5 @@ def load(name: str, tip: str | None = None, base: str | None = None):
     if p.suffix.lower() == ".urdf" or p.exists():
         return Arm.from_urdf(p, tip=tip or "tool0", base=base)
     path, default_tip, pkg = resolve_robot(name)
-    return Arm.from_urdf(path, tip=tip or default_tip, base=base, package_dirs=pkg)
+    return Arm.from_urdf(path, tip=tip or default_tip, base=base, package_dirs=pkg,
+                         srdf=bundled_srdf(name))

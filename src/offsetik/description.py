@@ -238,7 +238,9 @@ class DHTable:
                             material=arm,
                         )
                     )
-            links.append(yd.Link(name=lname, visuals=visuals))
+            links.append(yd.Link(name=lname, visuals=visuals,
+                                 collisions=[_collision(v, k == 0, scale) for v in visuals
+                                             if not v.name.endswith("_axis")]))
         links.append(yd.Link(name="tool0"))
         for i in range(n):
             joints.append(
@@ -441,6 +443,28 @@ def _rod_path(T: np.ndarray, convention: str) -> list[tuple[np.ndarray, np.ndarr
         # TransZ(d) TransX(a): first along z by d, then along x.
         corner = np.array([0.0, 0.0, p_end[2]])
     return [(np.zeros(3), corner), (corner, p_end)]
+
+
+def _collision(visual, base: bool, scale: float):
+    """The collision element covering one generated visual: the same cylinder, and for the
+    base plate the same box lowered below the shoulder's axis cylinder.
+
+    The generated arms put joint 2's axis at the base plate's top face (d1 = 0 in the HSR's
+    table), so the plate's visual box always touches the shoulder's; its collision box keeps
+    the plate's footprint and thickness but sits just below the axis cylinder's radius, so that
+    only an arm folded down onto its base collides with it.
+    """
+    import yourdfpy as yd
+
+    origin = visual.origin
+    if base:
+        origin = _trans(0, 0, _round(-(0.45 + _BASE_GAP + 0.2) * scale))
+    return yd.Collision(name=visual.name, origin=origin, geometry=visual.geometry)
+
+
+#: Clearance (in units of the generated model's size scale) between the shoulder axis
+#: cylinder and the top of the base plate's collision box.
+_BASE_GAP = 0.02
 
 
 def _segment(p0: np.ndarray, p1: np.ndarray, radius: float):

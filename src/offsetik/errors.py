@@ -19,6 +19,7 @@ __all__ = [
     "OffsetIKError",
     "PoseFileError",
     "RobotNotFoundError",
+    "SceneError",
     "URDFParseError",
     "UnsupportedGeometryError",
     "UnsupportedJointError",
@@ -83,6 +84,26 @@ class PoseFileError(OffsetIKError, ValueError):
 
     The message names the file, the line or entry at fault and what was expected.
     """
+
+
+class SceneError(InvalidInputError):
+    """A scene (obstacles, or a scene file) is malformed.
+
+    Attributes
+    ----------
+    key : str
+        The offending key (``"table.box"``, ``"post.pose"``, ``"path"``).
+    value : object
+        Its value as given.
+    path : Path or None
+        The scene file, when the scene was read from one.
+    """
+
+    def __init__(self, message: str, key: str = "", value=None, path=None):
+        super().__init__(message)
+        self.key = key
+        self.value = value
+        self.path = path
 
 
 class MissingDependencyError(OffsetIKError, ImportError):

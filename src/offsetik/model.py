@@ -197,7 +197,7 @@ class Arm:
     """
 
     def __init__(self, urdf_path: str | Path, tip: str = "tool0", base: str | None = None,
-                 package_dirs: list[str] | None = None):
+                 package_dirs: list[str] | None = None, srdf: str | Path | None = None):
         import pinocchio as pin
 
         path = Path(urdf_path)
@@ -245,6 +245,7 @@ class Arm:
         self.name = robot.name
         self.urdf_path = path.resolve()
         self.package_dirs = list(package_dirs or [])
+        self.srdf_path = None if srdf is None else Path(srdf).resolve()
         self.base = base
         self.tip = tip
         self.locked_joints = tuple(full.names[jid] for jid in lock)
@@ -294,7 +295,7 @@ class Arm:
     # ------------------------------------------------------------------ construction
     @classmethod
     def from_urdf(cls, path: str | Path, tip: str = "tool0", base: str | None = None,
-                  package_dirs: list[str] | None = None) -> "Arm":
+                  package_dirs: list[str] | None = None, srdf: str | Path | None = None) -> "Arm":
         """Load an arm from a URDF file.
 
         Parameters
@@ -306,7 +307,9 @@ class Arm:
         base : str, optional
             Link that poses are expressed in.  Default: the URDF's root link.
         package_dirs : list of str, optional
-            Folders searched for ``package://`` meshes (used by the viewer only).
+            Folders searched for ``package://`` meshes (viewer and collision geometry).
+        srdf : str or Path, optional
+            SRDF whose ``disable_collisions`` pairs are not checked for self-collision.
 
         Returns
         -------
@@ -323,7 +326,7 @@ class Arm:
         UnsupportedJointError
             The chain holds a prismatic (or other non-revolute) joint.
         """
-        return cls(path, tip=tip, base=base, package_dirs=package_dirs)
+        return cls(path, tip=tip, base=base, package_dirs=package_dirs, srdf=srdf)
 
     # ------------------------------------------------------------------ queries
     @property
@@ -549,7 +552,7 @@ class Arm:
         return self._solver_obj
 
     def ik(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30, seed: str = "exact",
-           best_effort: bool = False, nearest: bool = True):
+           best_effort: bool = False, nearest: bool = True, scene=None, margin: float = 0.0):
         """Solve the inverse kinematics of one pose.
 
         Parameters
@@ -572,6 +575,12 @@ class Arm:
             With ``q_ref``: ``True`` returns the in-limit solution nearest to q_ref (proven);
             ``False`` returns Newton's answer from q_ref when it converges within the limits
             and within 0.5 rad of q_ref (faster, usually but not always the nearest).
+        scene : Scene, optional
+            Return the nearest (or default-order) solution that collides neither with itself
+            nor with the scene's obstacles (pass an empty ``Scene()`` for self-collision only).
+            When every solution collides: ``success=False``, reason COLLISION, the pair named.
+        margin : float
+            With ``scene``: a solution closer than this (metres) to a collision counts as one.
 
         Returns
         -------
@@ -585,11 +594,17 @@ class Arm:
         UnsupportedGeometryError
             The arm's joints 1-3 or wrist are outside the structure the method solves.
         """
+        if scene is not None:
+            from .collision import ik_free
+
+            return ik_free(self, T, q_ref, scene, margin, tol=tol, max_iter=max_iter, seed=seed,
+                           best_effort=best_effort, nearest=nearest)
         return self._solver().ik(T, q_ref, tol=tol, max_iter=max_iter, seed=seed,
                                  best_effort=best_effort, nearest=nearest)
 
     def ik_all(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30, seed: str = "exact",
-               expand_turns: bool = False, extra_seeds: bool = False):
+               expand_turns: bool = False, extra_seeds: bool = False, scene=None,
+               margin: float = 0.0, colliding: bool = False):
         """Every distinct in-limit solution of one pose.
 
         Parameters
@@ -606,6 +621,14 @@ class Arm:
         extra_seeds : bool
             Offset wrists: also start Newton from the 8 virtual-wrist seeds (the θ6 search
             alone is complete).
+        scene : Scene, optional
+            Keep only the solutions that collide neither with the arm itself nor with the
+            scene (an empty ``Scene()``: self-collision only).
+        margin : float
+            With ``scene``: closer than this (metres) counts as a collision.
+        colliding : bool
+            With ``scene``: also return the colliding solutions, marked ``success=False``,
+            reason COLLISION, with their pairs in ``collision``.
 
         Returns
         -------
@@ -613,8 +636,67 @@ class Arm:
             One per arm configuration, within limits, each verified by forward kinematics to
             ``tol``; empty when the pose cannot be reached.
         """
-        return self._solver().ik_all(T, q_ref, tol=tol, max_iter=max_iter, seed=seed,
-                                     expand_turns=expand_turns, extra_seeds=extra_seeds)
+        out = self._solver().ik_all(T, q_ref, tol=tol, max_iter=max_iter, seed=seed,
+                                    expand_turns=expand_turns, extra_seeds=extra_seeds)
+        if scene is not None:
+            from .collision import filter_solutions
+
+            out = filter_solutions(self, out, scene, margin, colliding)
+        return out
+
+    # ------------------------------------------------------------------ collisions
+    def _collision_model(self):
+        cm = getattr(self, "_collision_obj", None)
+        if cm is None:
+            from .collision import ArmCollisionModel
+
+            cm = self._collision_obj = ArmCollisionModel(self, self.srdf_path)
+        return cm
+
+    def collisions(self, q, scene=None, margin: float = 0.0):
+        """The colliding pairs of configuration ``q``, deepest first.
+
+        Parameters
+        ----------
+        q : array_like, shape (6,)
+            Joint angles in radians.
+        scene : Scene, optional
+            Obstacles (base frame); without it, self-collisions only.
+        margin : float
+            Also report pairs closer than this (metres).
+
+        Returns
+        -------
+        tuple of Collision
+            Link (or obstacle) names and signed distance (metres, negative: penetration).
+
+        Warns
+        -----
+        CollisionGeometryWarning
+            Once per arm, when the URDF has no ``<collision>`` geometry (nothing is checked).
+        """
+        from .collision import check_margin
+
+        return self._collision_model().collisions(self.check_q(q), scene, check_margin(margin))
+
+    def collides(self, q, scene=None, margin: float = 0.0) -> bool:
+        """Whether ``q`` collides with itself or ``scene`` (or comes within ``margin`` m).
+
+        The fast check (broad phase, stops at the first collision); see :meth:`collisions`.
+        """
+        from .collision import check_margin
+
+        return self._collision_model().collides(self.check_q(q), scene, check_margin(margin))
+
+    def clearance(self, q, scene=None):
+        """The smallest signed distance (metres) between any two checked bodies, and its pair.
+
+        Returns
+        -------
+        (float, Collision or None)
+            Negative: the deepest penetration; ``(inf, None)`` when nothing is checked.
+        """
+        return self._collision_model().clearance(self.check_q(q), scene)
 
     def track(self, poses, q_start=None, **options):
         """Solve a Cartesian path point by point, staying on one branch.

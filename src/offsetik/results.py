@@ -25,6 +25,7 @@ class Reason(str, enum.Enum):
     OUTSIDE_LIMITS = "solutions exist but violate the joint limits"
     NO_SOLUTION = "no solution found from any seed"
     BEST_EFFORT = "no exact solution: returning the least-squares nearest configuration"
+    COLLISION = "every solution collides: move the obstacle or the target, or lower the margin"
 
     def __str__(self) -> str:  # pragma: no cover - trivial
         return self.value
@@ -60,6 +61,9 @@ class IKResult:
     complete : bool
         For results of ``ik_all``: whether the solver guarantees that no solution was
         missed (False for ``general`` wrists, where only seeded Newton is available).
+    collision : tuple of Collision
+        With ``scene=``: the colliding pairs of this solution (empty when it is free; a
+        colliding one has ``success=False`` and reason COLLISION).
     """
 
     q: np.ndarray
@@ -72,6 +76,7 @@ class IKResult:
     detail: str = ""
     singular: bool = False
     complete: bool = True
+    collision: tuple = ()
     extra: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
