@@ -72,6 +72,8 @@ _PLANNED_COLOR = 0xFFD400  # yellow line: the target path
 _ACHIEVED_RGB = (0.0, 0.78, 0.33)  # green points: tool positions reached
 _FAILED_RGB = (0.9, 0.1, 0.15)  # red points: samples that failed
 _AXIS_RGB = ((0.9, 0.1, 0.1), (0.1, 0.75, 0.1), (0.1, 0.25, 0.95))
+_OBSTACLE_COLOR = 0x8899AA  # blue-grey: scene obstacles
+_COLLIDING_RGBA = (0.9, 0.1, 0.15, 1.0)  # red: a solution that collides
 _CAMERA_DIRECTION = np.array([1.04, 0.75, 0.43])  # camera position / arm reach: three-quarter view
 
 _INSTALL_HINT = "pip install meshcat (or: pip install offsetik, which depends on it)"
@@ -638,10 +640,16 @@ class Viewer:
         if any(c.get("type") == "set_animation" and c.get("animations") for c in self.scene()):
             self.vis.set_animation(Animation(), play=False)
 
-    def _new_instance(self, root: str):
+    def _new_instance(self, root: str, rgba=None):
         from pinocchio.visualize import MeshcatVisualizer
 
-        viz = MeshcatVisualizer(self._model, None, self._geom)
+        geom = self._geom
+        if rgba is not None:  # one colour for every body (a colliding solution)
+            geom = geom.copy()
+            for obj in geom.geometryObjects:
+                obj.meshColor = np.array(rgba)
+                obj.overrideMaterial = True
+        viz = MeshcatVisualizer(self._model, None, geom)
         viz.initViewer(viewer=self.vis)
         viz.loadViewerModel(rootNodeName=root)
         return viz
@@ -749,8 +757,53 @@ class Viewer:
         self.vis[f"{path}/origin"].set_object(
             mg.Sphere(1.8 * radius), mg.MeshLambertMaterial(color=0xFFFFFF))
 
+    def show_scene(self, scene, root: str | None = None) -> None:
+        """Draw a :class:`~offsetik.Scene`'s obstacles (at ``offsetik/scene/<name>``).
+
+        Parameters
+        ----------
+        scene : Scene
+            Obstacles in the arm's base frame.
+        root : str, optional
+            Meshcat path to draw under (default ``offsetik/scene``).
+        """
+        import meshcat.geometry as mg
+
+        root = root or f"{ROOT}/scene"
+        self.vis[root].delete()
+        mat = mg.MeshLambertMaterial(color=_OBSTACLE_COLOR, opacity=0.85, transparent=True)
+        # meshcat's cylinder runs along its y axis; the scene's along z
+        y_to_z = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1.0]])
+        for o in scene:
+            node = self.vis[f"{root}/{o.name}"]
+            M = self._world(o.pose)
+            if o.shape == "box":
+                node.set_object(mg.Box(list(o.size)), mat)
+            elif o.shape == "sphere":
+                node.set_object(mg.Sphere(o.size[0]), mat)
+            elif o.shape in ("cylinder", "capsule"):
+                r, length = o.size
+                node["body"].set_object(mg.Cylinder(length, r), mat)
+                node["body"].set_transform(y_to_z)
+                if o.shape == "capsule":
+                    for end, z in (("top", length / 2), ("bottom", -length / 2)):
+                        node[end].set_object(mg.Sphere(r), mat)
+                        E = np.eye(4)
+                        E[2, 3] = z
+                        node[end].set_transform(E)
+            else:
+                loader = {".stl": mg.StlMeshGeometry, ".obj": mg.ObjMeshGeometry,
+                          ".dae": mg.DaeMeshGeometry}.get(o.mesh.suffix.lower())
+                if loader is None:
+                    warnings.warn(f"cannot draw mesh {o.mesh} of obstacle {o.name!r}: meshcat "
+                                  "reads .stl, .obj and .dae", MeshNotFoundWarning, stacklevel=2)
+                    continue
+                node.set_object(loader.from_file(str(o.mesh)), mat)
+                M = M @ np.diag([o.size[0]] * 3 + [1.0])
+            node.set_transform(M)
+
     def show_solutions(self, qs, T=None, *, layout: str = "side", spacing: float | None = None,
-                       period: float = 1.5) -> None:
+                       period: float = 1.5, scene=None) -> None:
         """Show several joint vectors for one pose (e.g. every IK solution).
 
         Parameters
@@ -763,6 +816,10 @@ class Viewer:
             ``"side"``: one robot per solution in a row along the world y axis, ``spacing``
             metres apart (default: about the arm's reach).  ``"cycle"``: the one robot steps
             through the solutions, ``period`` seconds each, looping (an animation).
+        scene : Scene, optional
+            Draw its obstacles with every instance (layout ``"side"``), colour the solutions
+            that collide (with the scene or themselves) red, and name the colliding pair in the
+            scene tree: a red marker ``collides <link>-<obstacle>`` at the contact.
         """
         Q = _as_q_array([getattr(q, "q", q) for q in qs], "qs")
         if layout not in ("side", "cycle"):
@@ -789,8 +846,13 @@ class Viewer:
         n = len(Q)
         for k, q in enumerate(Q):
             root = f"{ROOT}/solutions/{k}"
-            viz = self._new_instance(f"{root}/robot")
+            hits = () if scene is None else self.arm.collisions(q, scene)
+            viz = self._new_instance(f"{root}/robot", _COLLIDING_RGBA if hits else None)
             viz.display(self._to_pin(q))
+            if scene is not None:
+                self.show_scene(scene, f"{root}/scene")
+            if hits:
+                self._collision_marker(f"{root}/collides {hits[0].pair}", q, scene)
             M = np.eye(4)
             M[1, 3] = (k - (n - 1) / 2.0) * spacing
             self.vis[root].set_transform(M)
@@ -799,6 +861,32 @@ class Viewer:
                 self.vis[f"{root}/target"].set_transform(self._world(T))
             self._instances.append(viz)
         self.set_camera((1.0 + 0.45 * (n - 1)) * self._reach * _CAMERA_DIRECTION)
+
+    def _collision_marker(self, path: str, q, scene) -> None:
+        """A red sphere where the deepest colliding pair of ``q`` touches."""
+        import meshcat.geometry as mg
+        import pinocchio as pin
+
+        cm = self.arm._collision_model()
+        with cm._lock:
+            ws = cm._workspace(scene)
+            geom, gdata = ws[0], ws[1]
+            cm._set_margin(ws, 0.0)
+            cm._place(q, ws)
+            pin.computeCollisions(geom, gdata, False)
+            best = None
+            for k in range(len(geom.collisionPairs)):
+                if gdata.collisionResults[k].isCollision():
+                    res = pin.computeDistance(geom, gdata, k)
+                    if best is None or res.min_distance < best.min_distance:
+                        best = res
+        p = np.zeros(3) if best is None else 0.5 * (np.asarray(best.getNearestPoint1())
+                                                    + np.asarray(best.getNearestPoint2()))
+        self.vis[path].set_object(mg.Sphere(0.03 * self._reach),
+                                  mg.MeshLambertMaterial(color=_hex(_COLLIDING_RGBA)))
+        M = np.eye(4)
+        M[:3, 3] = p  # collision geometry lives in the URDF root's frame, as the scene does
+        self.vis[path].set_transform(M)
 
     def show_trajectory(self, q, poses=None, success=None, *, fps: float = 30.0,
                         play: bool = True, repetitions: int = 1) -> None:

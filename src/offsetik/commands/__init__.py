@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["add_progress_arguments", "add_robot_argument", "load_robot"]
+__all__ = ["add_progress_arguments", "add_robot_argument", "add_scene_argument", "load_robot",
+           "load_scene"]
 
 
 def add_robot_argument(parser: argparse.ArgumentParser) -> None:
@@ -25,6 +26,24 @@ def add_progress_arguments(parser) -> None:
                      help="always draw a progress bar on stderr")
     bar.add_argument("--no-progress", dest="progress", action="store_false",
                      help="never draw a progress bar")
+
+
+def add_scene_argument(parser) -> None:
+    """Add ``--scene FILE`` and ``--margin M`` (collision-aware solving)."""
+    parser.add_argument("--scene", metavar="FILE", default=None,
+                        help="obstacles (YAML/JSON scene file, base frame): keep to solutions "
+                             "that collide neither with the arm itself nor with them")
+    parser.add_argument("--margin", type=float, default=0.0,
+                        help="with --scene: closer than this (metres) counts as a collision")
+
+
+def load_scene(args: argparse.Namespace):
+    """The :class:`~offsetik.Scene` of ``--scene`` (None without it)."""
+    if getattr(args, "scene", None) is None:
+        return None
+    from ..collision import Scene
+
+    return Scene.load(args.scene)
 
 
 def load_robot(args: argparse.Namespace):

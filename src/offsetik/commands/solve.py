@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from ..errors import InvalidInputError
-from . import add_robot_argument, load_robot
+from . import add_robot_argument, add_scene_argument, load_robot, load_scene
 
 
 def register(parser) -> None:
@@ -28,6 +28,7 @@ def register(parser) -> None:
     parser.add_argument("--tol", type=float, default=1e-10,
                         help="tolerance on |dP| + |dAng| (metres + radians), default 1e-10")
     parser.add_argument("--json", action="store_true", help="print JSON")
+    add_scene_argument(parser)
 
 
 def rpy_matrix(r: float, p: float, y: float) -> np.ndarray:
@@ -65,6 +66,7 @@ def _row(r) -> dict:
         "singular": bool(r.singular),
         "reason": r.reason.value,
         "detail": r.detail,
+        "collision": [{"pair": [c.first, c.second], "distance_m": c.distance} for c in r.collision],
     }
 
 
@@ -81,13 +83,14 @@ def run(args) -> int:
     ref = None
     if args.ref is not None:
         ref = np.radians(args.ref) if args.deg else np.array(args.ref)
+    scene = {} if args.scene is None else {"scene": load_scene(args), "margin": args.margin}
     if args.all:
-        results = arm.ik_all(T, ref, tol=args.tol)
+        results = arm.ik_all(T, ref, tol=args.tol, **scene)
         ok = bool(results)
         if not results:
-            results = [arm.ik(T, ref, tol=args.tol)]
+            results = [arm.ik(T, ref, tol=args.tol, **scene)]
     else:
-        results = [arm.ik(T, ref, tol=args.tol)]
+        results = [arm.ik(T, ref, tol=args.tol, **scene)]
         ok = results[0].success
     if args.json:
         print(json.dumps({"robot": arm.name, "joint_names": list(arm.joint_names),

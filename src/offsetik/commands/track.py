@@ -16,7 +16,7 @@ import sys
 import numpy as np
 
 from ..errors import InvalidInputError
-from . import add_progress_arguments, add_robot_argument, load_robot
+from . import add_progress_arguments, add_robot_argument, add_scene_argument, load_robot, load_scene
 
 #: default points: per side for a rectangle, in total for a line or circle
 _DEFAULT_POINTS = {"rectangle": 20, "line": 100, "circle": 100}
@@ -58,6 +58,7 @@ def register(parser) -> None:
     sol.add_argument("--max-step", type=float, default=None,
                      help="largest joint change between consecutive points, radians (default 0.5)")
     sol.add_argument("--max-iter", type=int, default=None, help="Newton iterations per solve")
+    add_scene_argument(sol)
     out = parser.add_argument_group("output")
     out.add_argument("--out", metavar="FILE.npz", default=None,
                      help="save the result (.npz, read by `offsetik view`)")
@@ -141,6 +142,8 @@ def run(args) -> int:
     options = {}
     if args.max_iter is not None:
         options["max_iter"] = args.max_iter
+    if args.scene is not None:
+        options.update(scene=load_scene(args), margin=args.margin)
     result = arm.track(poses, q_ref, tol=args.tol, max_step=args.max_step, progress=progress,
                        **options)
     saved = str(result.save(args.out)) if args.out else None

@@ -25,7 +25,7 @@ import sys
 import numpy as np
 
 from ..errors import InvalidInputError
-from . import add_robot_argument, load_robot
+from . import add_robot_argument, add_scene_argument, load_robot, load_scene
 
 #: Set to 1 to make ``offsetik view`` draw and exit (as ``--once``), e.g. in tests.
 ONCE_ENV = "OFFSETIK_VIEW_ONCE"
@@ -46,6 +46,7 @@ def register(parser) -> None:
                         help="with --pose: every IK solution, side by side")
     parser.add_argument("--fps", type=float, default=30.0,
                         help="trajectory animation: samples per second (default 30)")
+    add_scene_argument(parser)
     parser.add_argument("--skeleton", action="store_true",
                         help="also draw the kinematic skeleton (always drawn when meshes are missing)")
     srv = parser.add_argument_group("server")
@@ -73,6 +74,9 @@ def _draw(viewer, arm, args, out) -> None:
     """Put the requested content into ``viewer``."""
     from ..viewer import load_trajectory
 
+    scene = load_scene(args)
+    if scene is not None:
+        viewer.show_scene(scene)
     if args.trajectory is not None:
         q, poses, success = load_trajectory(args.trajectory)
         viewer.show_trajectory(q, poses, success, fps=args.fps)
@@ -96,13 +100,16 @@ def _draw(viewer, arm, args, out) -> None:
             return
         sols = arm.ik_all(T)
         print(f"{len(sols)} IK solution(s) within the joint limits", file=out)
+        if scene is not None:
+            free = arm.ik_all(T, scene=scene, margin=args.margin)
+            print(f"{len(free)} of them collision-free; colliding ones are red", file=out)
         if sols:
-            viewer.show_solutions([s.q for s in sols], T)
+            viewer.show_solutions([s.q for s in sols], T, scene=scene)
         return
     if not hasattr(arm, "ik"):
         print("this offsetik has no solver (arm.ik): showing the target only", file=out)
         return
-    res = arm.ik(T)
+    res = arm.ik(T) if scene is None else arm.ik(T, scene=scene, margin=args.margin)
     if res.success:
         viewer.show(res.q)
     else:
