@@ -191,3 +191,37 @@ def test_python_dash_m(tmp_path):
     q = np.array(json.loads(proc.stdout)["solutions"][0]["q_rad"])
     pe, oe = HSR_CHAIN.errors(q, T)
     assert pe < 1e-10 and oe < 1e-10
+
+
+# ----------------------------------------------------------------------------- --scene
+DEMO_SCENE = os.path.join(os.path.dirname(__file__), "..", "robots", "scenes", "hsr_br606_demo.yaml")
+
+
+def test_scene_picks_the_collision_free_solution(capsys, hsr):
+    import offsetik
+
+    scene = offsetik.Scene.load(DEMO_SCENE)
+    T = HSR_CHAIN.fk(np.array([1.96, 2.87, 0.38, 0.28, 0.01, -2.91]))
+    ref = ["--ref", "0", "90", "-90", "0", "0", "0"]
+    _, plain, _ = run_json(capsys, ["solve", "hsr_br606", *pose_args(T, deg=True), *ref])
+    code, free, _ = run_json(capsys, ["solve", "hsr_br606", *pose_args(T, deg=True), *ref,
+                                      "--scene", DEMO_SCENE])
+    assert code == 0 and free["solved"]
+    q_plain = np.array(plain["solutions"][0]["q_rad"])
+    q_free = np.array(free["solutions"][0]["q_rad"])
+    assert hsr.collisions(q_plain, scene) and not hsr.collisions(q_free, scene)
+    np.testing.assert_allclose(HSR_CHAIN.fk(q_free), T, atol=1e-9)
+    # --all --scene lists only collision-free solutions
+    _, every, _ = run_json(capsys, ["solve", "hsr_br606", *pose_args(T, deg=True), "--all",
+                                    "--scene", DEMO_SCENE])
+    assert every["solutions"] and all(not hsr.collides(np.array(s["q_rad"]), scene)
+                                      for s in every["solutions"])
+
+
+def test_bad_scene_file_is_a_clean_error(capsys, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("obstacles:\n  - {name: x, cone: [1, 2]}\n")
+    code = main(["solve", "hsr_br606", "--xyz", "0.5", "0", "0.5", "--scene", str(bad)])
+    _, err = capsys.readouterr()
+    assert code == 1
+    assert "cone" in err and str(bad) in err

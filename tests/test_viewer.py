@@ -514,3 +514,32 @@ def _alive(pid: str) -> bool:
             return "zombie" not in f.read()
     except FileNotFoundError:
         return False
+
+
+# ----------------------------------------------------------------------------- scenes
+def test_scene_obstacles_and_colliding_solutions_in_red(viewer, hsr):
+    scene = offsetik.Scene.load(ROBOTS / "scenes" / "hsr_br606_demo.yaml")
+    viewer.show_scene(scene)
+    sc = viewer.scene()
+    # the HSR's base is the URDF root: obstacles sit at their base-frame poses
+    np.testing.assert_allclose(transform_of(sc, f"{M}/scene/table")[:3, 3], [0.95, 0, -0.125])
+    assert object_of(sc, f"{M}/scene/table")["geometries"][0]["type"] == "BoxGeometry"
+    # a target whose solution nearest the upright configuration hits the post
+    T = hsr.fk(np.array([1.96, 2.87, 0.38, 0.28, 0.01, -2.91]))
+    sols = hsr.ik_all(T)
+    bad = {k for k, s in enumerate(sols) if hsr.collisions(s.q, scene)}
+    assert bad and len(bad) < len(sols)
+    viewer.show_solutions(sols, T, scene=scene)
+    sc = viewer.scene()
+    paths = viewer.scene_paths()
+    for k in range(len(sols)):
+        marks = [p for p in paths if p.startswith(f"{M}/solutions/{k}/collides ")]
+        assert bool(marks) == (k in bad)
+        if marks:
+            pair = hsr.collisions(sols[k].q, scene)[0].pair
+            assert marks[0] == f"{M}/solutions/{k}/collides {pair}"
+        colour = object_of(sc, f"{M}/solutions/{k}/robot/visuals/link2_1")["materials"][0]["color"]
+        red = (colour >> 16 > 200) and ((colour >> 8) & 0xFF) < 40  # (0.9, 0.1, 0.15), not orange
+        assert red == (k in bad)
+        assert f"{M}/solutions/{k}/scene/post/body" in paths
+    viewer.show(Q_A)
