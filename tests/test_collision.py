@@ -464,3 +464,17 @@ def test_scene_file_missing_or_malformed(tmp_path):
         Scene.load(p)
     with pytest.raises(SceneError, match="unique"):
         Scene().add_sphere("a", 0.1).add_sphere("a", 0.2)
+
+
+def test_broad_phase_agrees_with_every_pair(ur5, monkeypatch):
+    """collides (AABB tree, stops at the first hit) says what the all-pairs check says."""
+    monkeypatch.syspath_prepend(str(ROBOTS.parent / "scripts"))
+    from bench_collision import ur5_scene  # the benchmark's 10-obstacle scene
+
+    scene = ur5_scene()
+    hits = 0
+    for q in ur5.random_q(300, rng=4):
+        full = ur5.collisions(q, scene)
+        assert ur5.collides(q, scene) == bool(full)
+        hits += bool(full)
+    assert 20 < hits < 280

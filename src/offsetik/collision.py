@@ -489,10 +489,11 @@ class ArmCollisionModel:
             if not ws[0].collisionPairs:
                 return False
             self._set_margin(ws, margin)
+            if margin == 0.0:  # FK, placements, AABB tree and narrow phase in one call
+                return bool(pin.computeCollisions(self.model, self.data, ws[2],
+                                                  self.arm._to_pin(q), True))
+            # the broad phase's boxes do not grow by the margin: every pair, margin inflated
             self._place(q, ws)
-            if margin == 0.0:
-                ws[2].update(False)
-                return bool(pin.computeCollisions(ws[2], True))
             return bool(pin.computeCollisions(ws[0], ws[1], True))
 
     def collisions(self, q, scene=None, margin: float = 0.0) -> tuple[Collision, ...]:
