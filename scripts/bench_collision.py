@@ -56,12 +56,17 @@ def ur5_scene(seed: int = 0) -> offsetik.Scene:
 def time_query(arm, scene, n: int) -> dict:
     Q = arm.random_q(n, rng=1)
     arm.collides(Q[0], scene)  # build the collision model and the scene's workspace
-    times, hits = np.zeros(n), np.zeros(n, bool)
+    times, hits, fk = np.zeros(n), np.zeros(n, bool), np.zeros(n)
     for k, q in enumerate(Q):
         t0 = time.perf_counter()
         hits[k] = arm.collides(q, scene)
-        times[k] = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        arm.fk(q)  # baseline in the same loop: one Pinocchio FK through the API
+        t2 = time.perf_counter()
+        times[k], fk[k] = t1 - t0, t2 - t1
     return {"median_us": float(np.median(times) * 1e6),
+            "fk_median_us": float(np.median(fk) * 1e6),
+            "ratio_to_fk": float(np.median(times) / np.median(fk)),
             "median_free_us": float(np.median(times[~hits]) * 1e6),
             "colliding_fraction": float(hits.mean()), "queries": n,
             "obstacles": len(scene), "self_pairs": len(arm._collision_model().self_pairs)}
@@ -139,7 +144,8 @@ def main(argv=None) -> int:
     print("|---|---|")
     print(f"| UR5 collision query ({q['self_pairs']} self pairs + {q['obstacles']} obstacles), "
           f"median all / collision-free | {q['median_us']:.1f} / {q['median_free_us']:.1f} us "
-          f"({q['colliding_fraction']:.0%} of random configurations collide) |")
+          f"({q['colliding_fraction']:.0%} of random configurations collide; "
+          f"{q['ratio_to_fk']:.1f}x one arm.fk, {q['fk_median_us']:.1f} us, same loop) |")
     for name, r in (("UR5, 10 obstacles", u), ("HSR-BR606, demo cell", h)):
         print(f"| ik_all with scene / without, {name} | {r['scene_median_us']:.1f} / "
               f"{r['plain_median_us']:.1f} us = {r['ratio']:.2f}x "
