@@ -478,3 +478,18 @@ def test_broad_phase_agrees_with_every_pair(ur5, monkeypatch):
         assert ur5.collides(q, scene) == bool(full)
         hits += bool(full)
     assert 20 < hits < 280
+
+
+def test_mesh_obstacle(hsr, cylinders):
+    import trimesh
+
+    path, _, pkg = resolve_robot("ur5")
+    stl = path.parents[1] / "meshes" / "ur5" / "collision" / "base.stl"
+    lo, hi = trimesh.load(str(stl), force="mesh").bounds
+    # centre the mesh's box on the middle of the upright arm's upper arm (link2's first rod)
+    name, T, kind, size = [s for s in cylinders.posed(HSR_CLEAR) if s[0] == "link2"][0]
+    at = _tf(T[:3, 3] - (lo + hi) / 2)
+    hit = Scene().add_mesh("part", stl, at)
+    assert ("link2", "part") in _pairs(hsr.collisions(HSR_CLEAR, hit))
+    away = _tf([2.0, 2.0, 2.0] - (lo + hi) / 2)
+    assert not hsr.collides(HSR_CLEAR, Scene().add_mesh("part", stl, away))

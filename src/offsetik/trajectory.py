@@ -405,7 +405,9 @@ def track(
         ``True`` draws a :class:`ProgressBar` on stderr; a callable is called as
         ``progress(done, total)`` after every point; ``None``/``False`` is silent.
     **ik_options
-        Passed on to ``arm.ik`` (e.g. ``max_iter``, ``seed``).
+        Passed on to ``arm.ik`` (e.g. ``max_iter``, ``seed``; ``scene`` and ``margin`` keep
+        every point on a collision-free solution, a point where none is left failing with
+        reason COLLISION).
 
     Returns
     -------
