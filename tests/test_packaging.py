@@ -101,7 +101,8 @@ def test_wheel_contents(installed):
         ep_text = zf.read(entry_points).decode()
         metadata = zf.read(next(n for n in names if n.endswith(".dist-info/METADATA"))).decode()
     for f in ("offsetik/__init__.py", "offsetik/model.py", "offsetik/cli.py", "offsetik/commands/info.py",
-              "offsetik/robots/hsr_br606.urdf", "offsetik/robots/hsr_br606.yaml"):
+              "offsetik/robots/hsr_br606.urdf", "offsetik/robots/hsr_br606.yaml",
+              "offsetik/collision.py", "offsetik/robots/scenes/hsr_br606_demo.yaml"):
         assert f in names, f"{f} missing from the wheel"
     # the compiled kernel, one extension module for this interpreter
     core = [n for n in names if n.startswith("offsetik/_core") and n.endswith(".so")]
