@@ -76,7 +76,8 @@ def main(argv=None) -> int:
     if args.view or args.screenshot:
         viewer = offsetik.Viewer(arm)
         try:
-            viewer.show_solutions(every, T, scene=scene)
+            viewer.show_solutions(every, T, scene=scene, spacing=1.6)
+            viewer.set_camera([3.2, 1.6, 1.6])  # metres: a three-quarter view of the row
             if args.screenshot:
                 time.sleep(0.5)
                 screenshot(viewer.url, Path(args.screenshot))
