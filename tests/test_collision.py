@@ -493,3 +493,16 @@ def test_mesh_obstacle(hsr, cylinders):
     assert ("link2", "part") in _pairs(hsr.collisions(HSR_CLEAR, hit))
     away = _tf([2.0, 2.0, 2.0] - (lo + hi) / 2)
     assert not hsr.collides(HSR_CLEAR, Scene().add_mesh("part", stl, away))
+
+
+def test_ik_all_batch_with_a_scene_matches_ik_all(hsr):
+    scene = demo_scene()
+    poses = np.array([hsr.fk(HSR_DEMO_TARGET_Q), *_poses(hsr, 15, 8)])
+    batch = hsr.ik_all_batch(poses, scene=scene)
+    plain = hsr.ik_all_batch(poses)
+    assert batch.total < plain.total
+    for i, T in enumerate(poses):
+        want = hsr.ik_all(T, scene=scene)
+        got = batch.results_for(i)
+        assert [r.branch for r in got] == [r.branch for r in want]
+        np.testing.assert_array_equal(batch.solutions_for(i), np.array([r.q for r in want]).reshape(-1, 6))

@@ -601,3 +601,26 @@ def ik_free(arm, T, q_ref, scene, margin, **options):
                    detail=f"all {n} in-limit solutions collide; the "
                           f"{'nearest' if q_ref is not None else 'first'} one: "
                           f"{', '.join(str(c) for c in pairs[:3])}")
+
+
+def filter_batch_all(arm, result, scene, margin):
+    """An :class:`~offsetik.batch.BatchAllResult` with only its collision-free solutions
+    (pose by pose what ``arm.ik_all(T, scene=scene)`` keeps).  See ``Arm.ik_all_batch``."""
+    from dataclasses import replace
+
+    margin = check_margin(margin)
+    if not isinstance(scene, Scene):
+        raise InvalidInputError(f"scene must be an offsetik.Scene, got {type(scene).__name__}")
+    cm = arm._collision_model()
+    keep = np.array([not cm.collides(q, scene, margin) for q in result.solutions], dtype=bool)
+    pose = np.repeat(np.arange(len(result.counts)), result.counts)
+    counts = np.bincount(pose[keep], minlength=len(result.counts)).astype(result.counts.dtype)
+    offsets = np.zeros_like(result.offsets)
+    offsets[1:] = np.cumsum(counts)
+    new_row = np.cumsum(keep) - 1
+    others = {int(new_row[k]): v for k, v in result.other_branches.items() if keep[k]}
+    return replace(result, solutions=result.solutions[keep], counts=counts, offsets=offsets,
+                   iterations=result.iterations[keep], position_error=result.position_error[keep],
+                   orientation_error=result.orientation_error[keep], branch=result.branch[keep],
+                   reason=result.reason[keep], singular=result.singular[keep],
+                   complete=result.complete[keep], other_branches=others)

@@ -727,7 +727,8 @@ class Arm:
     def ik_all_batch(self, poses, q_ref=None, **options):
         """Every in-limit solution of many poses; pose by pose what :meth:`ik_all` returns.
 
-        See :func:`offsetik.batch.ik_all_batch` for the parameters.
+        See :func:`offsetik.batch.ik_all_batch` for the parameters; ``scene=`` and
+        ``margin=`` keep only the collision-free solutions, as :meth:`ik_all` does.
 
         Returns
         -------
@@ -735,7 +736,14 @@ class Arm:
         """
         from .batch import ik_all_batch
 
-        return ik_all_batch(self, poses, q_ref, **options)
+        scene = options.pop("scene", None)
+        margin = options.pop("margin", 0.0)
+        out = ik_all_batch(self, poses, q_ref, **options)
+        if scene is not None:
+            from .collision import filter_batch_all
+
+            out = filter_batch_all(self, out, scene, margin)
+        return out
 
     def __repr__(self) -> str:
         return f"Arm({self.name!r}, base={self.base!r}, tip={self.tip!r}, joints={list(self.joint_names)})"
