@@ -506,3 +506,16 @@ def test_ik_all_batch_with_a_scene_matches_ik_all(hsr):
         got = batch.results_for(i)
         assert [r.branch for r in got] == [r.branch for r in want]
         np.testing.assert_array_equal(batch.solutions_for(i), np.array([r.q for r in want]).reshape(-1, 6))
+
+
+def test_ik_batch_with_a_scene_matches_ik(hsr):
+    scene = demo_scene()
+    poses = np.array([hsr.fk(HSR_DEMO_TARGET_Q), *_poses(hsr, 15, 9)])
+    batch = hsr.ik_batch(poses, HSR_CLEAR, scene=scene)
+    for i, T in enumerate(poses):
+        want = hsr.ik(T, HSR_CLEAR, scene=scene)
+        got = batch.result(i)
+        np.testing.assert_array_equal(got.q, want.q)
+        assert (got.success, got.reason, got.branch, got.detail) == \
+            (want.success, want.reason, want.branch, want.detail)
+    assert not np.array_equal(batch.q[0], hsr.ik_batch(poses, HSR_CLEAR).q[0])

@@ -624,3 +624,43 @@ def filter_batch_all(arm, result, scene, margin):
                    orientation_error=result.orientation_error[keep], branch=result.branch[keep],
                    reason=result.reason[keep], singular=result.singular[keep],
                    complete=result.complete[keep], other_branches=others)
+
+
+def filter_batch_ik(arm, result, poses, q_ref, scene, margin, options):
+    """A :class:`~offsetik.batch.BatchIKResult` whose colliding answers are replaced by what
+    ``arm.ik(T, q_ref, scene=scene)`` returns for that pose.  See ``Arm.ik_batch``."""
+    from dataclasses import replace
+
+    from .batch import _BRANCH_CODE, _REASON_CODE
+
+    margin = check_margin(margin)
+    if not isinstance(scene, Scene):
+        raise InvalidInputError(f"scene must be an offsetik.Scene, got {type(scene).__name__}")
+    cm = arm._collision_model()
+    opts = {"tol": options.get("tol", 1e-10), "max_iter": options.get("max_iter", 30),
+            "seed": options.get("seed", "exact"), "best_effort": options.get("best_effort", False),
+            "nearest": options.get("nearest", True)}
+    T_all = np.asarray(poses, dtype=float)
+    Qr = None if q_ref is None else np.broadcast_to(np.asarray(q_ref, dtype=float), (len(T_all), 6))
+    arrays = {k: getattr(result, k).copy() for k in ("q", "success", "iterations", "position_error",
+                                                    "orientation_error", "reason", "branch",
+                                                    "singular", "complete", "per_pose")}
+    details, others = dict(result.details), dict(result.other_branches)
+    for i in np.flatnonzero(result.success):
+        if not cm.collides(result.q[i], scene, margin):
+            continue
+        r = ik_free(arm, T_all[i], None if Qr is None else Qr[i], scene, margin, **opts)
+        arrays["q"][i] = r.q
+        arrays["success"][i] = r.success
+        arrays["iterations"][i] = r.iterations
+        arrays["position_error"][i] = r.position_error
+        arrays["orientation_error"][i] = r.orientation_error
+        arrays["reason"][i] = _REASON_CODE[r.reason]
+        arrays["branch"][i] = _BRANCH_CODE.get(r.branch, -1)
+        if arrays["branch"][i] < 0:
+            others[int(i)] = r.branch
+        arrays["singular"][i] = r.singular
+        arrays["per_pose"][i] = True
+        if r.detail:
+            details[int(i)] = r.detail
+    return replace(result, details=details, other_branches=others, **arrays)

@@ -714,7 +714,8 @@ class Arm:
     def ik_batch(self, poses, q_ref=None, **options):
         """Solve many poses at once; pose by pose the same results as :meth:`ik`.
 
-        See :func:`offsetik.batch.ik_batch` for the parameters.
+        See :func:`offsetik.batch.ik_batch` for the parameters; ``scene=`` and ``margin=``
+        replace each answer that collides by what :meth:`ik` returns with the scene.
 
         Returns
         -------
@@ -722,7 +723,14 @@ class Arm:
         """
         from .batch import ik_batch
 
-        return ik_batch(self, poses, q_ref, **options)
+        scene = options.pop("scene", None)
+        margin = options.pop("margin", 0.0)
+        out = ik_batch(self, poses, q_ref, **options)
+        if scene is not None:
+            from .collision import filter_batch_ik
+
+            out = filter_batch_ik(self, out, poses, q_ref, scene, margin, options)
+        return out
 
     def ik_all_batch(self, poses, q_ref=None, **options):
         """Every in-limit solution of many poses; pose by pose what :meth:`ik_all` returns.
