@@ -631,7 +631,7 @@ def filter_batch_ik(arm, result, poses, q_ref, scene, margin, options):
     ``arm.ik(T, q_ref, scene=scene)`` returns for that pose.  See ``Arm.ik_batch``."""
     from dataclasses import replace
 
-    from .batch import _BRANCH_CODE, _REASON_CODE
+    from .batch import _store
 
     margin = check_margin(margin)
     if not isinstance(scene, Scene):
@@ -650,17 +650,6 @@ def filter_batch_ik(arm, result, poses, q_ref, scene, margin, options):
         if not cm.collides(result.q[i], scene, margin):
             continue
         r = ik_free(arm, T_all[i], None if Qr is None else Qr[i], scene, margin, **opts)
-        arrays["q"][i] = r.q
-        arrays["success"][i] = r.success
-        arrays["iterations"][i] = r.iterations
-        arrays["position_error"][i] = r.position_error
-        arrays["orientation_error"][i] = r.orientation_error
-        arrays["reason"][i] = _REASON_CODE[r.reason]
-        arrays["branch"][i] = _BRANCH_CODE.get(r.branch, -1)
-        if arrays["branch"][i] < 0:
-            others[int(i)] = r.branch
-        arrays["singular"][i] = r.singular
-        arrays["per_pose"][i] = True
-        if r.detail:
-            details[int(i)] = r.detail
+        details.pop(int(i), None)
+        _store(arrays, details, others, int(i), r)
     return replace(result, details=details, other_branches=others, **arrays)
