@@ -438,6 +438,13 @@ class ArmCollisionModel:
         self._lock = threading.Lock()
         self._cache: dict = {}
 
+    def check_q(self, q) -> np.ndarray:
+        """``q`` as a float (6,) array (the arm's ``check_q``, with a fast path for one)."""
+        if type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (6,) \
+                and all(map(math.isfinite, q.tolist())):
+            return q
+        return self.arm.check_q(q)
+
     def _workspace(self, scene):
         """(geometry model, geometry data, broad phase, names) for ``scene`` (None: self only)."""
         import pinocchio as pin
@@ -462,7 +469,7 @@ class ArmCollisionModel:
                     geom.addCollisionPair(pin.CollisionPair(r, gid))
         gdata = pin.GeometryData(geom)
         bp = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(self.model, geom, gdata)
-        ws = [geom, gdata, bp, tuple(names), 0.0]
+        ws = [geom, gdata, bp, tuple(names), 0.0, len(geom.collisionPairs)]
         if len(self._cache) > 8:
             self._cache.clear()
         self._cache[key] = (scene, rev, ws)
@@ -486,7 +493,7 @@ class ArmCollisionModel:
 
         with self._lock:
             ws = self._workspace(scene)
-            if not ws[0].collisionPairs:
+            if not ws[5]:  # nothing to check
                 return False
             self._set_margin(ws, margin)
             if margin == 0.0:  # FK, placements, AABB tree and narrow phase in one call
@@ -502,8 +509,8 @@ class ArmCollisionModel:
 
         with self._lock:
             ws = self._workspace(scene)
-            geom, gdata, _, names, _ = ws
-            if not geom.collisionPairs:
+            geom, gdata, _, names = ws[:4]
+            if not ws[5]:
                 return ()
             self._set_margin(ws, margin)
             self._place(q, ws)
@@ -524,8 +531,8 @@ class ArmCollisionModel:
 
         with self._lock:
             ws = self._workspace(scene)
-            geom, gdata, _, names, _ = ws
-            if not geom.collisionPairs:
+            geom, gdata, _, names = ws[:4]
+            if not ws[5]:
                 return math.inf, None
             self._place(q, ws)
             k = int(pin.computeDistances(geom, gdata))
@@ -536,6 +543,8 @@ class ArmCollisionModel:
 
 def check_margin(margin) -> float:
     """Return ``margin`` as a float ≥ 0 (metres), or raise :class:`InvalidInputError`."""
+    if type(margin) is float and 0.0 <= margin < math.inf:
+        return margin
     if isinstance(margin, bool) or not isinstance(margin, (int, float, np.floating)) \
             or not math.isfinite(margin) or margin < 0:
         raise InvalidInputError(f"margin must be a distance >= 0 in metres, got {margin!r}")

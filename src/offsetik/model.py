@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import collision as _collision
 from .errors import (
     ChainError,
     InvalidInputError,
@@ -648,9 +649,7 @@ class Arm:
     def _collision_model(self):
         cm = getattr(self, "_collision_obj", None)
         if cm is None:
-            from .collision import ArmCollisionModel
-
-            cm = self._collision_obj = ArmCollisionModel(self, self.srdf_path)
+            cm = self._collision_obj = _collision.ArmCollisionModel(self, self.srdf_path)
         return cm
 
     def collisions(self, q, scene=None, margin: float = 0.0):
@@ -675,18 +674,16 @@ class Arm:
         CollisionGeometryWarning
             Once per arm, when the URDF has no ``<collision>`` geometry (nothing is checked).
         """
-        from .collision import check_margin
-
-        return self._collision_model().collisions(self.check_q(q), scene, check_margin(margin))
+        cm = self._collision_model()
+        return cm.collisions(cm.check_q(q), scene, _collision.check_margin(margin))
 
     def collides(self, q, scene=None, margin: float = 0.0) -> bool:
         """Whether ``q`` collides with itself or ``scene`` (or comes within ``margin`` m).
 
         The fast check (broad phase, stops at the first collision); see :meth:`collisions`.
         """
-        from .collision import check_margin
-
-        return self._collision_model().collides(self.check_q(q), scene, check_margin(margin))
+        cm = self._collision_model()
+        return cm.collides(cm.check_q(q), scene, _collision.check_margin(margin))
 
     def clearance(self, q, scene=None):
         """The smallest signed distance (metres) between any two checked bodies, and its pair.
@@ -696,7 +693,8 @@ class Arm:
         (float, Collision or None)
             Negative: the deepest penetration; ``(inf, None)`` when nothing is checked.
         """
-        return self._collision_model().clearance(self.check_q(q), scene)
+        cm = self._collision_model()
+        return cm.clearance(cm.check_q(q), scene)
 
     def track(self, poses, q_start=None, **options):
         """Solve a Cartesian path point by point, staying on one branch.
