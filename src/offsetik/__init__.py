@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from . import paths
 from .bundled import bundled_robots, load
+from .collision import Collision, CollisionGeometryWarning, Scene
 from .description import DHRow, DHTable, load_dh_table
 from .errors import (
     ChainError,
@@ -27,6 +28,7 @@ from .errors import (
     OffsetIKError,
     PoseFileError,
     RobotNotFoundError,
+    SceneError,
     URDFParseError,
     UnknownOptionError,
     UnsupportedGeometryError,
@@ -46,6 +48,8 @@ __version__ = "0.1.0"
 __all__ = [
     "Arm",
     "ChainError",
+    "Collision",
+    "CollisionGeometryWarning",
     "DHRow",
     "DHTable",
     "DescriptionError",
@@ -63,6 +67,8 @@ __all__ = [
     "Reason",
     "ReferenceWarning",
     "RobotNotFoundError",
+    "Scene",
+    "SceneError",
     "SolverClass",
     "TrajectoryResult",
     "URDFParseError",

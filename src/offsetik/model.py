@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .caller import keyword_options
+from . import collision as _collision
 from .errors import (
     ChainError,
     InvalidInputError,
@@ -90,7 +91,8 @@ class Arm:
     """
 
     def __init__(self, urdf_path: str | Path, tip: str | None = None, base: str | None = None,
-                 package_dirs: list[str] | None = None, locked: dict | None = None):
+                 package_dirs: list[str] | None = None, locked: dict | None = None,
+                 srdf: str | Path | None = None):
         import pinocchio as pin
 
         path = Path(urdf_path)
@@ -168,6 +170,7 @@ class Arm:
         self.name = tree.name
         self.urdf_path = path.resolve()
         self.package_dirs = list(package_dirs or [])
+        self.srdf_path = None if srdf is None else Path(srdf).resolve()
         self.base = base
         self.tip = tip
         self.locked_joints = tuple(j.name for j in tree.joints if j.movable and j.name not in chain_names)
@@ -213,7 +216,8 @@ class Arm:
     @classmethod
     @keyword_options
     def from_urdf(cls, path: str | Path, tip: str | None = None, base: str | None = None,
-                  package_dirs: list[str] | None = None, locked: dict | None = None) -> "Arm":
+                  package_dirs: list[str] | None = None, locked: dict | None = None,
+                  srdf: str | Path | None = None) -> "Arm":
         """Load an arm from a URDF file.
 
         Parameters
@@ -226,11 +230,13 @@ class Arm:
         base : str, optional
             Link that poses are expressed in.  Default: the URDF's root link.
         package_dirs : list of str, optional
-            Folders searched for ``package://`` meshes (used by the viewer only).
+            Folders searched for ``package://`` meshes (viewer and collision geometry).
         locked : dict of str to float, optional
             Chain joints fixed at a value (radians), e.g. ``{"joint3": 0.0}`` to make a
             7-joint arm a 6-joint chain.  ``arm.fk`` then equals the full arm's FK with those
             joints at their values.
+        srdf : str or Path, optional
+            SRDF whose ``disable_collisions`` pairs are not checked for self-collision.
 
         Returns
         -------
@@ -249,7 +255,7 @@ class Arm:
         UnsupportedJointError
             The chain holds a prismatic (or other non-revolute) joint.
         """
-        return cls(path, tip=tip, base=base, package_dirs=package_dirs, locked=locked)
+        return cls(path, tip=tip, base=base, package_dirs=package_dirs, locked=locked, srdf=srdf)
 
     # ------------------------------------------------------------------ queries
     @property
@@ -495,7 +501,7 @@ class Arm:
 
     @keyword_options
     def ik(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30, seed: str = "exact",
-           best_effort: bool = False, nearest: bool = True):
+           best_effort: bool = False, nearest: bool = True, scene=None, margin: float = 0.0):
         """Solve the inverse kinematics of one pose.
 
         Parameters
@@ -518,6 +524,12 @@ class Arm:
             With ``q_ref``: ``True`` returns the in-limit solution nearest to q_ref (proven);
             ``False`` returns Newton's answer from q_ref when it converges within the limits
             and within 0.5 rad of q_ref (faster, usually but not always the nearest).
+        scene : Scene, optional
+            Return the nearest (or default-order) solution that collides neither with itself
+            nor with the scene's obstacles (pass an empty ``Scene()`` for self-collision only).
+            When every solution collides: ``success=False``, reason COLLISION, the pair named.
+        margin : float
+            With ``scene``: a solution closer than this (metres) to a collision counts as one.
 
         Returns
         -------
@@ -531,12 +543,18 @@ class Arm:
         UnsupportedGeometryError
             The arm's joints 1-3 or wrist are outside the structure the method solves.
         """
+        if scene is not None:
+            from .collision import ik_free
+
+            return ik_free(self, T, q_ref, scene, margin, tol=tol, max_iter=max_iter, seed=seed,
+                           best_effort=best_effort, nearest=nearest)
         return self._solver().ik(T, q_ref, tol=tol, max_iter=max_iter, seed=seed,
                                  best_effort=best_effort, nearest=nearest)
 
     @keyword_options
     def ik_all(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30, seed: str = "exact",
-               expand_turns: bool = False, extra_seeds: bool = False):
+               expand_turns: bool = False, extra_seeds: bool = False, scene=None,
+               margin: float = 0.0, colliding: bool = False):
         """Every distinct in-limit solution of one pose.
 
         Parameters
@@ -553,6 +571,14 @@ class Arm:
         extra_seeds : bool
             Offset wrists: also start Newton from the 8 virtual-wrist seeds (the θ6 search
             alone is complete).
+        scene : Scene, optional
+            Keep only the solutions that collide neither with the arm itself nor with the
+            scene (an empty ``Scene()``: self-collision only).
+        margin : float
+            With ``scene``: closer than this (metres) counts as a collision.
+        colliding : bool
+            With ``scene``: also return the colliding solutions, marked ``success=False``,
+            reason COLLISION, with their pairs in ``collision``.
 
         Returns
         -------
@@ -560,13 +586,69 @@ class Arm:
             One per arm configuration, within limits, each verified by forward kinematics to
             ``tol``; empty when the pose cannot be reached.
         """
-        return self._solver().ik_all(T, q_ref, tol=tol, max_iter=max_iter, seed=seed,
-                                     expand_turns=expand_turns, extra_seeds=extra_seeds)
+        out = self._solver().ik_all(T, q_ref, tol=tol, max_iter=max_iter, seed=seed,
+                                    expand_turns=expand_turns, extra_seeds=extra_seeds)
+        if scene is not None:
+            from .collision import filter_solutions
+
+            out = filter_solutions(self, out, scene, margin, colliding)
+        return out
+
+    # ------------------------------------------------------------------ collisions
+    def _collision_model(self):
+        cm = getattr(self, "_collision_obj", None)
+        if cm is None:
+            cm = self._collision_obj = _collision.ArmCollisionModel(self, self.srdf_path)
+        return cm
+
+    def collisions(self, q, scene=None, margin: float = 0.0):
+        """The colliding pairs of configuration ``q``, deepest first.
+
+        Parameters
+        ----------
+        q : array_like, shape (6,)
+            Joint angles in radians.
+        scene : Scene, optional
+            Obstacles (base frame); without it, self-collisions only.
+        margin : float
+            Also report pairs closer than this (metres).
+
+        Returns
+        -------
+        tuple of Collision
+            Link (or obstacle) names and signed distance (metres, negative: penetration).
+
+        Warns
+        -----
+        CollisionGeometryWarning
+            Once per arm, when the URDF has no ``<collision>`` geometry (nothing is checked).
+        """
+        cm = self._collision_model()
+        return cm.collisions(cm.check_q(q), scene, _collision.check_margin(margin))
+
+    def collides(self, q, scene=None, margin: float = 0.0) -> bool:
+        """Whether ``q`` collides with itself or ``scene`` (or comes within ``margin`` m).
+
+        The fast check (broad phase, stops at the first collision); see :meth:`collisions`.
+        """
+        cm = self._collision_model()
+        return cm.collides(cm.check_q(q), scene, _collision.check_margin(margin))
+
+    def clearance(self, q, scene=None):
+        """The smallest signed distance (metres) between any two checked bodies, and its pair.
+
+        Returns
+        -------
+        (float, Collision or None)
+            Negative: the deepest penetration; ``(inf, None)`` when nothing is checked.
+        """
+        cm = self._collision_model()
+        return cm.clearance(cm.check_q(q), scene)
 
     @keyword_options
     def track(self, poses, q_start=None, *, tol: float = 1e-10, max_step: float | None = None,
               progress=None, max_iter: int = 30, seed: str = "exact", nearest: bool = True,
-              best_effort: bool = False):
+              best_effort: bool = False, scene=None, margin: float = 0.0):
         """Solve a Cartesian path point by point, staying on one branch.
 
         Parameters
@@ -584,6 +666,9 @@ class Arm:
             ``True`` draws a progress bar on stderr; a callable gets ``progress(done, total)``.
         max_iter, seed, nearest, best_effort :
             As for :meth:`ik`, for every point.
+        scene, margin :
+            Keep every point on a collision-free solution (as :meth:`ik` with ``scene``); a
+            point where none is left fails with reason COLLISION.
 
         See :func:`offsetik.trajectory.track` for the rules.
 
@@ -594,12 +679,14 @@ class Arm:
         from .trajectory import track
 
         return track(self, poses, q_start, tol=tol, max_step=max_step, progress=progress,
-                     max_iter=max_iter, seed=seed, nearest=nearest, best_effort=best_effort)
+                     max_iter=max_iter, seed=seed, nearest=nearest, best_effort=best_effort,
+                     scene=scene, margin=margin)
 
     @keyword_options
     def ik_batch(self, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
                  seed: str = "exact", best_effort: bool = False, nearest: bool = True,
-                 workers: int | None = None, chunk: int | None = None, progress=None):
+                 workers: int | None = None, chunk: int | None = None, progress=None,
+                 scene=None, margin: float = 0.0):
         """Solve many poses at once; pose by pose the same results as :meth:`ik`.
 
         Parameters
@@ -616,6 +703,9 @@ class Arm:
             Ignored (kept for compatibility).
         progress : callable(done, total), optional
             Called after each chunk of poses.
+        scene, margin :
+            As for :meth:`ik`: each answer that collides is replaced by what :meth:`ik`
+            returns with the scene.
 
         See :func:`offsetik.batch.ik_batch`.
 
@@ -625,14 +715,21 @@ class Arm:
         """
         from .batch import ik_batch
 
-        return ik_batch(self, poses, q_ref, tol=tol, max_iter=max_iter, seed=seed,
-                        best_effort=best_effort, nearest=nearest, workers=workers, chunk=chunk,
-                        progress=progress)
+        out = ik_batch(self, poses, q_ref, tol=tol, max_iter=max_iter, seed=seed,
+                       best_effort=best_effort, nearest=nearest, workers=workers, chunk=chunk,
+                       progress=progress)
+        if scene is not None:
+            from .collision import filter_batch_ik
+
+            out = filter_batch_ik(self, out, poses, q_ref, scene, margin,
+                                  dict(tol=tol, max_iter=max_iter, seed=seed,
+                                       best_effort=best_effort, nearest=nearest))
+        return out
 
     @keyword_options
     def ik_all_batch(self, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
                      seed: str = "exact", workers: int | None = None, chunk: int | None = None,
-                     progress=None):
+                     progress=None, scene=None, margin: float = 0.0):
         """Every in-limit solution of many poses; pose by pose what :meth:`ik_all` returns.
 
         Parameters
@@ -645,6 +742,8 @@ class Arm:
             As for :meth:`ik`.
         workers, chunk, progress :
             As for :meth:`ik_batch`.
+        scene, margin :
+            Keep only the collision-free solutions, as :meth:`ik_all` does.
 
         See :func:`offsetik.batch.ik_all_batch`.
 
@@ -654,8 +753,13 @@ class Arm:
         """
         from .batch import ik_all_batch
 
-        return ik_all_batch(self, poses, q_ref, tol=tol, max_iter=max_iter, seed=seed,
-                            workers=workers, chunk=chunk, progress=progress)
+        out = ik_all_batch(self, poses, q_ref, tol=tol, max_iter=max_iter, seed=seed,
+                           workers=workers, chunk=chunk, progress=progress)
+        if scene is not None:
+            from .collision import filter_batch_all
+
+            out = filter_batch_all(self, out, scene, margin)
+        return out
 
     def __repr__(self) -> str:
         return (f"Arm({self.name!r}, base={self.base!r}, tip={self.tip!r}, "

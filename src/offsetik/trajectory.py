@@ -389,6 +389,8 @@ def track(
     seed: str = "exact",
     nearest: bool = True,
     best_effort: bool = False,
+    scene=None,
+    margin: float = 0.0,
 ) -> TrajectoryResult:
     """Solve a path of poses point by point, each seeded by the previous solution.
 
@@ -416,6 +418,11 @@ def track(
         ``progress(done, total)`` after every point; ``None``/``False`` is silent.
     max_iter, seed, nearest, best_effort :
         Passed on to ``arm.ik`` for every point (see :meth:`offsetik.model.Arm.ik`).
+    scene : Scene, optional
+        Keep every point on a collision-free solution (``arm.ik`` with ``scene``); a point
+        where none is left fails with reason COLLISION.
+    margin : float
+        With ``scene``: closer than this (metres) counts as a collision.
 
     Returns
     -------
@@ -462,9 +469,14 @@ def track(
     if seed != "exact" or not nearest or best_effort:
         ik_options.update(seed=seed, nearest=nearest, best_effort=best_effort)
     solver = arm._solver()
+    if scene is not None:
+        ik_options.update(scene=scene, margin=margin)
 
-    def ik(T, q_ref, **kw):  # q_start was checked above
-        return solver.ik(T, q_ref, check_ref=False, **kw)
+        def ik(T, q_ref, **kw):  # every point's solution collision-free
+            return arm.ik(T, q_ref, **kw)
+    else:
+        def ik(T, q_ref, **kw):  # q_start was checked above
+            return solver.ik(T, q_ref, check_ref=False, **kw)
 
     # continuation (Newton from the last good point) when only max_iter is customised
     follow = solver.follow if set(ik_options) <= {"max_iter"} else None
