@@ -54,13 +54,16 @@ void check_shape(const In& a, std::initializer_list<long> shape, const char* nam
     if (!ok) throw std::invalid_argument(std::string("kernel: ") + name + " has the wrong shape");
 }
 
-// The common case of a target pose, checked in C++: finite, last row exactly (0, 0, 0, 1),
-// rotation orthonormal within ORTHO_TOL and right-handed.  Anything else is left to the
+// The common case of a target pose, checked in C++: finite, translation within
+// MAX_TRANSLATION, last row exactly (0, 0, 0, 1), rotation orthonormal within ORTHO_TOL and
+// right-handed.  Anything else is left to the
 // Python layer's full check (which names the fault, or repairs and warns).
 bool pose_is_clean(const double* T) {
     if (T[12] != 0.0 || T[13] != 0.0 || T[14] != 0.0 || T[15] != 1.0) return false;
     for (int i = 0; i < 12; ++i)
         if (!std::isfinite(T[i])) return false;
+    for (int i = 3; i < 12; i += 4)
+        if (std::fabs(T[i]) > config::MAX_TRANSLATION) return false;
     for (int i = 0; i < 3; ++i)
         for (int j = i; j < 3; ++j) {
             const double d = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j] - (i == j ? 1.0 : 0.0);
@@ -592,6 +595,7 @@ nb::dict constants() {
     namespace c = offsetik::config;
     nb::dict d;
     d["ORTHO_TOL"] = c::ORTHO_TOL;
+    d["MAX_TRANSLATION"] = c::MAX_TRANSLATION;
     d["MAX_STEP"] = c::MAX_STEP;
     d["RCOND_MIN"] = c::RCOND_MIN;
     d["CHECK_STEP"] = c::CHECK_STEP;

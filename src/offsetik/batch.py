@@ -226,7 +226,8 @@ class BatchAllResult:
 
 # ============================================================================ input
 def validate_poses(poses, name: str = "poses") -> tuple[np.ndarray, np.ndarray]:
-    """Check an (N, 4, 4) pose array with the tolerances of ``solver.parse_pose``.
+    """Check an (N, 4, 4) pose array with the rules of ``solver.parse_pose``
+    (:func:`offsetik.solver.check_poses`, the one pose check of every entry point).
 
     Returns
     -------
@@ -238,48 +239,15 @@ def validate_poses(poses, name: str = "poses") -> tuple[np.ndarray, np.ndarray]:
     Raises
     ------
     InvalidInputError
-        Wrong shape or type, NaN/inf, a last row other than (0, 0, 0, 1), a rotation
-        that is not orthonormal within ``ORTHO_REPAIR_TOL`` or has det < 0.  The message
-        names the first bad pose.
+        Wrong shape or type (complex, object, strings), NaN/inf, a translation beyond
+        ``MAX_TRANSLATION``, a last row other than (0, 0, 0, 1), a rotation that is not
+        orthonormal within ``ORTHO_REPAIR_TOL`` or has det < 0.  The message names the
+        first bad pose.
     """
-    try:
-        T = np.asarray(poses)
-        if T.dtype.kind not in "fiu":  # as parse_pose: real numbers only
-            raise InvalidInputError(f"{name} must hold real numbers, got dtype {T.dtype}")
-        T = T.astype(float, copy=False)
-    except (TypeError, ValueError) as exc:
-        if isinstance(exc, InvalidInputError):
-            raise
-        raise InvalidInputError(f"{name} must be an (N, 4, 4) array of poses, got {type(poses).__name__}") from exc
+    T = _solver_mod._real_array(poses, name, "an (N, 4, 4) array of poses")
     if T.ndim != 3 or T.shape[1:] != (4, 4):
         raise InvalidInputError(f"{name} must have shape (N, 4, 4), got {T.shape}")
-    T = np.ascontiguousarray(T)
-    n = T.shape[0]
-    if n == 0:
-        return T, np.zeros(0, bool)
-    finite = np.isfinite(T).all(axis=(1, 2))
-    if not finite.all():
-        i = int(np.argmin(finite))
-        raise InvalidInputError(f"{name}[{i}] contains NaN or inf")
-    last = np.abs(T[:, 3] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=1)
-    if (last > 1e-9).any():
-        i = int(np.argmax(last > 1e-9))
-        raise InvalidInputError(f"{name}[{i}]: last row must be (0, 0, 0, 1), got {T[i, 3].tolist()}")
-    R = T[:, :3, :3]
-    dev = np.abs(np.einsum("nki,nkj->nij", R, R) - np.eye(3)).max(axis=(1, 2))
-    det = np.linalg.det(R)
-    if (det < 0).any():
-        i = int(np.argmax(det < 0))
-        raise InvalidInputError(
-            f"{name}[{i}]: rotation is not right-handed (det = {det[i]:.6g}): it contains a reflection")
-    if (dev > _solver_mod.ORTHO_REPAIR_TOL).any():
-        i = int(np.argmax(dev > _solver_mod.ORTHO_REPAIR_TOL))
-        raise InvalidInputError(
-            f"{name}[{i}]: rotation is not orthonormal: max |RᵀR − I| = {dev[i]:.3g} exceeds "
-            f"{_solver_mod.ORTHO_REPAIR_TOL:g}; pass proper rotation matrices")
-    # near the tolerance the per-pose check (a different summation order) decides
-    repair = dev > 0.999 * _solver_mod.ORTHO_TOL
-    return T, repair
+    return _solver_mod.check_poses(T, name)
 
 
 def _check_options(tol, max_iter, seed):
@@ -289,10 +257,7 @@ def _check_options(tol, max_iter, seed):
 def _check_qref(arm, q_ref, n: int):
     if q_ref is None:
         return None
-    try:
-        Q = np.asarray(q_ref, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"q_ref must be (6,) or (N, 6) joint angles, got {q_ref!r}") from exc
+    Q = _solver_mod._real_array(q_ref, "q_ref", "(6,) or (N, 6) joint angles in radians")
     if Q.shape == (6,):
         Q = np.broadcast_to(Q, (n, 6))
     elif Q.shape != (n, 6):
@@ -520,8 +485,11 @@ def ik_all_batch(arm, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 
 def _check_workers(workers) -> int:
     if workers is None:
         return 1
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-        raise InvalidInputError(f"workers must be a whole number >= 1, got {workers!r}")
+    from .config import MAX_WORKERS
+
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) \
+            or not 1 <= workers <= MAX_WORKERS:
+        raise InvalidInputError(f"workers must be a whole number in [1, {MAX_WORKERS}], got {workers!r}")
     return int(workers)
 
 

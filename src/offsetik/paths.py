@@ -96,9 +96,11 @@ def _count(n, name: str, minimum: int) -> int:
             n = int(n)
         else:
             raise InvalidInputError(f"{name} must be an integer >= {minimum}, got {n!r}")
+    from .config import MAX_POINTS
+
     n = int(n)
-    if n < minimum:
-        raise InvalidInputError(f"{name} must be an integer >= {minimum}, got {n}")
+    if not minimum <= n <= MAX_POINTS:
+        raise InvalidInputError(f"{name} must be an integer >= {minimum} and <= {MAX_POINTS}, got {n}")
     return n
 
 

@@ -50,6 +50,7 @@ __all__ = [
     "Solver",
     "angle_of",
     "check_options",
+    "check_poses",
     "parse_pose",
 ]
 
@@ -57,6 +58,9 @@ __all__ = [
 from .config import (  # noqa: E402
     DEDUP_TOL,
     LIMIT_TOL,
+    MAX_ITER,
+    MAX_TOL,
+    MAX_TRANSLATION,
     NEAR_SOLUTION,
     ORTHO_REPAIR_TOL,
     ORTHO_TOL,
@@ -106,6 +110,9 @@ class OrthonormalizationWarning(UserWarning):
 def parse_pose(T) -> tuple[np.ndarray, np.ndarray]:
     """Validate a target pose and return its rotation (3, 3) and position (3,).
 
+    The rules are those of :func:`check_poses` (every entry point, ``ik``, ``ik_all``, the
+    batches and ``track``, applies the same ones).
+
     Parameters
     ----------
     T : ndarray, shape (4, 4), or pinocchio.SE3
@@ -114,8 +121,9 @@ def parse_pose(T) -> tuple[np.ndarray, np.ndarray]:
     Raises
     ------
     InvalidInputError
-        Wrong type or shape, NaN/inf, a last row other than (0, 0, 0, 1), a rotation that is
-        not orthonormal within :data:`ORTHO_REPAIR_TOL` or not right-handed (det < 0).
+        Wrong type, dtype or shape, NaN/inf, a translation beyond :data:`MAX_TRANSLATION`,
+        a last row other than (0, 0, 0, 1), a rotation that is not orthonormal within
+        :data:`ORTHO_REPAIR_TOL` or not right-handed (det < 0).
 
     Warns
     -----
@@ -128,34 +136,13 @@ def parse_pose(T) -> tuple[np.ndarray, np.ndarray]:
             return fast
     if hasattr(T, "homogeneous") and hasattr(T, "rotation"):
         T = T.homogeneous
-    try:
-        A = np.asarray(T)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"pose must be a (4, 4) array or pinocchio.SE3, got {type(T).__name__}") from exc
-    if A.dtype.kind not in "fiu":
-        raise InvalidInputError(
-            f"pose must hold real numbers (a float (4, 4) array), got dtype {A.dtype}"
-        )
-    A = A.astype(float, copy=False)
+    A = _real_array(T, "pose", "a (4, 4) array or pinocchio.SE3")
     if A.shape != (4, 4):
         raise InvalidInputError(f"pose must have shape (4, 4), got {A.shape}")
-    if not np.isfinite(A).all():
-        raise InvalidInputError("pose contains NaN or inf")
-    if np.abs(A[3] - (0.0, 0.0, 0.0, 1.0)).max() > 1e-9:
-        raise InvalidInputError(f"pose's last row must be (0, 0, 0, 1), got {A[3].tolist()}")
-    R = A[:3, :3]
-    dev = float(np.abs(R.T @ R - np.eye(3)).max())
-    det = float(np.linalg.det(R))
-    if det < 0:
-        raise InvalidInputError(
-            f"pose rotation is not right-handed (det = {det:.6g}): it contains a reflection"
-        )
-    if dev > ORTHO_TOL:
-        if dev > ORTHO_REPAIR_TOL:
-            raise InvalidInputError(
-                f"pose rotation is not orthonormal: max |RᵀR − I| = {dev:.3g} exceeds "
-                f"{ORTHO_REPAIR_TOL:g}; pass a proper rotation matrix"
-            )
+    A, repair = check_poses(A[None], "pose")
+    R = A[0, :3, :3]
+    if repair[0]:
+        dev = float(np.abs(R.T @ R - np.eye(3)).max())
         U, _, Vt = np.linalg.svd(R)
         R = U @ Vt
         warnings.warn(
@@ -164,7 +151,76 @@ def parse_pose(T) -> tuple[np.ndarray, np.ndarray]:
             OrthonormalizationWarning,
             stacklevel=3,
         )
-    return np.ascontiguousarray(R), A[:3, 3].copy()
+    return np.ascontiguousarray(R), A[0, :3, 3].copy()
+
+
+def _real_array(x, name: str, what: str) -> np.ndarray:
+    """``x`` as a float array, or :class:`InvalidInputError` for anything that is not real
+    numbers (complex, object, str, bytes, ragged)."""
+    try:
+        A = np.asarray(x)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{name} must be {what}, got {type(x).__name__}") from exc
+    if A.dtype.kind not in "fiu":
+        raise InvalidInputError(f"{name} must hold real numbers ({what}), got dtype {A.dtype}")
+    return A.astype(float, copy=False)
+
+
+def check_poses(T: np.ndarray, name: str = "poses") -> tuple[np.ndarray, np.ndarray]:
+    """The one pose check of every entry point, on a float (N, 4, 4) array.
+
+    Returns
+    -------
+    T : ndarray (N, 4, 4) of float64, C-contiguous
+    repair : ndarray (N,) of bool
+        Poses whose rotation is off orthonormal by more than ``ORTHO_TOL`` (but less than
+        ``ORTHO_REPAIR_TOL``): the solvers re-orthonormalise them with a warning.
+
+    Raises
+    ------
+    InvalidInputError
+        NaN/inf, a translation component beyond :data:`MAX_TRANSLATION` metres, a last row
+        other than (0, 0, 0, 1), a rotation not orthonormal within ``ORTHO_REPAIR_TOL`` or
+        with det < 0.  The message names the first bad pose (``name[i]``; ``name`` alone
+        for a single pose).
+    """
+    T = np.ascontiguousarray(T, dtype=float)
+    n = T.shape[0]
+    if n == 0:
+        return T, np.zeros(0, bool)
+
+    def at(i):
+        return name if name == "pose" else f"{name}[{i}]"
+
+    finite = np.isfinite(T).all(axis=(1, 2))
+    if not finite.all():
+        i = int(np.argmin(finite))
+        raise InvalidInputError(f"{at(i)} contains NaN or inf")
+    far = np.abs(T[:, :3, 3]).max(axis=1)
+    if (far > MAX_TRANSLATION).any():
+        i = int(np.argmax(far > MAX_TRANSLATION))
+        raise InvalidInputError(
+            f"{at(i)}: translation {T[i, :3, 3].tolist()} is beyond {MAX_TRANSLATION:g} m: "
+            "poses are in metres (a target this far cannot be an arm's)")
+    last = np.abs(T[:, 3] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=1)
+    if (last > 1e-9).any():
+        i = int(np.argmax(last > 1e-9))
+        raise InvalidInputError(f"{at(i)}: last row must be (0, 0, 0, 1), got {T[i, 3].tolist()}")
+    R = T[:, :3, :3]
+    dev = np.abs(np.einsum("nki,nkj->nij", R, R) - np.eye(3)).max(axis=(1, 2))
+    det = np.linalg.det(R)
+    if (det < 0).any():
+        i = int(np.argmax(det < 0))
+        raise InvalidInputError(
+            f"{at(i)}: rotation is not right-handed (det = {det[i]:.6g}): it contains a reflection")
+    if (dev > ORTHO_REPAIR_TOL).any():
+        i = int(np.argmax(dev > ORTHO_REPAIR_TOL))
+        raise InvalidInputError(
+            f"{at(i)}: rotation is not orthonormal: max |RᵀR − I| = {dev[i]:.3g} exceeds "
+            f"{ORTHO_REPAIR_TOL:g}; pass proper rotation matrices")
+    # near the tolerance the per-pose fast check (a different summation order) decides
+    repair = dev > 0.999 * ORTHO_TOL
+    return T, repair
 
 
 def _parse_fast(T: np.ndarray):
@@ -176,6 +232,8 @@ def _parse_fast(T: np.ndarray):
     for x in a:
         if not math.isfinite(x):
             return None
+    if max(abs(a[3]), abs(a[7]), abs(a[11])) > MAX_TRANSLATION:
+        return None
     r0, r1, r2 = a[0:3], a[4:7], a[8:11]
     # columns c_j = (r0[j], r1[j], r2[j]); check cᵢ·cⱼ = δᵢⱼ
     for i in range(3):
@@ -191,12 +249,21 @@ def _parse_fast(T: np.ndarray):
 
 
 def check_options(tol, max_iter, seed) -> None:
-    """Raise :class:`InvalidInputError` for a bad ``tol``, ``max_iter`` or ``seed``."""
-    if not isinstance(tol, (int, float)) or not math.isfinite(tol) or tol <= 0:
-        raise InvalidInputError(f"tol must be a positive finite number (metres + radians), got {tol!r}")
-    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 0:
-        raise InvalidInputError(f"max_iter must be a whole number >= 0, got {max_iter!r}")
-    if seed not in SEEDS:
+    """Raise :class:`InvalidInputError` for a bad ``tol``, ``max_iter`` or ``seed``.
+
+    ``tol`` must be a finite number in (0, :data:`~offsetik.config.MAX_TOL`] (metres +
+    radians), ``max_iter`` a whole number in [0, :data:`~offsetik.config.MAX_ITER`].
+    """
+    if (isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating))
+            or not math.isfinite(tol) or not 0 < tol <= MAX_TOL):
+        raise InvalidInputError(
+            f"tol must be a positive number in (0, {MAX_TOL:g}] (metres + radians), got {tol!r}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) \
+            or not 0 <= max_iter <= MAX_ITER:
+        raise InvalidInputError(
+            f"max_iter must be a whole number in [0, {MAX_ITER}] (Newton iterations per start), "
+            f"got {max_iter!r}")
+    if not isinstance(seed, str) or seed not in SEEDS:
         raise InvalidInputError(f"seed must be one of {SEEDS}, got {seed!r}")
 
 

@@ -36,13 +36,13 @@ from __future__ import annotations
 import math
 import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .errors import InvalidInputError, PoseFileError
-from .paths import as_poses
 from .results import Reason
 
 __all__ = ["DEFAULT_MAX_STEP", "ProgressBar", "TrajectoryResult", "track"]
@@ -364,6 +364,30 @@ def _resolve_progress(progress, n: int):
     )
 
 
+def _track_poses(poses) -> np.ndarray:
+    """The path as a float (N, 4, 4) array, checked by the pose check of ``arm.ik``
+    (:func:`offsetik.solver.check_poses`); rotations off orthonormal by rounding are
+    re-orthonormalised with one warning for the whole path."""
+    from .solver import OrthonormalizationWarning, _real_array, check_poses
+
+    T = _real_array(poses, "poses", "an (N, 4, 4) array of poses")
+    if T.shape == (4, 4):
+        T = T[None]
+    if T.ndim != 3 or T.shape[1:] != (4, 4):
+        raise InvalidInputError(f"poses must have shape (N, 4, 4), got shape {T.shape}")
+    if T.shape[0] == 0:
+        raise InvalidInputError("poses is empty: give at least one pose")
+    T, repair = check_poses(T, "poses")
+    T = T.copy()
+    if repair.any():
+        U, _, Vt = np.linalg.svd(T[repair, :3, :3])
+        T[repair, :3, :3] = U @ Vt
+        warnings.warn(f"{int(repair.sum())} pose rotation(s) of the path were slightly off "
+                      "orthonormal and have been re-orthonormalised",
+                      OrthonormalizationWarning, stacklevel=4)
+    return T
+
+
 def _step(q: np.ndarray, q_ref: np.ndarray | None) -> float:
     if q_ref is None:
         return 0.0
@@ -416,15 +440,13 @@ def track(
     InvalidInputError
         ``poses``, ``q_start``, ``tol``, ``max_step`` or ``progress`` is malformed.
     """
-    T_all = as_poses(poses)
+    T_all = _track_poses(poses)
     n = len(T_all)
     q0 = None if q_start is None else arm.check_q(q_start, "q_start")
-    try:
-        tol = float(tol)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"tol must be a positive number (metres + radians), got {tol!r}") from exc
-    if not tol > 0 or math.isnan(tol):
-        raise InvalidInputError(f"tol must be a positive number (metres + radians), got {tol!r}")
+    from .solver import check_options
+
+    check_options(tol, ik_options.get("max_iter", 30), ik_options.get("seed", "exact"))
+    tol = float(tol)
     if max_step is None:
         max_step = DEFAULT_MAX_STEP
     try:

@@ -6,6 +6,7 @@ namespace offsetik::config {
 
 // --- input ---
 inline constexpr double ORTHO_TOL = 1e-9;  // max |RᵀR − I| of a target rotation accepted as it is
+inline constexpr double MAX_TRANSLATION = 1e9;  // m, largest |x|, |y|, |z| of a target (beyond: not metres)
 
 // --- Newton (the paper's Eqs. 11-20) ---
 inline constexpr double MAX_STEP = 0.5;     // rad, largest joint step (max norm) per iteration
