@@ -225,7 +225,7 @@ class BatchAllResult:
 
 
 # ============================================================================ input
-def validate_poses(poses, name: str = "poses") -> tuple[np.ndarray, np.ndarray]:
+def validate_poses(poses, name: str = "poses", offset: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Check an (N, 4, 4) pose array with the rules of ``solver.parse_pose``
     (:func:`offsetik.solver.check_poses`, the one pose check of every entry point).
 
@@ -242,12 +242,12 @@ def validate_poses(poses, name: str = "poses") -> tuple[np.ndarray, np.ndarray]:
         Wrong shape or type (complex, object, strings), NaN/inf, a translation beyond
         ``MAX_TRANSLATION``, a last row other than (0, 0, 0, 1), a rotation that is not
         orthonormal within ``ORTHO_REPAIR_TOL`` or has det < 0.  The message names the
-        first bad pose.
+        first bad pose (its index plus ``offset``).
     """
     T = _solver_mod._real_array(poses, name, "an (N, 4, 4) array of poses")
     if T.ndim != 3 or T.shape[1:] != (4, 4):
         raise InvalidInputError(f"{name} must have shape (N, 4, 4), got {T.shape}")
-    return _solver_mod.check_poses(T, name)
+    return _solver_mod.check_poses(T, name, offset)
 
 
 def _check_options(tol, max_iter, seed):

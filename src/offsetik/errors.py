@@ -17,6 +17,7 @@ __all__ = [
     "LinkNotFoundError",
     "MissingDependencyError",
     "OffsetIKError",
+    "OutputFileError",
     "PoseFileError",
     "RobotNotFoundError",
     "URDFParseError",
@@ -95,3 +96,8 @@ class ViewerError(OffsetIKError, RuntimeError):
 
 class KernelError(OffsetIKError, RuntimeError):
     """The compiled kernel refused its input or failed (a bug in offsetik: please report it)."""
+
+
+class OutputFileError(OffsetIKError, OSError):
+    """An output file cannot be written (missing or read-only folder, a directory or the
+    input in the way); the message names the path and what to do."""

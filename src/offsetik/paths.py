@@ -1069,17 +1069,22 @@ def save_poses(path, poses) -> Path:
     """
     p = Path(path)
     suffix = _suffix(p)
+    from .files import atomic_file
+
     T = as_poses(poses)
     if suffix == ".npy":
-        np.save(p, T)
+        with atomic_file(p) as fh:
+            np.save(fh, T)
         return p
     rows = poses_to_xyzq(T)
     if suffix == ".json":
         doc = [{c: float(v) for c, v in zip(COLUMNS, row)} for row in rows]
-        p.write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        with atomic_file(p, "w") as fh:
+            fh.write(json.dumps(doc, indent=1) + "\n")
         return p
     sep = {".csv": ",", ".txt": " ", ".tsv": "\t"}[suffix]
     lines = [sep.join(COLUMNS)]
     lines += [sep.join(repr(float(v)) for v in row) for row in rows]
-    p.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    with atomic_file(p, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
     return p

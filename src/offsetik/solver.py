@@ -166,7 +166,7 @@ def _real_array(x, name: str, what: str) -> np.ndarray:
     return A.astype(float, copy=False)
 
 
-def check_poses(T: np.ndarray, name: str = "poses") -> tuple[np.ndarray, np.ndarray]:
+def check_poses(T: np.ndarray, name: str = "poses", offset: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """The one pose check of every entry point, on a float (N, 4, 4) array.
 
     Returns
@@ -182,7 +182,7 @@ def check_poses(T: np.ndarray, name: str = "poses") -> tuple[np.ndarray, np.ndar
         NaN/inf, a translation component beyond :data:`MAX_TRANSLATION` metres, a last row
         other than (0, 0, 0, 1), a rotation not orthonormal within ``ORTHO_REPAIR_TOL`` or
         with det < 0.  The message names the first bad pose (``name[i]``; ``name`` alone
-        for a single pose).
+        for a single pose; ``offset`` is added to ``i``, for a chunk of a longer file).
     """
     T = np.ascontiguousarray(T, dtype=float)
     n = T.shape[0]
@@ -190,7 +190,7 @@ def check_poses(T: np.ndarray, name: str = "poses") -> tuple[np.ndarray, np.ndar
         return T, np.zeros(0, bool)
 
     def at(i):
-        return name if name == "pose" else f"{name}[{i}]"
+        return name if name == "pose" else f"{name}[{i + offset}]"
 
     finite = np.isfinite(T).all(axis=(1, 2))
     if not finite.all():

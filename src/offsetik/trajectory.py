@@ -224,7 +224,9 @@ class TrajectoryResult:
         ``restarted`` (N,) bool, ``reasons`` and ``branch`` (N,) unicode strings; the
         scalars ``total_time`` (s), ``max_joint_step`` (rad), ``max_step`` (rad), ``tol``,
         ``robot`` (str), ``format`` (``"offsetik.TrajectoryResult"``) and ``version`` (1).
-        Nothing is pickled: ``numpy.load(path)`` reads it without ``allow_pickle``.
+        Nothing is pickled: ``numpy.load(path)`` reads it without ``allow_pickle``.  The
+        file is written atomically (:func:`offsetik.files.atomic_file`): an existing file of
+        that name is replaced only once the new one is complete.
 
         Parameters
         ----------
@@ -234,24 +236,32 @@ class TrajectoryResult:
         -------
         Path
             The file written.
+
+        Raises
+        ------
+        OutputFileError
+            The folder is missing or read-only, or ``path`` is a directory.
         """
         p = Path(path)
         if p.suffix != ".npz":
             p = p.with_name(p.name + ".npz")
+        from .files import atomic_file
+
         arrays = {name: np.asarray(getattr(self, name)) for name in _ARRAY_KEYS}
-        np.savez(
-            p,
-            **arrays,
-            reasons=np.array(self.reasons, dtype=str),
-            branch=np.array(self.branch, dtype=str),
-            total_time=np.float64(self.total_time),
-            max_joint_step=np.float64(self.max_joint_step),
-            max_step=np.float64(self.max_step),
-            tol=np.float64(self.tol),
-            robot=np.array(self.robot),
-            format=np.array(_FORMAT),
-            version=np.int64(_VERSION),
-        )
+        with atomic_file(p) as fh:  # the previous file stays until this one is complete
+            np.savez(
+                fh,
+                **arrays,
+                reasons=np.array(self.reasons, dtype=str),
+                branch=np.array(self.branch, dtype=str),
+                total_time=np.float64(self.total_time),
+                max_joint_step=np.float64(self.max_joint_step),
+                max_step=np.float64(self.max_step),
+                tol=np.float64(self.tol),
+                robot=np.array(self.robot),
+                format=np.array(_FORMAT),
+                version=np.int64(_VERSION),
+            )
         return p
 
     @classmethod

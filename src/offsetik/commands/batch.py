@@ -5,14 +5,21 @@ Input
 A ``.npy`` file holding either (N, 4, 4) homogeneous poses or (N, 7) rows
 ``x y z qw qx qy qz`` (metres, quaternion scalar first; normalised here).  It is opened
 with ``np.load(mmap_mode="r")`` and read ``--chunk`` poses at a time (re-mapped per chunk,
-so the resident memory stays flat whatever the file size).
+so the resident memory stays flat whatever the file size).  A ``.csv``/``.txt``/``.tsv``
+or ``.json`` pose file is read as ``offsetik track --poses`` reads it
+(:func:`offsetik.paths.load_poses`, in memory).
 
 Output
 ------
 Written incrementally: every field goes to a raw file under ``OUT.parts/`` chunk by chunk;
 at the end the fields are streamed into ``OUT`` (an uncompressed ``.npz``, readable by
 ``np.load``), or, when ``OUT`` does not end in ``.npz``, into a directory ``OUT/`` holding
-one ``FIELD.npy`` per field.  Fields:
+one ``FIELD.npy`` per field.  ``OUT`` is written atomically: under a temporary name in
+its folder, then renamed, so a previous ``OUT`` stays complete until the new one is, and a
+run that stops never leaves a broken ``OUT``.  After every chunk, ``OUT.parts/state.json``
+records the poses done: a run stopped by an error in the input (the message names the
+pose), Ctrl-C or a kill keeps them, and the same command with ``--resume`` continues from
+there (it checks that the input and the options are the same).  Fields:
 
 default (``ik``, one row per pose)
     ``q`` (N, 6) radians, ``success`` (N,) bool, ``iterations`` (N,) int32,
@@ -33,8 +40,10 @@ marked in ``success`` / have ``counts == 0``), 1 on an error.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
+import os
 import shutil
 import sys
 import time
@@ -43,7 +52,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InvalidInputError, PoseFileError
+from ..errors import InvalidInputError, OutputFileError, PoseFileError
+from ..files import atomic_dir, atomic_file, check_output
 from ..paths import quaternion_to_matrix
 from ..trajectory import ProgressBar
 from . import add_progress_arguments, add_robot_argument, load_robot
@@ -73,13 +83,15 @@ ALL_FIELDS = {
     "singular": ("|b1", ()),
 }
 DEFAULT_CHUNK = 100_000
+_LAYOUT_TEXT = {"matrix": "(N, 4, 4)", "xyzq": "(N, 7) x y z qw qx qy qz", "file": "pose file"}
 
 
 def register(parser) -> None:
     """Add the arguments of ``offsetik batch``."""
     add_robot_argument(parser)
-    parser.add_argument("poses", metavar="POSES.npy",
-                        help="(N, 4, 4) poses or (N, 7) rows x y z qw qx qy qz, metres")
+    parser.add_argument("poses", metavar="POSES",
+                        help=".npy of (N, 4, 4) poses or (N, 7) rows x y z qw qx qy qz (metres), "
+                             "or a .csv/.txt/.tsv/.json pose file as `track --poses` reads")
     parser.add_argument("--out", required=True, metavar="OUT",
                         help="output: OUT.npz, or a directory of .npy files if OUT has no .npz suffix")
     parser.add_argument("--all", action="store_true",
@@ -93,6 +105,9 @@ def register(parser) -> None:
     parser.add_argument("--max-iter", type=int, default=30, help="Newton iterations per start (default 30)")
     parser.add_argument("--seed", choices=("exact", "paper"), default="exact",
                         help="analytic seed (default exact)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue a run that stopped (error, Ctrl-C, kill) from the poses "
+                             "it kept in OUT.parts/")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_progress_arguments(parser)
 
@@ -160,21 +175,75 @@ def xyzq_to_matrix(rows: np.ndarray, offset: int = 0, name: str = "poses") -> np
 
 # ------------------------------------------------------------------------- output
 class StreamWriter:
-    """Fields appended chunk by chunk to raw files, packed into an .npz (or a directory of
-    .npy files) by :meth:`close`.  Memory use does not grow with the number of rows."""
+    """Fields appended chunk by chunk to raw files under ``OUT.parts/``, packed into an
+    .npz (or a directory of .npy files) by :meth:`close`.  Memory use does not grow with
+    the number of rows.
 
-    def __init__(self, out, fields: dict):
+    Nothing is lost: after every chunk the raw files are flushed to disk and
+    ``OUT.parts/state.json`` records how many poses are done (with a hash of their input
+    rows), so a run that stops (an error in the input, Ctrl-C, a kill) keeps what it has
+    solved and ``resume=True`` continues from there.  :meth:`close` writes ``OUT``
+    atomically (:mod:`offsetik.files`): a previous ``OUT`` stays until the new one is
+    complete.
+
+    Parameters
+    ----------
+    out : path-like
+    fields : dict
+        name -> (dtype, trailing shape) of the streamed fields.
+    signature : dict
+        What the results depend on (input, mode, options): a resumed run must match it.
+    resume : bool
+        Continue the parts left by an earlier run (else they are discarded).
+    """
+
+    def __init__(self, out, fields: dict, signature: dict | None = None, resume: bool = False):
         self.out = Path(out)
         self.npz = self.out.suffix.lower() == ".npz"
         self.parts = self.out.with_name(self.out.name + ".parts")
-        if self.parts.exists():
-            shutil.rmtree(self.parts)
-        self.parts.mkdir(parents=True)
+        self.state_file = self.parts / "state.json"
         self.fields = dict(fields)
+        self.signature = dict(signature or {})
         self.rows = {k: 0 for k in fields}
-        # kept open while the chunks come in, closed by close() / abort()
-        self.files = {k: open(self.parts / f"{k}.raw", "wb") for k in fields}  # noqa: SIM115
+        self.done = 0
+        self.digest = ""
+        self.stats: dict = {}
         self.extra: dict = {}
+        state = self._read_state() if resume else None
+        if state is None:
+            if self.parts.exists():
+                shutil.rmtree(self.parts)
+            self.parts.mkdir(parents=True)
+            mode = "wb"
+        else:
+            self.done = int(state["poses_done"])
+            self.digest = str(state["input_sha256"])
+            self.stats = dict(state.get("stats", {}))
+            self.rows = {k: int(state["rows"][k]) for k in fields}
+            for k, (dtype, tail) in fields.items():  # drop bytes written after the last commit
+                with open(self.parts / f"{k}.raw", "r+b") as fh:
+                    fh.truncate(self.rows[k] * np.dtype(dtype).itemsize * int(np.prod(tail, dtype=int)))
+            mode = "ab"
+        # kept open while the chunks come in, closed by close() / abort()
+        self.files = {k: open(self.parts / f"{k}.raw", mode) for k in fields}  # noqa: SIM115
+
+    def _read_state(self):
+        if not self.state_file.is_file():
+            return None
+        try:
+            state = json.loads(self.state_file.read_text(encoding="utf-8"))
+            ok = state.get("signature") == self.signature and set(state["rows"]) == set(self.fields)
+        except (OSError, ValueError, KeyError, TypeError):
+            ok = False
+        if not ok:
+            raise OutputFileError(
+                f"cannot --resume from {self.parts}: it was written by a run with another input "
+                "or other options; run without --resume to start again")
+        for k in self.fields:
+            if not (self.parts / f"{k}.raw").is_file():
+                raise OutputFileError(f"cannot --resume from {self.parts}: {k}.raw is missing; "
+                                      "run without --resume to start again")
+        return state
 
     def append(self, name: str, arr) -> None:
         dtype, tail = self.fields[name]
@@ -184,6 +253,19 @@ class StreamWriter:
         self.files[name].write(a.tobytes())
         self.rows[name] += a.shape[0]
 
+    def commit(self, done: int, digest: str, stats: dict | None = None) -> None:
+        """Make the chunks appended so far durable: ``done`` poses, their input's hash and
+        the running counts ``stats`` (given back as :attr:`stats` on resume)."""
+        for f in self.files.values():
+            f.flush()
+            os.fsync(f.fileno())
+        self.done, self.digest = int(done), digest
+        self.stats = dict(stats or {})
+        state = {"signature": self.signature, "poses_done": self.done, "input_sha256": digest,
+                 "rows": self.rows, "stats": self.stats}
+        with atomic_file(self.state_file, "w") as fh:
+            json.dump(state, fh)
+
     def add(self, name: str, arr) -> None:
         """A small array written as it is at the end (tables, metadata)."""
         self.extra[name] = np.asarray(arr)
@@ -192,9 +274,8 @@ class StreamWriter:
         for f in self.files.values():
             f.close()
         if self.npz:
-            if self.out.exists():
-                self.out.unlink()
-            with zipfile.ZipFile(self.out, "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
+            with atomic_file(self.out) as raw, \
+                    zipfile.ZipFile(raw, "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
                 for name, (dtype, tail) in self.fields.items():
                     with zf.open(f"{name}.npy", "w", force_zip64=True) as fh:
                         self._write(fh, name, dtype, tail)
@@ -202,39 +283,69 @@ class StreamWriter:
                     with zf.open(f"{name}.npy", "w", force_zip64=True) as fh:
                         np.lib.format.write_array(fh, arr, allow_pickle=False)
         else:
-            self.out.mkdir(parents=True, exist_ok=True)
-            for name, (dtype, tail) in self.fields.items():
-                with open(self.out / f"{name}.npy", "wb") as fh:
-                    self._write(fh, name, dtype, tail)
-            for name, arr in self.extra.items():
-                np.save(self.out / f"{name}.npy", arr, allow_pickle=False)
+            with atomic_dir(self.out) as tmp:
+                for name, (dtype, tail) in self.fields.items():
+                    with open(tmp / f"{name}.npy", "wb") as fh:
+                        self._write(fh, name, dtype, tail)
+                        fh.flush()
+                        os.fsync(fh.fileno())
+                for name, arr in self.extra.items():
+                    with open(tmp / f"{name}.npy", "wb") as fh:
+                        np.lib.format.write_array(fh, arr, allow_pickle=False)
+                        fh.flush()
+                        os.fsync(fh.fileno())
         shutil.rmtree(self.parts, ignore_errors=True)
         return self.out
 
-    def abort(self) -> None:
+    def abort(self) -> bool:
+        """Close the raw files; keep the parts when some poses are done (for ``--resume``),
+        else remove them.  Returns whether they were kept."""
         for f in self.files.values():
             f.close()
+        if self.done > 0:
+            return True
         shutil.rmtree(self.parts, ignore_errors=True)
+        return False
 
     def _write(self, fh, name, dtype, tail) -> None:
         header = {"descr": np.dtype(dtype).str, "fortran_order": False,
                   "shape": (self.rows[name],) + tuple(tail)}
         np.lib.format.write_array_header_2_0(fh, header)
+        size = self.rows[name] * np.dtype(dtype).itemsize * int(np.prod(tail, dtype=int))
         with open(self.parts / f"{name}.raw", "rb") as src:
-            shutil.copyfileobj(src, fh, 1 << 22)
+            left = size  # only what was committed
+            while left > 0:
+                buf = src.read(min(left, 1 << 22))
+                if not buf:
+                    raise OutputFileError(f"{self.parts / (name + '.raw')} is shorter than recorded")
+                fh.write(buf)
+                left -= len(buf)
 
 
 # ------------------------------------------------------------------------- solving
-def _solve_chunks(arm, path, n, layout, args, writer, bar):
+def _reader(path, layout: str, loaded):
+    """reader(a, b): poses a:b as float (k, 4, 4), from the .npy (mapped per read) or the
+    poses already loaded from a text / JSON file."""
+    if loaded is not None:
+        return lambda a, b: np.array(loaded[a:b], dtype=float)
+    return lambda a, b: read_chunk(path, a, b, layout)
+
+
+def _solve_chunks(arm, path, n, read, args, writer, bar):
     from .. import batch as B
 
-    opts = {"tol": args.tol, "max_iter": args.max_iter, "seed": args.seed}
     kind = "all" if args.all else "ik"
-    if kind == "ik":
-        opts["best_effort"] = False
     stats = {"solved": 0, "failed": 0, "per_pose": 0, "solutions": 0, "reasons": {}}
-    offset = [0]
-    if kind == "all":
+    stats.update(writer.stats)
+    start = writer.done
+    digest = hashlib.sha256()
+    for a in range(0, start, args.chunk):  # a resumed run: the poses done are unchanged
+        digest.update(read(a, min(start, a + args.chunk)).tobytes())
+    if start and digest.hexdigest() != writer.digest:
+        raise OutputFileError(
+            f"cannot --resume: poses 0..{start - 1} of {path} changed since {writer.parts} "
+            "was written; run without --resume to start again")
+    if kind == "all" and start == 0:
         writer.append("offsets", np.zeros(1, np.int64))
 
     def consume(res):
@@ -252,21 +363,19 @@ def _solve_chunks(arm, path, n, layout, args, writer, bar):
             writer.append("offsets", res.offsets[1:] + stats["solutions"])
             stats["solved"] += int((res.counts > 0).sum())
             stats["solutions"] += res.total
-        offset[0] += len(res)
-        if bar is not None:
-            bar(offset[0], n)
 
-    def chunks():
-        for a in range(0, n, args.chunk):
-            b = min(n, a + args.chunk)
-            T = read_chunk(path, a, b, layout)
-            try:
-                T, repair = B.validate_poses(T)
-            except InvalidInputError as exc:
-                raise PoseFileError(f"{path}: poses {a}..{b - 1}: {exc}") from exc
-            yield T, repair
-
-    for T, repair in chunks():
+    if bar is not None and start:
+        bar(start, n)
+    for a in range(start, n, args.chunk):
+        b = min(n, a + args.chunk)
+        T = read(a, b)
+        try:
+            T, repair = B.validate_poses(T, offset=a)
+        except InvalidInputError as exc:
+            kept = (f"; the {a} poses before are solved and kept in {writer.parts}: fix the "
+                    "file and run the same command with --resume") if a else ""
+            raise PoseFileError(f"{path}: {exc}{kept}") from exc
+        digest.update(T.tobytes())
         if kind == "ik":
             res = B._solve_serial(arm, T, repair, None, args.tol, args.max_iter, args.seed,
                                   False, None, workers=args.workers)
@@ -274,27 +383,54 @@ def _solve_chunks(arm, path, n, layout, args, writer, bar):
             res = B._all_serial(arm, T, None, args.tol, args.max_iter, args.seed, None,
                                 workers=args.workers)
         consume(res)
+        writer.commit(b, digest.hexdigest(), stats)
+        if bar is not None:
+            bar(b, n)
     stats["failed"] = n - stats["solved"]
     return stats
+
+
+def _check_args(args) -> None:
+    from .. import solver
+    from ..config import MAX_WORKERS
+
+    if not 1 <= args.chunk <= 10_000_000:
+        raise InvalidInputError(f"--chunk must be in [1, 10000000], got {args.chunk}")
+    if not 1 <= args.workers <= MAX_WORKERS:
+        raise InvalidInputError(f"--workers must be in [1, {MAX_WORKERS}], got {args.workers}")
+    if not (args.tol > 0 and math.isfinite(args.tol)):
+        raise InvalidInputError(f"--tol must be a positive number, got {args.tol}")
+    try:
+        solver.check_options(args.tol, args.max_iter, args.seed)
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"--{exc}") from exc
 
 
 def run(args) -> int:
     """Solve the file and write the output; prints a summary."""
     from .. import batch as B
+    from ..paths import load_poses
 
-    if args.chunk < 1:
-        raise InvalidInputError(f"--chunk must be >= 1, got {args.chunk}")
-    if args.workers < 1:
-        raise InvalidInputError(f"--workers must be >= 1, got {args.workers}")
-    if not (args.tol > 0 and math.isfinite(args.tol)):
-        raise InvalidInputError(f"--tol must be a positive number, got {args.tol}")
+    _check_args(args)
+    out = Path(args.out)
+    check_output(out, inputs=[args.poses], directory=out.suffix.lower() != ".npz")
+    if Path(args.poses).suffix.lower() == ".npy":
+        n, layout = open_poses(args.poses)
+        loaded = None
+    else:  # .csv / .txt / .tsv / .json, as `track --poses` reads them
+        loaded = load_poses(args.poses)
+        n, layout = len(loaded), "file"
     arm = load_robot(args)
-    n, layout = open_poses(args.poses)
-    writer = StreamWriter(args.out, ALL_FIELDS if args.all else IK_FIELDS)
+    fields = ALL_FIELDS if args.all else IK_FIELDS
+    src = Path(args.poses).resolve()
+    signature = {"input": str(src), "poses": n, "layout": layout, "mode": "all" if args.all else "ik",
+                 "tol": args.tol, "max_iter": args.max_iter, "seed": args.seed,
+                 "robot": arm.name, "joints": list(arm.joint_names)}
+    writer = StreamWriter(out, fields, signature, resume=args.resume)
     bar = ProgressBar(f"batch {arm.name}", interval=0.2) if want_progress(args, n) else None
     t0 = time.perf_counter()
     try:
-        stats = _solve_chunks(arm, args.poses, n, layout, args, writer, bar)
+        stats = _solve_chunks(arm, args.poses, n, _reader(args.poses, layout, loaded), args, writer, bar)
         writer.add("reasons", np.array([r.value for r in B.REASONS]))
         writer.add("reason_names", np.array([r.name for r in B.REASONS]))
         writer.add("branches", np.array(B.BRANCHES))
@@ -302,8 +438,10 @@ def run(args) -> int:
         writer.add("robot", np.array(arm.name))
         writer.add("tol", np.array(args.tol))
         out = writer.close()
-    except BaseException:
-        writer.abort()
+    except BaseException as exc:
+        if writer.abort() and isinstance(exc, KeyboardInterrupt):
+            print(f"offsetik batch: {writer.done} of {n} poses solved and kept in {writer.parts}; "
+                  "run the same command with --resume to continue", file=sys.stderr)
         raise
     elapsed = time.perf_counter() - t0
     summary = {
@@ -328,7 +466,7 @@ def run(args) -> int:
         print(json.dumps(summary, indent=2))
         return 0
     print(f"robot      {arm.name}")
-    print(f"input      {args.poses}  ({n} poses, {'(N, 4, 4)' if layout == 'matrix' else '(N, 7) x y z qw qx qy qz'})")
+    print(f"input      {args.poses}  ({n} poses, {_LAYOUT_TEXT[layout]})")
     print(f"mode       {summary['mode']}")
     print(f"solved     {stats['solved']} / {n}  ({stats['failed']} without solution)")
     if args.all:

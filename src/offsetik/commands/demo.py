@@ -116,7 +116,9 @@ def run(args) -> int:
 
 def _save_or_view(arm, q, poses, ok, perr, oerr, iters, times, args) -> None:
     if args.out:
-        np.savez(args.out, q=q, poses=poses, success=ok, position_error=perr,
+        from ..files import save_npz
+
+        save_npz(args.out, q=q, poses=poses, success=ok, position_error=perr,
                  orientation_error=oerr, iterations=iters, time=times,
                  robot=np.array(arm.name), joint_names=np.array(arm.joint_names))
         print(f"saved {args.out}")

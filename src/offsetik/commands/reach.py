@@ -64,15 +64,18 @@ def workspace_box(arm, samples: int = 4000, margin: float = 0.05, rng=0) -> np.n
 def sample_points(box: np.ndarray, grid: int | None = None, random: int | None = None,
                   rng=0) -> np.ndarray:
     """Positions (M, 3) in ``box``: an N×N×N grid (x varying slowest) or N random points."""
+    from ..config import MAX_POINTS
+
     if grid is not None:
-        if grid < 1:
-            raise InvalidInputError(f"--grid must be >= 1, got {grid}")
+        if not 1 <= grid <= round(MAX_POINTS ** (1 / 3)):
+            raise InvalidInputError(f"--grid must be in [1, {round(MAX_POINTS ** (1 / 3))}] "
+                                    f"(N³ points, at most {MAX_POINTS}), got {grid}")
         axes = [np.linspace(box[0, k], box[1, k], grid) if grid > 1
                 else np.array([0.5 * (box[0, k] + box[1, k])]) for k in range(3)]
         X, Y, Z = np.meshgrid(*axes, indexing="ij")
         return np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
-    if random is None or random < 1:
-        raise InvalidInputError(f"--random must be >= 1, got {random}")
+    if random is None or not 1 <= random <= MAX_POINTS:
+        raise InvalidInputError(f"--random must be in [1, {MAX_POINTS}], got {random}")
     g = np.random.default_rng(rng)
     return g.uniform(box[0], box[1], size=(int(random), 3))
 
@@ -89,8 +92,8 @@ def reach_poses(arm, grid=None, random=None, orientation="down", margin=0.05, rn
     """The sampled poses (M, 4, 4), their positions (M, 3) and the box (2, 3)."""
     if orientation not in ("down", "any"):
         raise InvalidInputError(f"orientation must be 'down' or 'any', got {orientation!r}")
-    if not (margin >= 0):
-        raise InvalidInputError(f"--margin must be >= 0, got {margin}")
+    if not (0 <= margin <= 10):
+        raise InvalidInputError(f"--margin must be in [0, 10] (a fraction of the box), got {margin}")
     if grid is None and random is None:
         grid = 10
     box = workspace_box(arm, margin=margin, rng=rng)
@@ -107,10 +110,13 @@ def run(args) -> int:
     """Sample, count, print the histogram, optionally save."""
     from ..batch import ik_all_batch
     from ..trajectory import ProgressBar
+    from ..files import check_output, save_npz
     from .batch import want_progress
 
     if args.workers < 1:
         raise InvalidInputError(f"--workers must be >= 1, got {args.workers}")
+    if args.out:
+        args.out = str(check_output(args.out if args.out.endswith(".npz") else args.out + ".npz"))
     arm = load_robot(args)
     T, pts, box = reach_poses(arm, args.grid, args.random, args.orientation, args.margin, args.rng)
     m = T.shape[0]
@@ -121,7 +127,7 @@ def run(args) -> int:
     hist = np.bincount(counts, minlength=1)
     reachable = int((counts > 0).sum())
     if args.out:
-        np.savez(args.out, points=pts, counts=counts, rotations=T[:, :3, :3], box=box,
+        save_npz(args.out, points=pts, counts=counts, rotations=T[:, :3, :3], box=box,
                  orientation=np.array(args.orientation), robot=np.array(arm.name),
                  histogram=hist)
     summary = {

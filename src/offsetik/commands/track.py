@@ -124,6 +124,10 @@ def run(args) -> int:
     from ..paths import load_poses
     from ..trajectory import PROGRESS_MIN_POINTS, ProgressBar
 
+    if args.out:  # refuse an unwritable --out before solving
+        from ..files import check_output
+
+        check_output(args.out if args.out.endswith(".npz") else args.out + ".npz")
     arm = load_robot(args)
     q_start = _q_start(arm, args)
     if args.poses is not None:
