@@ -88,11 +88,29 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args._module.run(args) or 0)
     except OffsetIKError as exc:
-        print(f"offsetik {args.command}: error: {exc}", file=sys.stderr)
+        print(f"offsetik {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:  # a file the command reads or writes
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        print(f"offsetik {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
+    except (MemoryError, RecursionError) as exc:
+        print(f"offsetik {args.command}: error: the input is too large or too deeply nested "
+              f"({type(exc).__name__})", file=sys.stderr)
+        return 1
+    except Exception as exc:  # a bug: still one line, and a non-zero exit
+        if args.verbose:
+            raise
+        print(f"offsetik {args.command}: internal error: {type(exc).__name__}: {_one_line(exc)} "
+              "(please report it; run with -v for the traceback)", file=sys.stderr)
+        return 1
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
 
 
 if __name__ == "__main__":  # pragma: no cover

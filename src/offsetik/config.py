@@ -38,7 +38,7 @@ MAX_TOL = 1.0
 #: Largest number of workers (threads) accepted by the batch functions.
 MAX_WORKERS = 1024
 #: Largest number of points a path builder (``offsetik.paths``) makes, and ``track`` solves.
-MAX_POINTS = 10_000_000
+MAX_POINTS = 1_000_000
 
 __all__ = sorted([*KERNEL, "KERNEL", "MAX_ITER", "MAX_POINTS", "MAX_TOL", "MAX_WORKERS",
                   "ORTHO_REPAIR_TOL", "ORTHO_TOL"])

@@ -964,6 +964,8 @@ def _load_json(path: Path) -> np.ndarray:
         raise PoseFileError(f"{path}: invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from exc
     except UnicodeDecodeError as exc:
         raise PoseFileError(f"{path}: not a UTF-8 JSON file ({exc})") from exc
+    except RecursionError as exc:
+        raise PoseFileError(f"{path}: JSON nested too deeply: a pose file is a list of poses") from exc
     if isinstance(doc, dict):
         if "poses" not in doc:
             raise PoseFileError(

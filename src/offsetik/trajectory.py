@@ -37,6 +37,7 @@ import math
 import sys
 import time
 import warnings
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -278,6 +279,10 @@ class TrajectoryResult:
             raise PoseFileError(f"trajectory file not found: {p}")
         try:
             with np.load(p, allow_pickle=False) as data:
+                if not isinstance(data, np.lib.npyio.NpzFile):
+                    raise PoseFileError(
+                        f"{p}: a single array, not an offsetik trajectory file (.npz written "
+                        "by TrajectoryResult.save or `offsetik track --out`)")
                 files = set(data.files)
                 needed = set(_ARRAY_KEYS) | {"reasons", "total_time", "max_joint_step"}
                 missing = sorted(needed - files)
@@ -297,8 +302,12 @@ class TrajectoryResult:
                 robot = str(data["robot"]) if "robot" in files else ""
         except PoseFileError:
             raise
-        except (OSError, ValueError) as exc:
-            raise PoseFileError(f"{p}: cannot read as a .npz trajectory file: {exc}") from exc
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+            raise PoseFileError(f"{p}: cannot read as a .npz trajectory file (truncated or "
+                                f"not one): {exc}") from exc
+        if values["q"].ndim != 2 or values["q"].shape[1] != 6 or not np.isfinite(values["q"]).all():
+            raise PoseFileError(f"{p}: not an offsetik trajectory file: q must be finite (N, 6) "
+                                f"joint angles, got shape {values['q'].shape}")
         values["success"] = values["success"].astype(bool)
         values["restarted"] = values["restarted"].astype(bool)
         return cls(

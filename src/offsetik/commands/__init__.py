@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["add_progress_arguments", "add_robot_argument", "load_robot"]
+__all__ = ["add_pose_arguments", "add_progress_arguments", "add_robot_argument", "load_robot",
+           "pose_from_args"]
 
 
 def add_robot_argument(parser: argparse.ArgumentParser) -> None:
@@ -32,3 +33,39 @@ def load_robot(args: argparse.Namespace):
     from ..bundled import load
 
     return load(args.robot, tip=args.tip, base=args.base)
+
+
+def add_pose_arguments(parser, required: bool = True) -> None:
+    """Add ``--xyz X Y Z`` and ``--rpy R P Y`` | ``--quat W X Y Z``: the one way a target
+    pose is given on the command line (``solve``, ``view``)."""
+    parser.add_argument("--xyz", nargs=3, type=float, required=required, metavar=("X", "Y", "Z"),
+                        help="target position of the tip in the base frame (metres)")
+    rot = parser.add_mutually_exclusive_group()
+    rot.add_argument("--rpy", nargs=3, type=float, metavar=("R", "P", "Y"),
+                     help="target orientation as roll, pitch, yaw (radians, or degrees with "
+                          "--deg; R = Rz(Y) Ry(P) Rx(R))")
+    rot.add_argument("--quat", nargs=4, type=float, metavar=("W", "X", "Y", "Z"),
+                     help="target orientation as a unit quaternion")
+
+
+def pose_from_args(args, degrees: bool = False):
+    """The (4, 4) pose of ``--xyz`` and ``--rpy``/``--quat`` (identity rotation without
+    either), or :class:`~offsetik.errors.InvalidInputError` naming a value that is not finite."""
+    import math
+
+    import numpy as np
+
+    from ..errors import InvalidInputError
+    from .solve import quat_matrix, rpy_matrix
+
+    for flag in ("xyz", "rpy", "quat"):
+        vals = getattr(args, flag, None)
+        if vals is not None and not all(math.isfinite(v) for v in vals):
+            raise InvalidInputError(f"--{flag} values must be finite numbers, got {' '.join(map(str, vals))}")
+    T = np.eye(4)
+    T[:3, 3] = args.xyz
+    if getattr(args, "quat", None) is not None:
+        T[:3, :3] = quat_matrix(*args.quat)
+    elif getattr(args, "rpy", None) is not None:
+        T[:3, :3] = rpy_matrix(*(np.radians(args.rpy) if degrees else args.rpy))
+    return T

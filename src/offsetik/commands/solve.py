@@ -8,19 +8,13 @@ import math
 import numpy as np
 
 from ..errors import InvalidInputError
-from . import add_robot_argument, load_robot
+from . import add_pose_arguments, add_robot_argument, load_robot, pose_from_args
 
 
 def register(parser) -> None:
     """Add the arguments of ``offsetik solve``."""
     add_robot_argument(parser)
-    parser.add_argument("--xyz", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
-                        help="target position of the tip in the base frame (metres)")
-    rot = parser.add_mutually_exclusive_group()
-    rot.add_argument("--rpy", nargs=3, type=float, metavar=("R", "P", "Y"),
-                     help="target orientation as roll, pitch, yaw (radians; R = Rz(Y) Ry(P) Rx(R))")
-    rot.add_argument("--quat", nargs=4, type=float, metavar=("W", "X", "Y", "Z"),
-                     help="target orientation as a unit quaternion")
+    add_pose_arguments(parser)
     parser.add_argument("--deg", action="store_true", help="--rpy and --ref are in degrees")
     parser.add_argument("--all", action="store_true", help="print every solution (ik_all)")
     parser.add_argument("--ref", nargs=6, type=float, metavar="Q",
@@ -70,14 +64,10 @@ def _row(r) -> dict:
 
 def run(args) -> int:
     """Solve and print; exit 1 when the pose has no solution."""
+    T = pose_from_args(args, degrees=args.deg)
+    if args.ref is not None and not np.isfinite(args.ref).all():
+        raise InvalidInputError(f"--ref values must be finite numbers, got {args.ref}")
     arm = load_robot(args)
-    T = np.eye(4)
-    T[:3, 3] = args.xyz
-    if args.quat is not None:
-        T[:3, :3] = quat_matrix(*args.quat)
-    elif args.rpy is not None:
-        rpy = np.radians(args.rpy) if args.deg else np.array(args.rpy)
-        T[:3, :3] = rpy_matrix(*rpy)
     ref = None
     if args.ref is not None:
         ref = np.radians(args.ref) if args.deg else np.array(args.ref)

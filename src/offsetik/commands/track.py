@@ -82,6 +82,10 @@ def _build_path(arm, args, q_start):
     T0 = arm.fk(q_start)
     kind = args.path
     n = args.points if args.points is not None else _DEFAULT_POINTS[kind]
+    from ..config import MAX_POINTS
+
+    if not 2 <= n <= MAX_POINTS:
+        raise InvalidInputError(f"--points must be in [2, {MAX_POINTS}], got {n}")
     if kind == "rectangle":
         if len(args.size) not in (1, 2):
             raise InvalidInputError(f"--size takes WIDTH [HEIGHT] in metres, got {len(args.size)} values")

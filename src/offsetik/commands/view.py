@@ -18,6 +18,7 @@ Angles are radians unless ``--deg``.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import signal
 import sys
@@ -25,7 +26,7 @@ import sys
 import numpy as np
 
 from ..errors import InvalidInputError
-from . import add_robot_argument, load_robot
+from . import add_pose_arguments, add_robot_argument, load_robot, pose_from_args
 
 #: Set to 1 to make ``offsetik view`` draw and exit (as ``--once``), e.g. in tests.
 ONCE_ENV = "OFFSETIK_VIEW_ONCE"
@@ -38,10 +39,13 @@ def register(parser) -> None:
     what.add_argument("--trajectory", metavar="RESULT.npz", default=None,
                       help="a solved trajectory saved by `offsetik track --out`")
     what.add_argument("--pose", nargs=6, type=float, metavar=("X", "Y", "Z", "R", "P", "Y"),
-                      default=None, help="a target pose: metres, then roll pitch yaw")
+                      default=None, help="a target pose: metres, then roll pitch yaw (the same "
+                                         "as --xyz X Y Z --rpy R P Y)")
     what.add_argument("--q", nargs=6, type=float, metavar="Q", default=None,
                       help="show the arm at these joint angles")
-    parser.add_argument("--deg", action="store_true", help="angles of --pose/--q are in degrees")
+    add_pose_arguments(parser.add_argument_group("target pose, as `offsetik solve` takes it"),
+                       required=False)
+    parser.add_argument("--deg", action="store_true", help="angles of --pose/--rpy/--q are in degrees")
     parser.add_argument("--all", action="store_true",
                         help="with --pose: every IK solution, side by side")
     parser.add_argument("--fps", type=float, default=30.0,
@@ -84,11 +88,11 @@ def _draw(viewer, arm, args, out) -> None:
         viewer.show(arm.check_q(q, "--q"))
         viewer.show_target(arm.fk(q), name="tool")
         return
-    if args.pose is None:
+    T = _target(args)
+    if T is None:
         if args.all:
-            raise InvalidInputError("--all needs --pose X Y Z R P Y")
+            raise InvalidInputError("--all needs a pose: --xyz X Y Z --rpy R P Y")
         return  # the arm at its default configuration, drawn by the Viewer
-    T = pose_from_xyzrpy(args.pose, degrees=args.deg)
     viewer.show_target(T)
     if args.all:
         if not hasattr(arm, "ik_all"):
@@ -126,6 +130,65 @@ def _sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, previous)
 
 
+def _target(args):
+    """The target pose of ``--pose`` or ``--xyz``/``--rpy``/``--quat``, or None."""
+    if args.pose is not None:
+        if not np.isfinite(args.pose).all():
+            raise InvalidInputError(f"--pose values must be finite numbers, got {args.pose}")
+        return pose_from_xyzrpy(args.pose, degrees=args.deg)
+    if args.xyz is not None:
+        return pose_from_args(args, degrees=args.deg)
+    return None
+
+
+def _check_args(args, arm) -> None:
+    """Everything the command can refuse before a server starts or a URL is printed."""
+    given = [f for f in ("trajectory", "pose", "q") if getattr(args, f) is not None]
+    if args.xyz is not None:
+        given.append("xyz")
+    elif args.rpy is not None or args.quat is not None:
+        raise InvalidInputError("--rpy/--quat need --xyz X Y Z")
+    if len(given) > 1:
+        raise InvalidInputError(f"give one of --trajectory, --pose, --xyz and --q, not {', '.join('--' + g for g in given)}")
+    if args.port is not None and not 1 <= args.port <= 65535:
+        raise InvalidInputError(f"--port must be in [1, 65535], got {args.port}")
+    if not (math.isfinite(args.fps) and 0 < args.fps <= 1000):
+        raise InvalidInputError(f"--fps must be a number in (0, 1000] (samples per second), got {args.fps}")
+    if args.q is not None and not np.isfinite(args.q).all():
+        raise InvalidInputError(f"--q values must be finite numbers, got {args.q}")
+    _target(args)
+    if args.trajectory is not None:
+        _check_trajectory(args.trajectory, arm)
+
+
+def _check_trajectory(path, arm) -> None:
+    """A readable trajectory file of this arm, or a one-line error saying what it is."""
+    import zipfile
+    from pathlib import Path
+
+    from ..errors import PoseFileError
+    from ..viewer import load_trajectory
+
+    p = Path(path)
+    if not p.is_file():
+        raise PoseFileError(f"trajectory file not found: {p}")
+    if not zipfile.is_zipfile(p):
+        what = "an array (of poses?)" if p.read_bytes()[:6] == b"\x93NUMPY" else "not an .npz archive"
+        raise PoseFileError(f"{p}: {what}, not a solved trajectory: solve a pose file first with "
+                            f"`offsetik track {arm.name} --poses FILE --out result.npz`")
+    try:
+        q, _, _ = load_trajectory(p)
+        with np.load(p, allow_pickle=False) as data:
+            robot = str(data["robot"]) if "robot" in data.files else ""
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        raise PoseFileError(f"{p}: cannot read as a trajectory (truncated or damaged?): {exc}") from exc
+    if q.ndim != 2 or q.shape[1] != 6 or not np.isfinite(q).all():
+        raise PoseFileError(f"{p}: q must be finite (N, 6) joint angles, got shape {q.shape}")
+    if robot and robot != arm.name:
+        raise InvalidInputError(f"{p} was solved for robot {robot!r}, not {arm.name!r}: "
+                                f"view it with `offsetik view {robot} --trajectory {p}`")
+
+
 def run(args) -> int:
     """Serve the scene until Ctrl-C (or draw and exit with ``--once``)."""
     from ..viewer import Viewer, _request_web_url, start_server
@@ -134,6 +197,7 @@ def run(args) -> int:
     if args.zmq_url is not None and args.port is not None:
         raise InvalidInputError("--port sets the server started here; it cannot be used with --zmq-url")
     arm = load_robot(args)
+    _check_args(args, arm)
     out = sys.stderr
     server = None
     viewer = None

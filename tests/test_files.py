@@ -1,0 +1,157 @@
+"""offsetik.files (atomic writes) and the commands that write files: nothing lost.
+
+The kill test runs ``offsetik batch`` in a subprocess, kills it with SIGKILL at random
+moments and checks that the output is absent, the previous complete file or the new
+complete file (compared with a run that was not interrupted), never a broken one.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+
+import numpy as np
+import pytest
+
+from offsetik import OutputFileError, TrajectoryResult, save_poses
+from offsetik.cli import main
+from offsetik.files import atomic_dir, atomic_file, check_output, save_npz
+
+
+def test_atomic_file_keeps_the_old_file_when_writing_fails(tmp_path):
+    p = tmp_path / "a.bin"
+    p.write_bytes(b"old")
+    with pytest.raises(RuntimeError), atomic_file(p) as fh:
+        fh.write(b"new, half")
+        raise RuntimeError("interrupted")
+    assert p.read_bytes() == b"old"
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["a.bin"]  # no temporary left
+    with atomic_file(p) as fh:
+        fh.write(b"new")
+    assert p.read_bytes() == b"new"
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["a.bin"]
+
+
+def test_atomic_dir_replaces_the_whole_directory(tmp_path):
+    d = tmp_path / "out"
+    d.mkdir()
+    (d / "stale.npy").write_bytes(b"x")
+    with pytest.raises(KeyError), atomic_dir(d) as tmp:
+        (tmp / "half.npy").write_bytes(b"y")
+        raise KeyError("stop")
+    assert sorted(x.name for x in d.iterdir()) == ["stale.npy"]
+    with atomic_dir(d) as tmp:
+        (tmp / "q.npy").write_bytes(b"z")
+    assert sorted(x.name for x in d.iterdir()) == ["q.npy"]
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["out"]
+
+
+def test_check_output_names_what_is_wrong(tmp_path):
+    with pytest.raises(OutputFileError, match="does not exist"):
+        check_output(tmp_path / "no" / "x.npz")
+    with pytest.raises(OutputFileError, match="is a directory"):
+        check_output(tmp_path)
+    f = tmp_path / "in.npy"
+    f.write_bytes(b"")
+    with pytest.raises(OutputFileError, match="input file"):
+        check_output(f, inputs=[f])
+    with pytest.raises(OutputFileError, match="a file of that name exists"):
+        check_output(f, directory=True)
+    if os.geteuid() != 0:  # root writes anywhere
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o500)
+        try:
+            with pytest.raises(OutputFileError, match="not writable"):
+                save_npz(ro / "x.npz", a=np.zeros(2))
+        finally:
+            ro.chmod(0o700)
+
+
+def test_savers_write_complete_files_and_refuse_bad_paths(tmp_path, hsr):
+    T = hsr.fk_batch(hsr.random_q(5, np.random.default_rng(0)))
+    r = hsr.track(T)
+    p = r.save(tmp_path / "t")
+    assert p.name == "t.npz"
+    back = TrajectoryResult.load(p)
+    np.testing.assert_array_equal(back.q, r.q)
+    for name in ("p.csv", "p.json", "p.npy"):
+        save_poses(tmp_path / name, T)
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["p.csv", "p.json", "p.npy", "t.npz"]
+    with pytest.raises(OutputFileError, match="does not exist"):
+        r.save(tmp_path / "missing" / "t.npz")
+    with pytest.raises(OutputFileError, match="does not exist"):
+        save_poses(tmp_path / "missing" / "p.csv", T)
+
+
+@pytest.mark.parametrize("cmd", [
+    ["track", "hsr_br606", "--path", "line", "--points", "3", "--out"],
+    ["reach", "hsr_br606", "--grid", "2", "--out"],
+    ["batch", "hsr_br606", "POSES", "--out"],
+])
+def test_cli_unwritable_out_is_one_line(tmp_path, capsys, hsr, cmd):
+    poses = tmp_path / "p.npy"
+    np.save(poses, hsr.fk_batch(hsr.random_q(3, np.random.default_rng(0))))
+    argv = [str(poses) if a == "POSES" else a for a in cmd] + [str(tmp_path / "no" / "o.npz")]
+    assert main(argv) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "does not exist" in err
+
+
+def _batch(args, **kw):
+    return subprocess.Popen([sys.executable, "-m", "offsetik", "batch", "hsr_br606", *args,
+                             "--no-progress"], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, **kw)
+
+
+def _contents(path):
+    with np.load(path) as d:
+        return {k: d[k].copy() for k in d.files}
+
+
+def _same(a, b):
+    return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_batch_killed_at_random_moments_never_leaves_a_broken_file(tmp_path, hsr):
+    rng = np.random.default_rng(7)
+    old_in, new_in = tmp_path / "old.npy", tmp_path / "new.npy"
+    np.save(old_in, hsr.fk_batch(hsr.random_q(50, rng)))
+    np.save(new_in, hsr.fk_batch(hsr.random_q(600, rng)))
+    out = tmp_path / "out.npz"
+    ref_new = tmp_path / "ref.npz"
+    t0 = time.perf_counter()
+    assert _batch([str(new_in), "--out", str(ref_new), "--chunk", "60"]).wait(120) == 0
+    duration = time.perf_counter() - t0
+    assert _batch([str(old_in), "--out", str(out)]).wait(120) == 0
+    previous, new = _contents(out), _contents(ref_new)
+    assert not _same(previous, new)
+    outcomes = set()
+    for k in range(10):
+        if k % 2:  # half the tries without a previous file: absent is then allowed
+            out.unlink(missing_ok=True)
+        had = out.exists()
+        proc = _batch([str(new_in), "--out", str(out), "--chunk", "60"])
+        time.sleep(rng.uniform(0.3, 1.1) * duration)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(60)
+        if not out.exists():
+            assert not had, "the previous file was deleted"
+            outcomes.add("absent")
+        else:
+            assert zipfile.is_zipfile(out)
+            got = _contents(out)
+            assert _same(got, new) or (had and _same(got, previous)), f"try {k}: a broken file"
+            outcomes.add("new" if _same(got, new) else "previous")
+        if k in (3, 4):  # what a killed run kept is continued exactly by --resume
+            assert _batch([str(new_in), "--out", str(out), "--chunk", "60", "--resume"]).wait(120) == 0
+            assert _same(_contents(out), new)
+            assert not (tmp_path / "out.npz.parts").exists()
+            out.unlink()
+    assert len(outcomes) >= 2  # the kills landed at different stages
+    leftovers = [p.name for p in tmp_path.iterdir() if p.name.endswith(".npz") and p.name.startswith(".")]
+    assert all(name.startswith(".offsetik-tmp-") for name in leftovers)
