@@ -91,7 +91,7 @@ def _draw(viewer, arm, args, out) -> None:
     T = _target(args)
     if T is None:
         if args.all:
-            raise InvalidInputError("--all needs a pose: --xyz X Y Z --rpy R P Y")
+            raise InvalidInputError("--all needs --pose X Y Z R P Y (or --xyz X Y Z --rpy R P Y)")
         return  # the arm at its default configuration, drawn by the Viewer
     viewer.show_target(T)
     if args.all:
@@ -156,7 +156,8 @@ def _check_args(args, arm) -> None:
         raise InvalidInputError(f"--fps must be a number in (0, 1000] (samples per second), got {args.fps}")
     if args.q is not None and not np.isfinite(args.q).all():
         raise InvalidInputError(f"--q values must be finite numbers, got {args.q}")
-    _target(args)
+    if _target(args) is None and args.all:
+        raise InvalidInputError("--all needs --pose X Y Z R P Y (or --xyz X Y Z --rpy R P Y)")
     if args.trajectory is not None:
         _check_trajectory(args.trajectory, arm)
 
