@@ -475,7 +475,14 @@ def track(
     if not max_step > 0:
         raise InvalidInputError(f"max_step must be a positive number of radians, got {max_step!r}")
     callback = _resolve_progress(progress, n)
+    return _track_points(arm, T_all, q0, tol, max_step, callback, ik_options)
 
+
+def _track_points(arm, T_all, q0, tol, max_step, callback, ik_options, first=None):
+    """The tracking loop of :func:`track` (its arguments checked); ``first``: the
+    solution to take for point 0 (an IKResult of ``arm.ik_all(T_all[0])``) when ``q0`` is
+    None."""
+    n = len(T_all)
     Q = np.zeros((n, 6))
     success = np.zeros(n, dtype=bool)
     iterations = np.zeros(n, dtype=np.int64)
@@ -491,6 +498,7 @@ def track(
     # continuation (Newton from the last good point) when only max_iter is customised
     follow = arm._solver().follow if set(ik_options) <= {"max_iter"} else None
     q_good = q0
+    q_last = None  # the good point before q_good, when the two are consecutive
     q_prev = q0  # q of the previous point, good or not, for joint_step
     gap = 0
     t_start = time.perf_counter()
@@ -501,10 +509,19 @@ def track(
         accepted = None
         reason = ""
         r1 = None
-        if q_good is not None and follow is not None:
-            r1 = follow(T, q_good, limit, tol=tol, **ik_options)
+        # predictor: where the joint-space velocity of the last two points leads, so that
+        # where two branches meet (near a singularity) the one the motion continues wins
+        pred = q_good if q_last is None or gap else 2.0 * q_good - q_last
+        if k == 0 and first is not None:
+            r1 = first
+        elif q_good is not None and follow is not None:
+            r1 = follow(T, pred, limit + _step(pred, q_good), tol=tol, **ik_options)
+            if r1 is not None and _step(r1.q, q_good) > limit:
+                r1 = None
         if r1 is None:
-            r1 = ik(T, q_good, tol=tol, **ik_options)
+            r1 = ik(T, pred, tol=tol, **ik_options)
+            if q_good is not None and r1.success and _step(r1.q, q_good) > limit and pred is not q_good:
+                r1 = ik(T, q_good, tol=tol, **ik_options)  # the nearest to the last point
         if r1.success and (q_good is None or _step(r1.q, q_good) <= limit):
             accepted = r1
         if accepted is None and gap > 0:
@@ -547,6 +564,7 @@ def track(
         branches.append(str(getattr(res, "branch", "")))
         q_prev = q
         if ok:
+            q_last = q_good if gap == 0 else None
             q_good = q
             gap = 0
         else:
