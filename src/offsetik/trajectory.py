@@ -28,7 +28,14 @@ have moved on while points were failing).
 
 Points restarted after a gap also have ``restarted[k]`` set.
 
-Without ``q_start`` the first point uses the solver's default branch (``arm.ik(T_0)``).
+Without ``q_start`` the first point uses the solver's default branch (``arm.ik(T_0)``);
+when that branch cannot carry the whole path, every other solution of point 0
+(``arm.ik_all(T_0)``) is tried and the one that tracks furthest without a failure is taken
+(``TrajectoryResult.start`` says which, and why).
+
+Near a singularity, where two branches meet, the continuation starts Newton from the point
+the joint-space velocity of the last two solved points predicts (``2 q_k−1 − q_k−2``), so
+the motion continues on the branch it was moving along instead of bouncing onto the other.
 """
 
 from __future__ import annotations
@@ -38,7 +45,7 @@ import sys
 import time
 import warnings
 import zipfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -116,6 +123,10 @@ class TrajectoryResult:
         The continuity threshold used (radians).
     robot : str
         Name of the arm.
+    start : str
+        How point 0's solution was chosen: ``"q_start"``, ``"default branch …"``, or, when
+        the default branch could not carry the whole path, which solution of point 0 was
+        taken instead (the one that tracks furthest) and why.
     """
 
     q: np.ndarray
@@ -134,6 +145,7 @@ class TrajectoryResult:
     tol: float = 1e-10
     max_step: float = DEFAULT_MAX_STEP
     robot: str = ""
+    start: str = ""
 
     def __post_init__(self):
         n = len(self.q)
@@ -213,6 +225,7 @@ class TrajectoryResult:
             "tol": float(self.tol),
             "total_time": float(self.total_time),
             "mean_time_per_point": float(np.mean(self.time)) if len(self.time) else 0.0,
+            "start": self.start,
         }
 
     # ------------------------------------------------------------------ files
@@ -224,7 +237,7 @@ class TrajectoryResult:
         ``orientation_error`` (N,) rad, ``time`` (N,) s, ``joint_step`` (N,) rad,
         ``restarted`` (N,) bool, ``reasons`` and ``branch`` (N,) unicode strings; the
         scalars ``total_time`` (s), ``max_joint_step`` (rad), ``max_step`` (rad), ``tol``,
-        ``robot`` (str), ``format`` (``"offsetik.TrajectoryResult"``) and ``version`` (1).
+        ``robot`` and ``start`` (str), ``format`` (``"offsetik.TrajectoryResult"``) and ``version`` (1).
         Nothing is pickled: ``numpy.load(path)`` reads it without ``allow_pickle``.  The
         file is written atomically (:func:`offsetik.files.atomic_file`): an existing file of
         that name is replaced only once the new one is complete.
@@ -260,6 +273,7 @@ class TrajectoryResult:
                 max_step=np.float64(self.max_step),
                 tol=np.float64(self.tol),
                 robot=np.array(self.robot),
+                start=np.array(self.start),
                 format=np.array(_FORMAT),
                 version=np.int64(_VERSION),
             )
@@ -300,6 +314,7 @@ class TrajectoryResult:
                 tol = float(data["tol"]) if "tol" in files else float("nan")
                 max_step = float(data["max_step"]) if "max_step" in files else DEFAULT_MAX_STEP
                 robot = str(data["robot"]) if "robot" in files else ""
+                start = str(data["start"]) if "start" in files else ""
         except PoseFileError:
             raise
         except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
@@ -317,6 +332,7 @@ class TrajectoryResult:
             tol=tol,
             max_step=max_step,
             robot=robot,
+            start=start,
             **scalars,
         )
 
@@ -475,13 +491,49 @@ def track(
     if not max_step > 0:
         raise InvalidInputError(f"max_step must be a positive number of radians, got {max_step!r}")
     callback = _resolve_progress(progress, n)
-    return _track_points(arm, T_all, q0, tol, max_step, callback, ik_options)
+    res = _track_points(arm, T_all, q0, tol, max_step, callback, ik_options)
+    if q0 is not None:
+        return replace(res, start="q_start")
+    label = res.branch[0] if res.success[0] else ""
+    if res.all_solved or not res.success[0]:
+        return replace(res, start=f"default branch {label}" if label else "")
+    stop = int(res.failed[0])
+    best, reach, count = _best_start(arm, T_all, res.q[0], stop, tol, max_step, ik_options)
+    if best is None:
+        return replace(res, start=f"default branch {label} (no other solution of point 0 "
+                                  f"carries the path past point {stop})")
+    out = _track_points(arm, T_all, None, tol, max_step, None, ik_options, first=best)
+    return replace(out, start=(
+        f"{best.branch}: of the {count} solutions of point 0, the one that carries the path "
+        f"furthest ({'the whole path' if reach == n else f'to point {reach}'}; the default "
+        f"branch {label} stops at point {stop})"))
 
 
-def _track_points(arm, T_all, q0, tol, max_step, callback, ik_options, first=None):
+def _best_start(arm, T_all, q_default, stop, tol, max_step, ik_options):
+    """The solution of point 0 that tracks the path furthest without a failure, if it goes
+    beyond ``stop`` (where the default start failed): (IKResult, points, solutions) or
+    (None, stop, solutions)."""
+    opts = {k: v for k, v in ik_options.items() if k in ("max_iter", "seed")}
+    sols = arm.ik_all(T_all[0], tol=tol, **opts)
+    best, reach = None, stop
+    for s in sols:
+        if np.abs((s.q - q_default + math.pi) % (2 * math.pi) - math.pi).max() < 1e-6:
+            continue  # the default start itself
+        k = _track_points(arm, T_all, None, tol, max_step, None, ik_options, first=s,
+                          until_failure=True)
+        if k > reach:
+            best, reach = s, k
+            if k == len(T_all):
+                break
+    return best, reach, len(sols)
+
+
+def _track_points(arm, T_all, q0, tol, max_step, callback, ik_options, first=None,
+                  until_failure=False):
     """The tracking loop of :func:`track` (its arguments checked); ``first``: the
     solution to take for point 0 (an IKResult of ``arm.ik_all(T_all[0])``) when ``q0`` is
-    None."""
+    None.  With ``until_failure``, returns the number of points solved before the first
+    failure instead of a result."""
     n = len(T_all)
     Q = np.zeros((n, 6))
     success = np.zeros(n, dtype=bool)
@@ -562,6 +614,8 @@ def _track_points(arm, T_all, q0, tol, max_step, callback, ik_options, first=Non
         steps[k] = _step(q, q_prev)
         reasons.append(reason)
         branches.append(str(getattr(res, "branch", "")))
+        if until_failure and not ok:
+            return k
         q_prev = q
         if ok:
             q_last = q_good if gap == 0 else None
@@ -573,6 +627,8 @@ def _track_points(arm, T_all, q0, tol, max_step, callback, ik_options, first=Non
         if callback is not None:
             callback(k + 1, n)
     total = time.perf_counter() - t_start
+    if until_failure:
+        return n
 
     smooth = success.copy()
     smooth[1:] &= success[:-1] & ~restarted[1:]

@@ -183,6 +183,8 @@ def run(args) -> int:
         ("time", f"{_fmt_time(s['total_time'])} total, {_fmt_time(s['mean_time_per_point'])} per point"),
         ("tolerance", f"{s['tol']:g} m + rad"),
     ]
+    if result.start and result.start != "q_start":
+        rows.insert(2, ("start", result.start))
     if saved:
         rows.append(("saved", saved))
     width = max(len(k) for k, _ in rows)
