@@ -108,6 +108,19 @@ def _batch(args, **kw):
                             stderr=subprocess.DEVNULL, **kw)
 
 
+def _writing(proc, out, wait_end=True):
+    """Wait until the run starts writing (``OUT.parts`` appears): (started, seconds from
+    then until the process ends, with ``wait_end``)."""
+    parts = out.with_name(out.name + ".parts")
+    while not parts.exists() and proc.poll() is None:
+        time.sleep(0.002)
+    t0 = time.perf_counter()
+    started = proc.poll() is None
+    if wait_end:
+        proc.wait(120)
+    return started, time.perf_counter() - t0
+
+
 def _contents(path):
     with np.load(path) as d:
         return {k: d[k].copy() for k in d.files}
@@ -121,12 +134,12 @@ def test_batch_killed_at_random_moments_never_leaves_a_broken_file(tmp_path, hsr
     rng = np.random.default_rng(7)
     old_in, new_in = tmp_path / "old.npy", tmp_path / "new.npy"
     np.save(old_in, hsr.fk_batch(hsr.random_q(50, rng)))
-    np.save(new_in, hsr.fk_batch(hsr.random_q(600, rng)))
+    np.save(new_in, hsr.fk_batch(hsr.random_q(2000, rng)))
     out = tmp_path / "out.npz"
     ref_new = tmp_path / "ref.npz"
-    t0 = time.perf_counter()
-    assert _batch([str(new_in), "--out", str(ref_new), "--chunk", "60"]).wait(120) == 0
-    duration = time.perf_counter() - t0
+    proc = _batch([str(new_in), "--out", str(ref_new), "--chunk", "60"])
+    _, duration = _writing(proc, ref_new)  # how long the run writes, once it has started
+    assert proc.wait(120) == 0
     assert _batch([str(old_in), "--out", str(out)]).wait(120) == 0
     previous, new = _contents(out), _contents(ref_new)
     assert not _same(previous, new)
@@ -136,7 +149,9 @@ def test_batch_killed_at_random_moments_never_leaves_a_broken_file(tmp_path, hsr
             out.unlink(missing_ok=True)
         had = out.exists()
         proc = _batch([str(new_in), "--out", str(out), "--chunk", "60"])
-        time.sleep(rng.uniform(0.3, 1.1) * duration)
+        started, _ = _writing(proc, out, wait_end=False)
+        if started:  # a random moment of the writing (before it: nothing is touched yet)
+            time.sleep(rng.uniform(0.0, 1.2) * duration)
         proc.send_signal(signal.SIGKILL)
         proc.wait(60)
         if not out.exists():

@@ -165,6 +165,82 @@ def test_without_q_start_the_first_point_uses_the_default_branch(hsr, ab_path):
     assert dp.max() < 1e-10 and da.max() < 1e-10
 
 
+# ----------------------------------------------------------------------------- branches
+def _wrapped(d):
+    return (np.asarray(d) + np.pi) % (2 * np.pi) - np.pi
+
+
+def _joint_lines(arm, rng, count, through=None, span=(-0.4, 0.4), length=0.8, points=50):
+    """Joint-space lines inside the limits; with ``through`` (joint index), each crosses
+    that joint's zero at 3e-4 .. 1e-2 rad (a wrist or elbow singularity)."""
+    lo, hi = np.asarray(arm.lower), np.asarray(arm.upper)
+    out = []
+    while len(out) < count:
+        qm = arm.random_q(None, rng) * 0.6
+        d = rng.normal(size=6)
+        if through is not None:
+            qm[through] = rng.choice([-1, 1]) * 10 ** rng.uniform(-3.5, -2)
+            d /= np.linalg.norm(d)
+            d[through] = rng.choice([-1, 1])
+        d *= length / np.linalg.norm(d) / (span[1] - span[0])
+        Q = qm + np.linspace(*span, points)[:, None] * d
+        if (Q >= lo).all() and (Q <= hi).all():
+            out.append(Q)
+    return out
+
+
+@pytest.mark.parametrize("robot, joint", [("hsr_br606", 4), ("ur5", 4), ("ur5", 2)],
+                         ids=["hsr-wrist", "ur5-wrist", "ur5-elbow"])
+def test_paths_close_to_singular_points_stay_on_the_moving_branch(robot, joint):
+    """Where two branches meet (σ_min ~ 1e-3), the joint-space velocity says which one the
+    motion continues: the track must be the joint path the poses came from."""
+    import _oracle as O
+
+    import offsetik
+
+    arm = offsetik.load(robot)
+    chain = (O.Chain.from_mdh(O.HSR_ROWS, O.HSR_LOWER, O.HSR_UPPER) if robot == "hsr_br606"
+             else O.Chain.from_urdf(arm.urdf_path))
+    for Q in _joint_lines(arm, np.random.default_rng(11 + joint), 12, through=joint):
+        poses = np.array([chain.fk(q) for q in Q])
+        res = arm.track(poses, Q[0])
+        assert res.all_solved, res.reasons[res.failed[0]]
+        assert np.abs(_wrapped(res.q - Q)).max() < 1e-5
+
+
+def test_without_q_start_the_start_that_carries_the_whole_path_is_taken(ur5):
+    """Paths with a continuous solution (the fk of a joint-space line) are solved whole
+    without q_start, also when the default branch of point 0 is not the one that carries
+    them; ``start`` says which solution was taken."""
+    import _oracle as O
+
+    chain = O.Chain.from_urdf(ur5.urdf_path)
+    chosen = 0
+    for Q in _joint_lines(ur5, np.random.default_rng(5), 15, span=(0.0, 1.0), length=1.2):
+        poses = np.array([chain.fk(q) for q in Q])
+        res = ur5.track(poses)
+        assert res.all_solved, res.reasons[res.failed[0]]
+        steps = np.abs(np.diff(res.q, axis=0)).max()
+        assert steps <= DEFAULT_MAX_STEP
+        for q, T in zip(res.q, poses):
+            dp, da = O.pose_errors(chain.fk(q), T)
+            assert dp + da < 1e-9
+        if not res.start.startswith("default"):
+            chosen += 1
+            assert "carries the path furthest (the whole path" in res.start
+            assert res.start.split(":")[0] in ("scan", "virtual")
+    assert chosen >= 1  # the default branch did not carry every one of them
+
+
+def test_start_is_saved_and_loaded(tmp_path, hsr, ab_path):
+    _, targets = ab_path
+    res = track(hsr, targets[:5])
+    assert res.start.startswith("default branch")
+    back = TrajectoryResult.load(res.save(tmp_path / "r.npz"))
+    assert back.start == res.start
+    assert track(hsr, targets[:5], Q_A).start == "q_start"
+
+
 # ----------------------------------------------------------------------------- files
 def test_save_load_round_trip(tmp_path, rect_result):
     _, res = rect_result
