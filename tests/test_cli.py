@@ -140,3 +140,87 @@ def test_console_script_installed(tmp_path):
     proc = _run(str(script), "info", "ur5", "--json", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert [j["name"] for j in json.loads(proc.stdout)["joints"]][0] == "shoulder_pan_joint"
+
+
+# ----------------------------------------------------------------------------- bad calls
+def _bad_call_files(tmp_path, hsr):
+    poses = tmp_path / "p.npy"
+    np.save(poses, hsr.fk_batch(hsr.random_q(4, np.random.default_rng(0))))
+    (tmp_path / "deep.json").write_text("[" * 50000 + "]" * 50000)
+    (tmp_path / "garbage.npz").write_bytes(bytes(range(256)) * 2)
+    (tmp_path / "x.txt").write_text("not an output")
+    saved = hsr.track(hsr.fk_batch(hsr.random_q(3, np.random.default_rng(1)))).save(tmp_path / "t.npz")
+    (tmp_path / "trunc.npz").write_bytes(saved.read_bytes()[:300])
+    return poses
+
+
+BAD_CALLS = {
+    "rpy-inf": (["solve", "hsr_br606", "--xyz", "0.9", "0", "0.9", "--rpy", "inf", "0", "0"], "finite"),
+    "xyz-nan": (["solve", "hsr_br606", "--xyz", "nan", "0", "0.9"], "finite"),
+    "xyz-huge": (["solve", "hsr_br606", "--xyz", "1e308", "1e308", "1e308"], "metres"),
+    "deep-json": (["track", "hsr_br606", "--poses", "{tmp}/deep.json"], "nested too deeply"),
+    "points-huge": (["track", "hsr_br606", "--path", "line", "--points", "1000000000000"], "--points"),
+    "max-iter-huge": (["track", "hsr_br606", "--path", "line", "--max-iter", "100000000000"], "max_iter"),
+    "track-out-missing-dir": (["track", "hsr_br606", "--path", "line", "--points", "3", "--out",
+                               "{tmp}/no/o.npz"], "does not exist"),
+    "batch-out-missing-dir": (["batch", "hsr_br606", "{tmp}/p.npy", "--out", "{tmp}/no/o.npz"], "does not exist"),
+    "batch-out-on-a-file": (["batch", "hsr_br606", "{tmp}/p.npy", "--out", "{tmp}/x.txt"], "a file of that name"),
+    "batch-out-is-input": (["batch", "hsr_br606", "{tmp}/p.npy", "--out", "{tmp}/p.npy"], "input file"),
+    "reach-out-missing-dir": (["reach", "hsr_br606", "--grid", "2", "--out", "{tmp}/no/o.npz"], "does not exist"),
+    "reach-grid-huge": (["reach", "hsr_br606", "--grid", "100000"], "--grid"),
+    "view-truncated": (["view", "hsr_br606", "--trajectory", "{tmp}/trunc.npz", "--once"], "trunc.npz"),
+    "view-garbage": (["view", "hsr_br606", "--trajectory", "{tmp}/garbage.npz", "--once"], "not an .npz"),
+    "view-poses-npy": (["view", "hsr_br606", "--trajectory", "{tmp}/p.npy", "--once"], "not a solved trajectory"),
+    "view-other-robot": (["view", "ur5", "--trajectory", "{tmp}/t.npz", "--once"], "hsr_br606"),
+    "view-port-negative": (["view", "hsr_br606", "--port", "-1", "--once"], "--port"),
+    "view-port-huge": (["view", "hsr_br606", "--port", "99999", "--once"], "--port"),
+    "view-fps-nan": (["view", "hsr_br606", "--fps", "nan", "--once"], "--fps"),
+    "view-pose-inf": (["view", "hsr_br606", "--pose", "inf", "0", "0", "0", "0", "0", "--once"], "finite"),
+}
+
+
+@pytest.mark.parametrize("name", list(BAD_CALLS))
+def test_bad_calls_give_one_line_and_exit_1(tmp_path, capsys, hsr, name):
+    _bad_call_files(tmp_path, hsr)
+    argv, words = BAD_CALLS[name]
+    code = main([a.replace("{tmp}", str(tmp_path)) for a in argv])
+    out, err = capsys.readouterr()
+    assert code == 1
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    assert words in lines[0]
+    assert "http" not in out  # refused before a server starts and a URL is printed
+
+
+def test_unexpected_errors_are_one_line_too(monkeypatch, capsys):
+    from offsetik.commands import info
+
+    def boom(args):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setattr(info, "run", boom)
+    assert main(["info", "hsr_br606"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "internal error: ZeroDivisionError: a bug" in err
+
+
+def test_view_and_solve_take_the_same_pose_flags():
+    """``view --xyz X Y Z --rpy R P Y`` is the pose ``solve`` takes, and ``--pose`` its
+    six-number shorthand; checked against a rotation built here."""
+    from offsetik.cli import build_parser
+    from offsetik.commands.view import _target
+
+    parser = build_parser()
+    flags = ["--xyz", "0.5", "-0.2", "0.7", "--rpy", "30", "-20", "10", "--deg"]
+    a = parser.parse_args(["view", "hsr_br606", *flags])
+    b = parser.parse_args(["view", "hsr_br606", "--pose", "0.5", "-0.2", "0.7", "30", "-20", "10", "--deg"])
+    s = parser.parse_args(["solve", "hsr_br606", *flags])
+    r, p, y = np.radians([30, -20, 10])
+    Rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
+    Ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
+    Rz = np.array([[math.cos(y), -math.sin(y), 0], [math.sin(y), math.cos(y), 0], [0, 0, 1]])
+    from offsetik.commands import pose_from_args
+
+    for T in (_target(a), _target(b), pose_from_args(s, degrees=True)):
+        np.testing.assert_allclose(T[:3, :3], Rz @ Ry @ Rx, atol=1e-15)
+        np.testing.assert_allclose(T[:3, 3], [0.5, -0.2, 0.7])

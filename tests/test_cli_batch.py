@@ -144,3 +144,60 @@ def test_reach_random_any_json(ur5, capsys):
     assert main(["reach", "ur5", "--random", "30", "--orientation", "any", "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
     assert s["points"] == 30 and sum(s["histogram"].values()) == 30
+
+
+# ----------------------------------------------------------------------------- nothing lost
+def test_batch_reads_csv_and_json_pose_files_like_track(tmp_path, hsr, capsys):
+    from offsetik import save_poses
+
+    T = _poses(hsr, 12, 4)
+    for name in ("p.csv", "p.json"):
+        save_poses(tmp_path / name, T)
+        out = tmp_path / f"{name}.npz"
+        assert main(["batch", "hsr_br606", str(tmp_path / name), "--out", str(out), "--no-progress"]) == 0
+        with np.load(out) as d:
+            _check_ik_output(hsr, T, d)
+    assert "pose file" in capsys.readouterr().out
+
+
+def test_a_bad_pose_keeps_the_solved_chunks_and_resume_finishes_them(tmp_path, hsr, capsys):
+    T = _poses(hsr, 30, 5)
+    src = tmp_path / "poses.npy"
+    out = tmp_path / "sol.npz"
+    out.write_bytes(b"previous")  # an earlier result stays until the new one is complete
+    bad = T.copy()
+    bad[23, 0, 1] = np.nan
+    np.save(src, bad)
+    args = ["batch", "hsr_br606", str(src), "--out", str(out), "--chunk", "10", "--no-progress"]
+    assert main(args) == 1
+    err = capsys.readouterr().err
+    assert "poses[23] contains NaN" in err and "20 poses before are solved" in err and "--resume" in err
+    assert out.read_bytes() == b"previous"
+    np.save(src, T)  # the file fixed
+    assert main(args + ["--resume", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["solved"] == 29
+    with np.load(out) as d:
+        _check_ik_output(hsr, T, d)
+    assert not (tmp_path / "sol.npz.parts").exists()
+
+
+def test_resume_refuses_parts_of_another_run(tmp_path, hsr, capsys):
+    T = _poses(hsr, 20, 6)
+    src = tmp_path / "poses.npy"
+    bad = T.copy()
+    bad[15, 3, 3] = 2.0
+    np.save(src, bad)
+    out = tmp_path / "sol.npz"
+    base = ["batch", "hsr_br606", str(src), "--out", str(out), "--chunk", "10", "--no-progress"]
+    assert main(base) == 1
+    capsys.readouterr()
+    assert main(base + ["--tol", "1e-9", "--resume"]) == 1  # other options
+    assert "another input or other options" in capsys.readouterr().err
+    T2 = T.copy()
+    T2[2, :3, 3] += 0.01  # a pose already solved changed
+    np.save(src, T2)
+    assert main(base + ["--resume"]) == 1
+    assert "changed" in capsys.readouterr().err
+    assert main(base) == 0  # without --resume: from the start
+    with np.load(out) as d:
+        _check_ik_output(hsr, T2, d)
