@@ -17,8 +17,9 @@ far        a finite pose with a huge translation whose result (from ``ik``, ``ik
 one-path   a malformed input (complex, object, str, bytes, bool, slightly or clearly
            non-orthonormal rotations, complex q_ref) on which the five entry points do not
            all give the same outcome (accepted / named error), or an unnamed exception.
-kill       ``offsetik batch`` killed by SIGKILL at a random moment, leaving an output file
-           that is neither absent, the previous complete file, nor the new complete one.
+kill       ``offsetik batch`` killed by SIGKILL at a random moment (half the tries while it
+           writes, half while it packs the final file), leaving an output file that is not
+           the previous complete file nor the new complete one.
 cli        a bad command line that prints a traceback, more than one line of error, or
            exits 0.
 singular   a path through a near-singular configuration (a joint-space line crossing a
@@ -210,9 +211,16 @@ def fuzz_kill(arm, rng, n):
         for k in range(n):
             _batch([str(old_in), "--out", str(out)]).wait()
             previous = _contents(out)
+            size = out.stat().st_size
             proc = _batch([str(new_in), "--out", str(out), "--chunk", "300"])
-            if _writing(proc, out, wait_end=False)[0]:
-                time.sleep(rng.uniform(0.0, 1.1) * duration)
+            if k % 2 == 0:  # a random moment of the writing
+                if _writing(proc, out, wait_end=False)[0]:
+                    time.sleep(rng.uniform(0.0, 1.1) * duration)
+            else:  # a random moment of the final packing: OUT (or a temporary of it) changes
+                while proc.poll() is None and out.exists() and out.stat().st_size == size \
+                        and not any(p.name.startswith(".offsetik-tmp-") for p in out.parent.iterdir()):
+                    time.sleep(0.0005)
+                time.sleep(rng.uniform(0.0, 0.01))
             proc.send_signal(signal.SIGKILL)
             proc.wait()
             got = _contents(out) if out.exists() else "absent"

@@ -214,3 +214,22 @@ def test_fuzz_nothing_unnamed_nothing_nan_no_wrong_success(hsr, q, noise, mode, 
         if ok:
             dp, da = O.pose_errors(HSR_CHAIN.fk(np.asarray(qq)), T)
             assert dp + da < 1e-8
+
+
+# ----------------------------------------------------------------------------- model scale
+@pytest.mark.parametrize("value", ["1e200", "2e9", "1e308"])
+def test_absurd_urdf_origins_are_refused_at_load(tmp_path, value):
+    """An <origin> of 1e200 m would make every answer overflow: refused, naming the joint."""
+    import offsetik
+    from conftest import ROBOTS
+    from offsetik import URDFParseError
+
+    text = (ROBOTS / "hsr_br606.urdf").read_text()
+    i = text.index("<joint")
+    j = text.index('<origin xyz="', i) + len('<origin xyz="')
+    k = text.index('"', j)
+    bad = tmp_path / "big.urdf"
+    bad.write_text(text[:j] + f"{value} 0 0" + text[k:])
+    with pytest.raises(URDFParseError, match="in metres") as info:
+        offsetik.Arm(bad)
+    assert "'" in str(info.value)  # names where
