@@ -269,6 +269,8 @@ def fuzz_cli(arm, rng, n):
             ["view", "hsr_br606", "--fps", "nan", "--once"],
             ["view", "hsr_br606", "--pose", "inf", "0", "0", "0", "0", "0", "--once"],
         ]
+        if os.geteuid() == 0:  # root writes into a read-only folder: not an error there
+            calls = [c for c in calls if not any(str(ro) in a for a in c)]
         calls = calls[:n] if n < len(calls) else calls
         failed = 0
         for argv in calls:
