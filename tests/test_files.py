@@ -108,17 +108,12 @@ def _batch(args, **kw):
                             stderr=subprocess.DEVNULL, **kw)
 
 
-def _writing(proc, out, wait_end=True):
-    """Wait until the run starts writing (``OUT.parts`` appears): (started, seconds from
-    then until the process ends, with ``wait_end``)."""
+def _writing(proc, out):
+    """Wait until the run starts writing (``OUT.parts`` appears); whether it is still running."""
     parts = out.with_name(out.name + ".parts")
     while not parts.exists() and proc.poll() is None:
         time.sleep(0.002)
-    t0 = time.perf_counter()
-    started = proc.poll() is None
-    if wait_end:
-        proc.wait(120)
-    return started, time.perf_counter() - t0
+    return proc.poll() is None
 
 
 def _contents(path):
@@ -134,13 +129,14 @@ def test_batch_killed_at_random_moments_never_leaves_a_broken_file(tmp_path, hsr
     rng = np.random.default_rng(7)
     old_in, new_in = tmp_path / "old.npy", tmp_path / "new.npy"
     np.save(old_in, hsr.fk_batch(hsr.random_q(50, rng)))
-    np.save(new_in, hsr.fk_batch(hsr.random_q(2000, rng)))
+    np.save(new_in, hsr.fk_batch(hsr.random_q(1000, rng)))
     out = tmp_path / "out.npz"
     ref_new = tmp_path / "ref.npz"
-    proc = _batch([str(new_in), "--out", str(ref_new), "--chunk", "60"])
-    _, duration = _writing(proc, ref_new)  # how long the run writes, once it has started
-    assert proc.wait(120) == 0
-    assert _batch([str(old_in), "--out", str(out)]).wait(120) == 0
+    t0 = time.perf_counter()  # in this process: how long a run takes once it has started
+    assert main(["batch", "hsr_br606", str(new_in), "--out", str(ref_new), "--chunk", "60",
+                 "--no-progress"]) == 0
+    duration = time.perf_counter() - t0
+    assert main(["batch", "hsr_br606", str(old_in), "--out", str(out), "--no-progress"]) == 0
     previous, new = _contents(out), _contents(ref_new)
     assert not _same(previous, new)
     outcomes = set()
@@ -148,10 +144,17 @@ def test_batch_killed_at_random_moments_never_leaves_a_broken_file(tmp_path, hsr
         if k % 2:  # half the tries without a previous file: absent is then allowed
             out.unlink(missing_ok=True)
         had = out.exists()
+        size = out.stat().st_size if had else -1
         proc = _batch([str(new_in), "--out", str(out), "--chunk", "60"])
-        started, _ = _writing(proc, out, wait_end=False)
-        if started:  # a random moment of the writing (before it: nothing is touched yet)
-            time.sleep(rng.uniform(0.0, 1.2) * duration)
+        if k % 4 < 2:  # a random moment of the writing (before it: nothing is touched yet)
+            if _writing(proc, out):
+                time.sleep(rng.uniform(0.0, 1.2) * duration)
+        else:  # a random moment of the final packing: OUT, or a temporary of it, changes
+            while (proc.poll() is None and (out.exists() if had else True)
+                   and (out.stat().st_size == size if out.exists() else True)
+                   and not any(p.name.startswith(".offsetik-tmp-") for p in tmp_path.iterdir())):
+                time.sleep(0.0005)
+            time.sleep(rng.uniform(0.0, 0.01))
         proc.send_signal(signal.SIGKILL)
         proc.wait(60)
         if not out.exists():
@@ -162,7 +165,7 @@ def test_batch_killed_at_random_moments_never_leaves_a_broken_file(tmp_path, hsr
             got = _contents(out)
             assert _same(got, new) or (had and _same(got, previous)), f"try {k}: a broken file"
             outcomes.add("new" if _same(got, new) else "previous")
-        if k in (3, 4):  # what a killed run kept is continued exactly by --resume
+        if k == 4:  # what a killed run kept is continued exactly by --resume
             assert _batch([str(new_in), "--out", str(out), "--chunk", "60", "--resume"]).wait(120) == 0
             assert _same(_contents(out), new)
             assert not (tmp_path / "out.npz.parts").exists()
