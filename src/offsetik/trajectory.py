@@ -426,7 +426,8 @@ def _track_poses(poses) -> np.ndarray:
 def _step(q: np.ndarray, q_ref: np.ndarray | None) -> float:
     if q_ref is None:
         return 0.0
-    return float(np.max(np.abs(q - q_ref)))
+    # plain floats: six values, called several times per point
+    return max(abs(a - b) for a, b in zip(q.tolist(), q_ref.tolist()))
 
 
 def track(
@@ -563,11 +564,12 @@ def _track_points(arm, T_all, q0, tol, max_step, callback, ik_options, first=Non
         r1 = None
         # predictor: where the joint-space velocity of the last two points leads, so that
         # where two branches meet (near a singularity) the one the motion continues wins
-        pred = q_good if q_last is None or gap else 2.0 * q_good - q_last
+        pred = q_good if q_last is None or gap else q_good + (q_good - q_last)
         if k == 0 and first is not None:
             r1 = first
         elif q_good is not None and follow is not None:
-            r1 = follow(T, pred, limit + _step(pred, q_good), tol=tol, **ik_options)
+            r1 = follow(T, pred, limit + (0.0 if pred is q_good else _step(pred, q_good)), tol=tol,
+                        **ik_options)
             if r1 is not None and _step(r1.q, q_good) > limit:
                 r1 = None
         if r1 is None:
