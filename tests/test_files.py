@@ -171,5 +171,7 @@ def test_batch_killed_at_random_moments_never_leaves_a_broken_file(tmp_path, hsr
             assert not (tmp_path / "out.npz.parts").exists()
             out.unlink()
     assert len(outcomes) >= 2  # the kills landed at different stages
-    leftovers = [p.name for p in tmp_path.iterdir() if p.name.endswith(".npz") and p.name.startswith(".")]
-    assert all(name.startswith(".offsetik-tmp-") for name in leftovers)
+    # the next run clears what killed ones left (temporaries, parts) and writes the file
+    assert main(["batch", "hsr_br606", str(new_in), "--out", str(out), "--no-progress"]) == 0
+    assert _same(_contents(out), new)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["new.npy", "old.npy", "out.npz", "ref.npz"]

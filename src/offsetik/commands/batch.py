@@ -406,6 +406,19 @@ def _check_args(args) -> None:
         raise InvalidInputError(f"--{exc}") from exc
 
 
+def _remove_stale_temporaries(out: Path) -> None:
+    """Temporaries of ``OUT`` left by a run killed while it packed (never a complete file:
+    a complete one has been renamed onto ``OUT``)."""
+    from ..files import TEMP_PREFIX
+
+    folder = out.parent if str(out.parent) else Path(".")
+    for p in folder.glob(TEMP_PREFIX + out.name + ".*"):
+        if p.is_dir():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            p.unlink(missing_ok=True)
+
+
 def run(args) -> int:
     """Solve the file and write the output; prints a summary."""
     from .. import batch as B
@@ -414,6 +427,7 @@ def run(args) -> int:
     _check_args(args)
     out = Path(args.out)
     check_output(out, inputs=[args.poses], directory=out.suffix.lower() != ".npz")
+    _remove_stale_temporaries(out)
     if Path(args.poses).suffix.lower() == ".npy":
         n, layout = open_poses(args.poses)
         loaded = None
