@@ -18,6 +18,7 @@ __all__ = [
     "MapChunkError",
     "MissingDependencyError",
     "OffsetIKError",
+    "OutputFileError",
     "PoseFileError",
     "RobotNotFoundError",
     "SceneError",
@@ -139,3 +140,8 @@ class KernelError(OffsetIKError, RuntimeError):
 
 class MapChunkError(OffsetIKError, RuntimeError):
     """A chunk of a capability map (:mod:`offsetik.reach`) failed; the message names its voxel range."""
+
+
+class OutputFileError(OffsetIKError, OSError):
+    """An output file cannot be written (missing or read-only folder, a directory or the
+    input in the way); the message names the path and what to do."""

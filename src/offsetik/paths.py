@@ -96,9 +96,11 @@ def _count(n, name: str, minimum: int) -> int:
             n = int(n)
         else:
             raise InvalidInputError(f"{name} must be an integer >= {minimum}, got {n!r}")
+    from .config import MAX_POINTS
+
     n = int(n)
-    if n < minimum:
-        raise InvalidInputError(f"{name} must be an integer >= {minimum}, got {n}")
+    if not minimum <= n <= MAX_POINTS:
+        raise InvalidInputError(f"{name} must be an integer >= {minimum} and <= {MAX_POINTS}, got {n}")
     return n
 
 
@@ -964,6 +966,8 @@ def _load_json(path: Path) -> np.ndarray:
         raise PoseFileError(f"{path}: invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from exc
     except UnicodeDecodeError as exc:
         raise PoseFileError(f"{path}: not a UTF-8 JSON file ({exc})") from exc
+    except RecursionError as exc:
+        raise PoseFileError(f"{path}: JSON nested too deeply: a pose file is a list of poses") from exc
     if isinstance(doc, dict):
         if "poses" not in doc:
             raise PoseFileError(
@@ -1069,17 +1073,22 @@ def save_poses(path, poses) -> Path:
     """
     p = Path(path)
     suffix = _suffix(p)
+    from .files import atomic_file
+
     T = as_poses(poses)
     if suffix == ".npy":
-        np.save(p, T)
+        with atomic_file(p) as fh:
+            np.save(fh, T)
         return p
     rows = poses_to_xyzq(T)
     if suffix == ".json":
         doc = [{c: float(v) for c, v in zip(COLUMNS, row)} for row in rows]
-        p.write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        with atomic_file(p, "w") as fh:
+            fh.write(json.dumps(doc, indent=1) + "\n")
         return p
     sep = {".csv": ",", ".txt": " ", ".tsv": "\t"}[suffix]
     lines = [sep.join(COLUMNS)]
     lines += [sep.join(repr(float(v)) for v in row) for row in rows]
-    p.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    with atomic_file(p, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
     return p

@@ -28,7 +28,14 @@ have moved on while points were failing).
 
 Points restarted after a gap also have ``restarted[k]`` set.
 
-Without ``q_start`` the first point uses the solver's default branch (``arm.ik(T_0)``).
+Without ``q_start`` the first point uses the solver's default branch (``arm.ik(T_0)``);
+when that branch cannot carry the whole path, every other solution of point 0
+(``arm.ik_all(T_0)``) is tried and the one that tracks furthest without a failure is taken
+(``TrajectoryResult.start`` says which, and why).
+
+Near a singularity, where two branches meet, the continuation starts Newton from the point
+the joint-space velocity of the last two solved points predicts (``2 q_k−1 − q_k−2``), so
+the motion continues on the branch it was moving along instead of bouncing onto the other.
 """
 
 from __future__ import annotations
@@ -36,14 +43,15 @@ from __future__ import annotations
 import math
 import sys
 import time
-from dataclasses import dataclass, field
+import warnings
+import zipfile
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from .caller import keyword_options
 from .errors import InvalidInputError, PoseFileError
-from .paths import as_poses
 from .results import Reason
 
 __all__ = ["DEFAULT_MAX_STEP", "ProgressBar", "TrajectoryResult", "track"]
@@ -116,6 +124,10 @@ class TrajectoryResult:
         The continuity threshold used (radians).
     robot : str
         Name of the arm.
+    start : str
+        How point 0's solution was chosen: ``"q_start"``, ``"default branch …"``, or, when
+        the default branch could not carry the whole path, which solution of point 0 was
+        taken instead (the one that tracks furthest) and why.
     """
 
     q: np.ndarray
@@ -134,6 +146,7 @@ class TrajectoryResult:
     tol: float = 1e-10
     max_step: float = DEFAULT_MAX_STEP
     robot: str = ""
+    start: str = ""
 
     def __post_init__(self):
         n = len(self.q)
@@ -218,6 +231,7 @@ class TrajectoryResult:
             "tol": float(self.tol),
             "total_time": float(self.total_time),
             "mean_time_per_point": float(np.mean(self.time)) if len(self.time) else 0.0,
+            "start": self.start,
         }
 
     # ------------------------------------------------------------------ files
@@ -229,8 +243,10 @@ class TrajectoryResult:
         ``orientation_error`` (N,) rad, ``time`` (N,) s, ``joint_step`` (N,) rad,
         ``restarted`` (N,) bool, ``reasons`` and ``branch`` (N,) unicode strings; the
         scalars ``total_time`` (s), ``max_joint_step`` (rad), ``max_step`` (rad), ``tol``,
-        ``robot`` (str), ``format`` (``"offsetik.TrajectoryResult"``) and ``version`` (1).
-        Nothing is pickled: ``numpy.load(path)`` reads it without ``allow_pickle``.
+        ``robot`` and ``start`` (str), ``format`` (``"offsetik.TrajectoryResult"``) and ``version`` (1).
+        Nothing is pickled: ``numpy.load(path)`` reads it without ``allow_pickle``.  The
+        file is written atomically (:func:`offsetik.files.atomic_file`): an existing file of
+        that name is replaced only once the new one is complete.
 
         Parameters
         ----------
@@ -240,24 +256,33 @@ class TrajectoryResult:
         -------
         Path
             The file written.
+
+        Raises
+        ------
+        OutputFileError
+            The folder is missing or read-only, or ``path`` is a directory.
         """
         p = Path(path)
         if p.suffix != ".npz":
             p = p.with_name(p.name + ".npz")
+        from .files import atomic_file
+
         arrays = {name: np.asarray(getattr(self, name)) for name in _ARRAY_KEYS}
-        np.savez(
-            p,
-            **arrays,
-            reasons=np.array(self.reasons, dtype=str),
-            branch=np.array(self.branch, dtype=str),
-            total_time=np.float64(self.total_time),
-            max_joint_step=np.float64(self.max_joint_step),
-            max_step=np.float64(self.max_step),
-            tol=np.float64(self.tol),
-            robot=np.array(self.robot),
-            format=np.array(_FORMAT),
-            version=np.int64(_VERSION),
-        )
+        with atomic_file(p) as fh:  # the previous file stays until this one is complete
+            np.savez(
+                fh,
+                **arrays,
+                reasons=np.array(self.reasons, dtype=str),
+                branch=np.array(self.branch, dtype=str),
+                total_time=np.float64(self.total_time),
+                max_joint_step=np.float64(self.max_joint_step),
+                max_step=np.float64(self.max_step),
+                tol=np.float64(self.tol),
+                robot=np.array(self.robot),
+                start=np.array(self.start),
+                format=np.array(_FORMAT),
+                version=np.int64(_VERSION),
+            )
         return p
 
     @classmethod
@@ -274,6 +299,10 @@ class TrajectoryResult:
             raise PoseFileError(f"trajectory file not found: {p}")
         try:
             with np.load(p, allow_pickle=False) as data:
+                if not isinstance(data, np.lib.npyio.NpzFile):
+                    raise PoseFileError(
+                        f"{p}: a single array, not an offsetik trajectory file (.npz written "
+                        "by TrajectoryResult.save or `offsetik track --out`)")
                 files = set(data.files)
                 needed = set(_ARRAY_KEYS) | {"reasons", "total_time", "max_joint_step"}
                 missing = sorted(needed - files)
@@ -291,10 +320,15 @@ class TrajectoryResult:
                 tol = float(data["tol"]) if "tol" in files else float("nan")
                 max_step = float(data["max_step"]) if "max_step" in files else DEFAULT_MAX_STEP
                 robot = str(data["robot"]) if "robot" in files else ""
+                start = str(data["start"]) if "start" in files else ""
         except PoseFileError:
             raise
-        except (OSError, ValueError) as exc:
-            raise PoseFileError(f"{p}: cannot read as a .npz trajectory file: {exc}") from exc
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+            raise PoseFileError(f"{p}: cannot read as a .npz trajectory file (truncated or "
+                                f"not one): {exc}") from exc
+        if values["q"].ndim != 2 or values["q"].shape[1] != 6 or not np.isfinite(values["q"]).all():
+            raise PoseFileError(f"{p}: not an offsetik trajectory file: q must be finite (N, 6) "
+                                f"joint angles, got shape {values['q'].shape}")
         values["success"] = values["success"].astype(bool)
         values["restarted"] = values["restarted"].astype(bool)
         return cls(
@@ -304,6 +338,7 @@ class TrajectoryResult:
             tol=tol,
             max_step=max_step,
             robot=robot,
+            start=start,
             **scalars,
         )
 
@@ -370,10 +405,35 @@ def _resolve_progress(progress, n: int):
     )
 
 
+def _track_poses(poses) -> np.ndarray:
+    """The path as a float (N, 4, 4) array, checked by the pose check of ``arm.ik``
+    (:func:`offsetik.solver.check_poses`); rotations off orthonormal by rounding are
+    re-orthonormalised with one warning for the whole path."""
+    from .solver import OrthonormalizationWarning, _real_array, check_poses
+
+    T = _real_array(poses, "poses", "an (N, 4, 4) array of poses")
+    if T.shape == (4, 4):
+        T = T[None]
+    if T.ndim != 3 or T.shape[1:] != (4, 4):
+        raise InvalidInputError(f"poses must have shape (N, 4, 4), got shape {T.shape}")
+    if T.shape[0] == 0:
+        raise InvalidInputError("poses is empty: give at least one pose")
+    T, repair = check_poses(T, "poses")
+    T = T.copy()
+    if repair.any():
+        U, _, Vt = np.linalg.svd(T[repair, :3, :3])
+        T[repair, :3, :3] = U @ Vt
+        warnings.warn(f"{int(repair.sum())} pose rotation(s) of the path were slightly off "
+                      "orthonormal and have been re-orthonormalised",
+                      OrthonormalizationWarning, stacklevel=4)
+    return T
+
+
 def _step(q: np.ndarray, q_ref: np.ndarray | None) -> float:
     if q_ref is None:
         return 0.0
-    return float(np.max(np.abs(q - q_ref)))
+    # plain floats: six values, called several times per point
+    return max(abs(a - b) for a, b in zip(q.tolist(), q_ref.tolist()))
 
 
 @keyword_options
@@ -433,17 +493,15 @@ def track(
     InvalidInputError
         ``poses``, ``q_start``, ``tol``, ``max_step`` or ``progress`` is malformed.
     """
-    T_all = as_poses(poses)
+    T_all = _track_poses(poses)
     n = len(T_all)
     q0 = None if q_start is None else arm.check_q(q_start, "q_start")
+    from .solver import check_options
+
+    check_options(tol, max_iter, seed)
+    tol = float(tol)
     if q0 is not None:
         arm._solver().check_reference(q0, "q_start")
-    try:
-        tol = float(tol)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"tol must be a positive number (metres + radians), got {tol!r}") from exc
-    if not tol > 0 or math.isnan(tol):
-        raise InvalidInputError(f"tol must be a positive number (metres + radians), got {tol!r}")
     if max_step is None:
         max_step = DEFAULT_MAX_STEP
     try:
@@ -453,7 +511,55 @@ def track(
     if not max_step > 0:
         raise InvalidInputError(f"max_step must be a positive number of radians, got {max_step!r}")
     callback = _resolve_progress(progress, n)
+    ik_options = {"max_iter": max_iter}
+    if seed != "exact" or not nearest or best_effort:
+        ik_options.update(seed=seed, nearest=nearest, best_effort=best_effort)
+    if scene is not None:
+        ik_options.update(scene=scene, margin=margin)
+    res = _track_points(arm, T_all, q0, tol, max_step, callback, ik_options)
+    if q0 is not None:
+        return replace(res, start="q_start")
+    label = res.branch[0] if res.success[0] else ""
+    if res.all_solved or not res.success[0]:
+        return replace(res, start=f"default branch {label}" if label else "")
+    stop = int(res.failed[0])
+    best, reach, count = _best_start(arm, T_all, res.q[0], stop, tol, max_step, ik_options)
+    if best is None:
+        return replace(res, start=f"default branch {label} (no other solution of point 0 "
+                                  f"carries the path past point {stop})")
+    out = _track_points(arm, T_all, None, tol, max_step, None, ik_options, first=best)
+    return replace(out, start=(
+        f"{best.branch}: of the {count} solutions of point 0, the one that carries the path "
+        f"furthest ({'the whole path' if reach == n else f'to point {reach}'}; the default "
+        f"branch {label} stops at point {stop})"))
 
+
+def _best_start(arm, T_all, q_default, stop, tol, max_step, ik_options):
+    """The solution of point 0 that tracks the path furthest without a failure, if it goes
+    beyond ``stop`` (where the default start failed): (IKResult, points, solutions) or
+    (None, stop, solutions)."""
+    opts = {k: v for k, v in ik_options.items() if k in ("max_iter", "seed", "scene", "margin")}
+    sols = arm.ik_all(T_all[0], tol=tol, **opts)
+    best, reach = None, stop
+    for s in sols:
+        if np.abs((s.q - q_default + math.pi) % (2 * math.pi) - math.pi).max() < 1e-6:
+            continue  # the default start itself
+        k = _track_points(arm, T_all, None, tol, max_step, None, ik_options, first=s,
+                          until_failure=True)
+        if k > reach:
+            best, reach = s, k
+            if k == len(T_all):
+                break
+    return best, reach, len(sols)
+
+
+def _track_points(arm, T_all, q0, tol, max_step, callback, ik_options, first=None,
+                  until_failure=False):
+    """The tracking loop of :func:`track` (its arguments checked); ``first``: the
+    solution to take for point 0 (an IKResult of ``arm.ik_all(T_all[0])``) when ``q0`` is
+    None.  With ``until_failure``, returns the number of points solved before the first
+    failure instead of a result."""
+    n = len(T_all)
     Q = np.zeros((n, 6))
     success = np.zeros(n, dtype=bool)
     iterations = np.zeros(n, dtype=np.int64)
@@ -465,22 +571,18 @@ def track(
     reasons: list[str] = []
     branches: list[str] = []
 
-    ik_options = {"max_iter": max_iter}
-    if seed != "exact" or not nearest or best_effort:
-        ik_options.update(seed=seed, nearest=nearest, best_effort=best_effort)
     solver = arm._solver()
-    if scene is not None:
-        ik_options.update(scene=scene, margin=margin)
-
-        def ik(T, q_ref, **kw):  # every point's solution collision-free
+    if "scene" in ik_options:
+        def ik(T, q_ref, **kw):  # every point's solution collision-free (arm.ik with the scene)
             return arm.ik(T, q_ref, **kw)
     else:
-        def ik(T, q_ref, **kw):  # q_start was checked above
+        def ik(T, q_ref, **kw):  # q_start was checked by track
             return solver.ik(T, q_ref, check_ref=False, **kw)
 
     # continuation (Newton from the last good point) when only max_iter is customised
     follow = solver.follow if set(ik_options) <= {"max_iter"} else None
     q_good = q0
+    q_last = None  # the good point before q_good, when the two are consecutive
     q_prev = q0  # q of the previous point, good or not, for joint_step
     gap = 0
     t_start = time.perf_counter()
@@ -491,10 +593,20 @@ def track(
         accepted = None
         reason = ""
         r1 = None
-        if q_good is not None and follow is not None:
-            r1 = follow(T, q_good, limit, tol=tol, **ik_options)
+        # predictor: where the joint-space velocity of the last two points leads, so that
+        # where two branches meet (near a singularity) the one the motion continues wins
+        pred = q_good if q_last is None or gap else q_good + (q_good - q_last)
+        if k == 0 and first is not None:
+            r1 = first
+        elif q_good is not None and follow is not None:
+            r1 = follow(T, pred, limit + (0.0 if pred is q_good else _step(pred, q_good)), tol=tol,
+                        **ik_options)
+            if r1 is not None and _step(r1.q, q_good) > limit:
+                r1 = None
         if r1 is None:
-            r1 = ik(T, q_good, tol=tol, **ik_options)
+            r1 = ik(T, pred, tol=tol, **ik_options)
+            if q_good is not None and r1.success and _step(r1.q, q_good) > limit and pred is not q_good:
+                r1 = ik(T, q_good, tol=tol, **ik_options)  # the nearest to the last point
         if r1.success and (q_good is None or _step(r1.q, q_good) <= limit):
             accepted = r1
         if accepted is None and gap > 0:
@@ -535,8 +647,11 @@ def track(
         steps[k] = _step(q, q_prev)
         reasons.append(reason)
         branches.append(str(getattr(res, "branch", "")))
+        if until_failure and not ok:
+            return k
         q_prev = q
         if ok:
+            q_last = q_good if gap == 0 else None
             q_good = q
             gap = 0
         else:
@@ -545,6 +660,8 @@ def track(
         if callback is not None:
             callback(k + 1, n)
     total = time.perf_counter() - t_start
+    if until_failure:
+        return n
 
     smooth = success.copy()
     smooth[1:] &= success[:-1] & ~restarted[1:]

@@ -83,6 +83,10 @@ def _build_path(arm, args, q_start):
     T0 = arm.fk(q_start)
     kind = args.path
     n = args.points if args.points is not None else _DEFAULT_POINTS[kind]
+    from ..config import MAX_POINTS
+
+    if not 2 <= n <= MAX_POINTS:
+        raise InvalidInputError(f"--points must be in [2, {MAX_POINTS}], got {n}")
     if kind == "rectangle":
         if len(args.size) not in (1, 2):
             raise InvalidInputError(f"--size takes WIDTH [HEIGHT] in metres, got {len(args.size)} values")
@@ -125,6 +129,10 @@ def run(args) -> int:
     from ..paths import load_poses
     from ..trajectory import PROGRESS_MIN_POINTS, ProgressBar
 
+    if args.out:  # refuse an unwritable --out before solving
+        from ..files import check_output
+
+        check_output(args.out if args.out.endswith(".npz") else args.out + ".npz")
     arm = load_robot(args)
     q_start = _q_start(arm, args)
     if args.poses is not None:
@@ -178,6 +186,8 @@ def run(args) -> int:
         ("time", f"{_fmt_time(s['total_time'])} total, {_fmt_time(s['mean_time_per_point'])} per point"),
         ("tolerance", f"{s['tol']:g} m + rad"),
     ]
+    if result.start and result.start != "q_start":
+        rows.insert(2, ("start", result.start))
     if saved:
         rows.append(("saved", saved))
     width = max(len(k) for k, _ in rows)
