@@ -62,7 +62,8 @@ def test_every_public_arm_method_lists_its_options_in_help(hsr):
             assert name in doc, f"{method.__qualname__}: option {name} not documented"
     with pytest.raises(UnknownOptionError) as info:
         hsr.ik(hsr.fk(Q), tolerance=1)
-    assert info.value.valid == ("q_ref", "tol", "max_iter", "seed", "best_effort", "nearest")
+    assert info.value.valid == ("q_ref", "tol", "max_iter", "seed", "best_effort", "nearest",
+                                "scene", "margin")
 
 
 def test_track_passes_its_solver_options_on(hsr):
