@@ -219,7 +219,8 @@ def test_fuzz_nothing_unnamed_nothing_nan_no_wrong_success(hsr, q, noise, mode, 
 # ----------------------------------------------------------------------------- model scale
 @pytest.mark.parametrize("value", ["1e200", "2e9", "1e308"])
 def test_absurd_urdf_origins_are_refused_at_load(tmp_path, value):
-    """An <origin> of 1e200 m would make every answer overflow: refused, naming the joint."""
+    """An <origin> of 1e200 m would make every answer overflow: refused by offsetik's own
+    URDF parse (a model value beyond offsetik.urdf's limit), naming the joint and value."""
     import offsetik
     from conftest import ROBOTS
     from offsetik import URDFParseError
@@ -230,6 +231,6 @@ def test_absurd_urdf_origins_are_refused_at_load(tmp_path, value):
     k = text.index('"', j)
     bad = tmp_path / "big.urdf"
     bad.write_text(text[:j] + f"{value} 0 0" + text[k:])
-    with pytest.raises(URDFParseError, match="in metres") as info:
+    with pytest.raises(URDFParseError, match="exceeds") as info:
         offsetik.Arm(bad)
-    assert "'" in str(info.value)  # names where
+    assert "'joint1'" in str(info.value) and value in str(info.value)  # names where and what

@@ -19,6 +19,7 @@ Results are :class:`BatchIKResult` / :class:`BatchAllResult`: frozen dataclasses
 
 from __future__ import annotations
 
+import math
 import os
 import weakref
 from dataclasses import dataclass, field

@@ -209,7 +209,6 @@ class Arm:
         self._Rb_T = Tb.rotation.T.copy()
         self._base_inv = Tb.inverse()
 
-        _check_scale(path, model, self._tip_id, self._base_id)
         self._screws = self._compute_screws()
         self._wrist = None
 
@@ -765,24 +764,6 @@ class Arm:
     def __repr__(self) -> str:
         return (f"Arm({self.name!r}, base={self.base!r}, tip={self.tip!r}, "
                 f"joints={list(self.joint_names)}, solver={self.solver_class.label!r})")
-
-
-def _check_scale(path, model, tip_id: int, base_id: int) -> None:
-    """Refuse a chain whose offsets are not finite or add up beyond MAX_TRANSLATION (an
-    ``<origin>`` of 1e200 would make every answer overflow): a bound on the tip's distance
-    from the base at any configuration is the sum of the placements' lengths."""
-    from .config import MAX_TRANSLATION
-
-    items = [(model.names[j], math.hypot(*model.jointPlacements[j].translation))
-             for j in range(1, model.njoints)]
-    items += [(model.frames[f].name, math.hypot(*model.frames[f].placement.translation))
-              for f in (tip_id, base_id)]
-    total = sum(v for _, v in items)
-    if not math.isfinite(total) or total > MAX_TRANSLATION:
-        name, worst = max(items, key=lambda t: t[1] if math.isfinite(t[1]) else math.inf)
-        raise URDFParseError(
-            f"{path}: the chain's <origin> offsets add up to {total:.3g} m (the largest, "
-            f"{worst:.3g} m, at {name!r}), beyond {MAX_TRANSLATION:g} m: URDF lengths are in metres")
 
 
 def _shift_to(S: np.ndarray, i: int, c: np.ndarray) -> np.ndarray:
