@@ -519,3 +519,24 @@ def test_ik_batch_with_a_scene_matches_ik(hsr):
         assert (got.success, got.reason, got.branch, got.detail) == \
             (want.success, want.reason, want.branch, want.detail)
     assert not np.array_equal(batch.q[0], hsr.ik_batch(poses, HSR_CLEAR).q[0])
+
+
+def test_scene_hash_follows_the_geometry_not_names_order_or_mesh_paths(tmp_path):
+    demo = demo_scene()
+    same = Scene().add_cylinder("pillar", 0.06, 1.2, {"xyz": [0.55, -0.45, 0.45]}) \
+        .add_box("bench", [0.8, 1.2, 0.05], {"xyz": [0.95, 0.0, -0.125]})
+    assert demo.sha256() == same.sha256() == demo_scene().sha256()
+    assert len(demo.sha256()) == 64 and Scene().sha256() != demo.sha256()
+    moved = Scene().add_box("table", [0.8, 1.2, 0.05], {"xyz": [0.95, 0.0, -0.125]}) \
+        .add_cylinder("post", 0.06, 1.2, {"xyz": [0.55, -0.45, 0.45 + 1e-9]})
+    capsule = Scene().add_box("table", [0.8, 1.2, 0.05], {"xyz": [0.95, 0.0, -0.125]}) \
+        .add_capsule("post", 0.06, 1.2, {"xyz": [0.55, -0.45, 0.45]})  # same sizes, another shape
+    assert len({demo.sha256(), moved.sha256(), capsule.sha256()}) == 3
+    # a mesh counts by its contents: a copy elsewhere is the same, an edited file is not
+    stl = resolve_robot("ur5")[0].parents[1] / "meshes" / "ur5" / "collision" / "base.stl"
+    copy = tmp_path / "copy.stl"
+    copy.write_bytes(stl.read_bytes())
+    a, b = Scene().add_mesh("m", stl), Scene().add_mesh("m", copy)
+    assert a.sha256() == b.sha256() != Scene().add_mesh("m", copy, scale=0.5).sha256()
+    copy.write_bytes(stl.read_bytes()[:-50] + b"\0" * 50)
+    assert b.sha256() != a.sha256()

@@ -333,3 +333,153 @@ def test_cli_map_usage_errors(capsys, serial_store):
     assert main(["reach", "hsr_br606", "--voxel", "0.3", "--out", "x.zarr", "--scheduler", "serial",
                  "--workers", "2"]) == 1
     assert "cannot be used with --scheduler" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------- with a scene
+DEMO_SCENE = Path(__file__).resolve().parent.parent / "robots" / "scenes" / "hsr_br606_demo.yaml"
+
+
+def recount(arm, centres, rotations, scene, margin=0.0):
+    """Per voxel (or point): orientations with a free solution, free solutions, all solutions;
+    each solution of arm.ik_all (no scene) checked on its own with arm.collides."""
+    n = len(centres)
+    reach_free, free, every = np.zeros(n, int), np.zeros(n, int), np.zeros(n, int)
+    for v in range(n):
+        for r in rotations:
+            T = np.eye(4)
+            T[:3, :3], T[:3, 3] = r, centres[v]
+            sols = arm.ik_all(T)
+            ok = sum(not arm.collides(s.q, scene, margin) for s in sols)
+            reach_free[v] += ok > 0
+            free[v] += ok
+            every[v] += len(sols)
+    return reach_free, free, every
+
+
+@pytest.fixture(scope="module")
+def scene_store(hsr, tmp_path_factory):
+    """The small map of the HSR-BR606 in its demo cell, computed serially."""
+    out = tmp_path_factory.mktemp("scene") / "map.zarr"
+    m = small_map(hsr, out, client="serial", scene=offsetik.Scene.load(DEMO_SCENE))
+    assert m.complete
+    return out
+
+
+def test_a_scene_map_counts_only_the_collision_free_solutions(hsr, scene_store, serial_store):
+    """Each voxel's counts equal a pose-by-pose recount of arm.ik_all's solutions that
+    arm.collides calls free; they never exceed the map without the scene, and the demo cell
+    takes solutions away from some voxels."""
+    m, plain = reach.load_map(scene_store), reach.load_map(serial_store)
+    scene = offsetik.Scene.load(DEMO_SCENE)
+    reach_free, free, every = recount(hsr, m.centres(), m.orientations, scene)
+    np.testing.assert_array_equal(m.column("reachable"), reach_free)
+    np.testing.assert_array_equal(m.column("solutions"), free)
+    np.testing.assert_array_equal(plain.column("solutions"), every)
+    assert (free <= every).all() and (m.column("index") <= plain.column("index")).all()
+    assert (free < every).sum() >= 3, "the table and the post take solutions away"
+    assert (m.column("reachable") < plain.column("reachable")).any()
+    assert m.attrs["scene_sha256"] == scene.sha256() and m.attrs["scene_obstacles"] == ["table", "post"]
+    assert m.attrs["collision_margin"] == 0.0
+    assert plain.attrs["scene_sha256"] is None
+
+
+def test_a_scene_map_on_dask_equals_the_serial_one_and_ships_the_scene_once(
+        hsr, tmp_path, cluster, scene_store):
+    _, client = cluster
+    loads = client.run(lambda: __import__("offsetik.reach").reach.LOADS["count"])
+    out = tmp_path / "dask.zarr"
+    m = small_map(hsr, out, client=client, scene=offsetik.Scene.load(DEMO_SCENE))
+    assert m.complete
+    assert store_files(out) == store_files(scene_store)
+    after = client.run(lambda: __import__("offsetik.reach").reach.LOADS["count"])
+    # one load of the job (arm + scene) per worker, by the plugin, not one per chunk
+    assert all(after[w] - loads.get(w, 0) == 1 for w in after)
+    sha = offsetik.Scene.load(DEMO_SCENE).sha256()
+    held = client.run(lambda: [job[2].sha256() for job in
+                               __import__("offsetik.reach").reach._JOBS.values() if job[2] is not None])
+    assert all(v == [sha] for v in held.values())
+
+
+def test_resume_with_another_scene_or_margin_is_refused(hsr, tmp_path, scene_store, serial_store, capsys):
+    from offsetik import MapMismatchError, Scene
+
+    demo = Scene.load(DEMO_SCENE)
+    moved = Scene().add_box("table", [0.8, 1.2, 0.05], {"xyz": [0.95, 0.0, -0.125]}) \
+        .add_cylinder("post", 0.06, 1.2, {"xyz": [0.55, -0.45, 0.4501]})
+    cases = [(scene_store, None, 0.0, "scene_sha256"), (scene_store, moved, 0.0, "scene_sha256"),
+             (scene_store, demo, 0.01, "collision_margin"), (serial_store, demo, 0.0, "scene_sha256")]
+    for store, scene, margin, key in cases:
+        with pytest.raises(MapMismatchError, match=f"differs in {key}") as err:
+            small_map(hsr, store, client="serial", resume=True, scene=scene, margin=margin)
+        assert err.value.differs == (key,) and isinstance(err.value, InvalidInputError)
+    # the same obstacles, renamed and in another order, are the same scene
+    same = Scene().add_cylinder("pillar", 0.06, 1.2, {"xyz": [0.55, -0.45, 0.45]}) \
+        .add_box("bench", [0.8, 1.2, 0.05], {"xyz": [0.95, 0.0, -0.125], "rpy": [0, 0, 0]})
+    m = small_map(hsr, scene_store, client="serial", resume=True, scene=same)
+    assert m.complete and m.computed_chunks == ()
+    with pytest.raises(InvalidInputError, match="needs scene="):
+        small_map(hsr, tmp_path / "x.zarr", client="serial", margin=0.01)
+    # a store written before maps had scenes has no scene attributes: it was made without one
+    import shutil
+
+    import zarr
+
+    old = tmp_path / "old.zarr"
+    shutil.copytree(serial_store, old)
+    attrs = zarr.open_group(str(old), mode="a").attrs
+    for k in ("scene_sha256", "scene_obstacles", "collision_margin"):
+        del attrs[k]
+    assert small_map(hsr, old, client="serial", resume=True).computed_chunks == ()
+    with pytest.raises(MapMismatchError, match="differs in scene_sha256"):
+        small_map(hsr, old, client="serial", resume=True, scene=demo)
+    from offsetik.cli import main
+
+    other = tmp_path / "other.yaml"
+    other.write_text("obstacles:\n  - {name: ball, sphere: 0.2, pose: {xyz: [0.5, 0, 0.5]}}\n")
+    rc = main(["reach", "hsr_br606", "--voxel", str(VOXEL), "--orientations", str(K),
+               "--box", *map(str, BOX.ravel()), "--chunk", str(CHUNK), "--out", str(scene_store),
+               "--scheduler", "serial", "--resume", "--scene", str(other), "--no-progress"])
+    assert rc == 1 and "differs in scene_sha256" in capsys.readouterr().err
+
+
+def test_a_ur5_self_collision_map_uses_the_srdf_on_the_workers(ur5, tmp_path):
+    """An empty scene: self-collisions only.  The job's arm is loaded from the shipped URDF
+    and SRDF; the counts equal the client arm's recount, which differs from an arm without
+    the SRDF (more pairs)."""
+    box = np.array([[-0.4, -0.4, -0.2], [0.4, 0.4, 0.6]])  # 2 x 2 x 2 voxels of 0.4 m
+    m = reach.capability_map(ur5, box, 0.4, 6, out=tmp_path / "u.zarr", client="serial",
+                             scene=offsetik.Scene())
+    _, free, every = recount(ur5, m.centres(), m.orientations, offsetik.Scene())
+    np.testing.assert_array_equal(m.column("solutions"), free)
+    assert (free < every).any()
+    bare = offsetik.Arm.from_urdf(ur5.urdf_path, tip=ur5.tip, base=ur5.base)
+    _, free_bare, _ = recount(bare, m.centres(), m.orientations, offsetik.Scene())
+    assert (free_bare != free).any()
+
+
+def test_reach_grid_with_a_scene_counts_the_free_solutions(hsr, tmp_path, capsys):
+    from offsetik.cli import main
+
+    args = ["reach", "hsr_br606", "--grid", "5", "--no-progress"]
+    counts = {}
+    for name, extra in [("plain", []), ("scene", ["--scene", str(DEMO_SCENE)]),
+                        ("margin", ["--scene", str(DEMO_SCENE), "--collision-margin", "0.05"])]:
+        out = tmp_path / f"{name}.npz"
+        assert main(args + extra + ["--out", str(out)]) == 0
+        text = capsys.readouterr().out
+        with np.load(out) as d:
+            counts[name], pts, R = d["counts"], d["points"], d["rotations"]
+            sha = str(d["scene_sha256"])
+        assert ("collision-free solutions only" in text) == (name != "plain")
+        assert sha == ("" if name == "plain" else offsetik.Scene.load(DEMO_SCENE).sha256())
+    scene = offsetik.Scene.load(DEMO_SCENE)
+    some = np.nonzero(counts["plain"])[0]
+    for name, margin in (("scene", 0.0), ("margin", 0.05)):
+        # the grid has one orientation (tool down) at every point
+        _, free, every = recount(hsr, pts[some], R[some][:1], scene, margin)
+        np.testing.assert_array_equal(counts[name][some], free)
+        np.testing.assert_array_equal(counts["plain"][some], every)
+    assert (counts["scene"] <= counts["plain"]).all() and (counts["margin"] <= counts["scene"]).all()
+    assert (counts["scene"] < counts["plain"]).any()
+    assert main(args + ["--collision-margin", "0.05"]) == 1
+    assert "--collision-margin needs --scene" in capsys.readouterr().err

@@ -38,7 +38,7 @@ README = REPO / "README.md"
 #: seconds per command (the slowest, ``offsetik view``, takes ~6 s on a loaded 2-core machine)
 TIMEOUT = 180
 POSE_SUFFIXES = (".csv", ".npy", ".json")
-INPUT_SUFFIXES = (*POSE_SUFFIXES, ".urdf", ".npz")
+INPUT_SUFFIXES = (*POSE_SUFFIXES, ".urdf", ".npz", ".yaml")  # .yaml: scene files in robots/
 OUTPUT_OPTIONS = ("--out",)
 
 

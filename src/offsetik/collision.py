@@ -31,6 +31,7 @@ The scene file format (YAML or JSON)::
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import threading
@@ -306,6 +307,39 @@ class Scene:
 
     def __repr__(self) -> str:
         return f"Scene({', '.join(f'{o.name}:{o.shape}' for o in self._obstacles)})"
+
+    def sha256(self) -> str:
+        """A content hash of the scene's geometry (hex SHA-256).
+
+        Two scenes have the same hash when they hold the same obstacles: the same shapes,
+        sizes and poses (bit for bit) and, for meshes, the same scale and file contents (not
+        the same path).  Names and the order of the obstacles do not count, since they change
+        no collision check.  Capability maps record it (``scene_sha256``) so that a map is
+        only resumed with the scene it was started with.
+
+        Returns
+        -------
+        str
+            64 hex digits; an empty scene has the hash of no obstacles.
+
+        Raises
+        ------
+        SceneError
+            A mesh file can no longer be read.
+        """
+        parts = []
+        for o in self._obstacles:
+            h = hashlib.sha256(o.shape.encode())
+            h.update(np.asarray(o.size, dtype="<f8").tobytes())
+            h.update(np.ascontiguousarray(o.pose, dtype="<f8").tobytes())
+            if o.mesh is not None:
+                try:
+                    h.update(Path(o.mesh).read_bytes())
+                except OSError as exc:
+                    raise SceneError(f"obstacle {o.name!r}: cannot read mesh {o.mesh}: {exc}",
+                                     key=f"{o.name}.mesh", value=str(o.mesh)) from exc
+            parts.append(h.digest())
+        return hashlib.sha256(b"offsetik.scene/1" + b"".join(sorted(parts))).hexdigest()
 
 
 def _obstacle(name, shape, size, pose, mesh, where: str) -> Obstacle:

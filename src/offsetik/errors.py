@@ -16,6 +16,7 @@ __all__ = [
     "InvalidInputError",
     "LinkNotFoundError",
     "MapChunkError",
+    "MapMismatchError",
     "MissingDependencyError",
     "OffsetIKError",
     "PoseFileError",
@@ -139,3 +140,18 @@ class KernelError(OffsetIKError, RuntimeError):
 
 class MapChunkError(OffsetIKError, RuntimeError):
     """A chunk of a capability map (:mod:`offsetik.reach`) failed; the message names its voxel range."""
+
+
+class MapMismatchError(InvalidInputError):
+    """``resume`` was asked of a capability map store that holds a different map (another
+    arm, grid, orientation set, scene, margin, tolerance or chunk size).
+
+    Attributes
+    ----------
+    differs : tuple of str
+        The store attributes that differ (``"scene_sha256"``, ``"grid"``, ...).
+    """
+
+    def __init__(self, message: str, differs=()):
+        super().__init__(message)
+        self.differs = tuple(differs)

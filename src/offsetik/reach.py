@@ -3,7 +3,8 @@
 A capability map (Zacharias et al., 2007; ROS's *reuleaux*) samples the workspace on a grid of
 voxels and, at every voxel centre, a fixed set of tool orientations.  Each (position ×
 orientation) pose is solved with :meth:`Arm.ik_all <offsetik.model.Arm.ik_all>` (every
-in-limit solution), and per voxel the map keeps:
+in-limit solution; with a :class:`~offsetik.Scene`, only the collision-free ones), and per
+voxel the map keeps:
 
 ``reachable``
     how many of the K orientations have at least one in-limit solution;
@@ -31,10 +32,12 @@ Computation
 The voxels are cut into chunks; a chunk of C voxels is one call of the batch kernel on C·K poses
 (:func:`offsetik.batch.ik_all_batch`).  The chunks are the blocks of a :mod:`dask.array`
 computation run on a ``dask.distributed.Client`` (a local cluster by default, or the one you
-pass).  The arm (its URDF text, tip and base) and the orientation set go to every worker once,
-by a :class:`~distributed.diagnostics.plugin.WorkerPlugin`; each worker process loads the arm
-once (a cache keyed by the SHA-256 of the URDF, tip, base and orientations) and every task
-then only carries its voxel numbers.  Results come back to the client, which writes them chunk
+pass).  The arm (its URDF text, tip, base and SRDF), the orientation set and the scene, if any,
+go to every worker once, by a :class:`~distributed.diagnostics.plugin.WorkerPlugin`; each
+worker process loads the arm once (a cache keyed by the SHA-256 of the URDF, tip, base,
+orientations and scene) and every task then only carries its voxel numbers.  With a scene,
+each chunk's solutions are filtered on its worker, after the kernel call
+(``arm.ik_all_batch(..., scene=)``).  Results come back to the client, which writes them chunk
 by chunk into the Zarr store, and marks each chunk done after its data is written: a map
 whose computation was interrupted (Ctrl-C, a lost client, ``max_chunks``) is completed with
 ``resume=True`` without recomputing the chunks already written.  A worker that dies has its
@@ -54,7 +57,9 @@ Store layout (a Zarr group)
 
 The group's attributes hold the grid (``origin``, ``voxel``, ``shape``), the orientation
 set's description, the robot's name, tip and base, the SHA-256 of its URDF, offsetik's
-version, ``tol``, ``max_iter`` and the chunk size.  :func:`load_map` reads a store back as a
+version, ``tol``, ``max_iter``, the chunk size and, for a collision-aware map, the scene's
+content hash ``scene_sha256``, its obstacles' names and ``collision_margin`` (None, None, 0
+without a scene).  :func:`load_map` reads a store back as a
 :class:`CapabilityMap`.
 
 Dask and Zarr are in the optional extra ``scale`` (``pip install "offsetik[scale]"``); this
@@ -71,7 +76,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InvalidInputError, MapChunkError, MissingDependencyError
+from .errors import InvalidInputError, MapChunkError, MapMismatchError, MissingDependencyError
 
 __all__ = [
     "COLUMNS",
@@ -309,19 +314,37 @@ def _job_for(key: str):
 
 
 def _load_job(payload: dict):
+    """(arm, rotations, scene, margin) of a map job, loaded in this process.
+
+    The arm is read from the client's URDF file when this process sees it with the same
+    contents (a local cluster: meshes resolve as on the client), otherwise from the shipped
+    text, with the client's package folders for ``package://`` meshes."""
     import tempfile
 
     from .model import Arm
 
+    scene = payload.get("scene")
     with tempfile.TemporaryDirectory(prefix="offsetik-map-") as tmp:
         path = Path(tmp) / "robot.urdf"
-        path.write_text(payload["urdf"], encoding="utf-8")
-        arm = Arm.from_urdf(path, tip=payload["tip"], base=payload["base"])
+        original = payload.get("urdf_path")
+        if original is not None and Path(original).is_file() \
+                and Path(original).read_text(encoding="utf-8") == payload["urdf"]:
+            path = Path(original)
+        else:
+            path.write_text(payload["urdf"], encoding="utf-8")
+        srdf = None
+        if payload.get("srdf") is not None:
+            srdf = Path(tmp) / "robot.srdf"
+            srdf.write_text(payload["srdf"], encoding="utf-8")
+        arm = Arm.from_urdf(path, tip=payload["tip"], base=payload["base"],
+                            package_dirs=payload.get("package_dirs"), srdf=srdf)
         arm._kernel  # build the kernel's constants now, once
+        if scene is not None:
+            arm._collision_model()  # reads the URDF's collision geometry and the SRDF: now
     LOADS["count"] += 1
     R = np.asarray(payload["rotations"], dtype=float)
     R.setflags(write=False)
-    return arm, R
+    return arm, R, scene, float(payload.get("margin", 0.0))
 
 
 def _block_stats(ids, *, key: str, grid: VoxelGrid, tol: float, max_iter: int,
@@ -333,23 +356,24 @@ def _block_stats(ids, *, key: str, grid: VoxelGrid, tol: float, max_iter: int,
     lo, hi = int(ids[0]), int(ids[-1])
     LOADS["blocks"] += 1
     try:
-        arm, R = _job_for(key)
-        return _solve_voxels(arm, R, grid.centres(ids), tol, max_iter, manipulability)
+        arm, R, scene, margin = _job_for(key)
+        return _solve_voxels(arm, R, grid.centres(ids), tol, max_iter, manipulability, scene, margin)
     except MapChunkError:
         raise
     except Exception as exc:  # report which chunk failed, keep the cause
         raise MapChunkError(f"the chunk of voxels {lo}..{hi} failed: {type(exc).__name__}: {exc}") from exc
 
 
-def _solve_voxels(arm, R, P, tol, max_iter, manipulability) -> np.ndarray:
-    from .batch import ik_all_batch
-
+def _solve_voxels(arm, R, P, tol, max_iter, manipulability, scene=None, margin=0.0) -> np.ndarray:
+    """The statistics of the voxels at ``P``: one batch solve of every (voxel, orientation)
+    pose, with ``scene`` its collision-free solutions only."""
     n, K = P.shape[0], R.shape[0]
     T = np.zeros((n, K, 4, 4))
     T[:, :, :3, :3] = R[None]
     T[:, :, :3, 3] = P[:, None, :]
     T[:, :, 3, 3] = 1.0
-    res = ik_all_batch(arm, T.reshape(-1, 4, 4), tol=tol, max_iter=max_iter)
+    res = arm.ik_all_batch(T.reshape(-1, 4, 4), tol=tol, max_iter=max_iter, scene=scene,
+                           margin=margin)
     c = res.counts.reshape(n, K).astype(np.int64)
     reachable = (c > 0).sum(axis=1)
     sols = c.sum(axis=1)
@@ -502,16 +526,20 @@ def _create_store(zarr, path, attrs, grid, R, chunk, ncol):
     return root
 
 
+#: Attributes a store written before scenes existed lacks, and what they meant there.
+_ATTR_DEFAULTS = {"scene_sha256": None, "collision_margin": 0.0}
+
+
 def _same_map(old: dict, new: dict) -> list:
     keys = ("format", "urdf_sha256", "tip", "base", "grid", "orientation_set", "orientations_sha256",
-            "tol", "max_iter", "chunk", "columns")
-    return [k for k in keys if old.get(k) != new.get(k)]
+            "tol", "max_iter", "chunk", "columns", "scene_sha256", "collision_margin")
+    return [k for k in keys if old.get(k, _ATTR_DEFAULTS.get(k)) != new.get(k)]
 
 
 def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, out,
                    cone=None, manipulability: bool = False, client=None, chunk: int | None = None,
                    workers: int | None = None, resume: bool = False, overwrite: bool = False,
-                   tol: float = 1e-10,
+                   scene=None, margin: float = 0.0, tol: float = 1e-10,
                    max_iter: int = 30, retries: int = 2, max_chunks: int | None = None,
                    progress=None) -> CapabilityMap:
     """Compute a reachability / capability map of ``arm`` into a Zarr store.
@@ -545,9 +573,21 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         per core).
     resume : bool
         Continue the map already in ``out``: only the chunks not yet written are computed.
-        The store must hold the same map (arm, grid, orientations, tolerance, chunk size).
+        The store must hold the same map (arm, grid, orientations, scene, tolerance, chunk
+        size).
     overwrite : bool
         Replace an existing store at ``out``.
+    scene : Scene, optional
+        Count only the solutions that collide neither with the arm itself nor with the
+        scene's obstacles (an empty ``Scene()``: self-collisions only), as
+        ``arm.ik_all(T, scene=scene)`` keeps them.  The scene goes to each worker once, with
+        the arm; its content hash (:meth:`Scene.sha256 <offsetik.Scene.sha256>`) is stored
+        as ``scene_sha256`` (None without a scene), and ``resume`` refuses a store made with
+        another scene or margin.  The statistics (and the manipulability) are then those of
+        the collision-free solutions.
+    margin : float
+        With ``scene``: closer than this (metres) counts as a collision (attribute
+        ``collision_margin``).
     tol, max_iter :
         As for :meth:`Arm.ik_all <offsetik.model.Arm.ik_all>`.
     retries : int
@@ -568,8 +608,11 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
     Raises
     ------
     InvalidInputError
-        Bad region, voxel, orientations or options; ``out`` exists without ``resume`` or
-        ``overwrite``; ``resume`` on a store of a different map.
+        Bad region, voxel, orientations or options; ``margin`` without ``scene``; ``out``
+        exists without ``resume`` or ``overwrite``.
+    MapMismatchError
+        ``resume`` on a store of a different map (another arm, grid, orientation set, scene,
+        margin, tolerance or chunk size); its ``differs`` names the attributes.
     MapChunkError
         A chunk failed (the message names its voxel range).
     MissingDependencyError
@@ -577,9 +620,16 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
     """
     from . import __version__
     from .batch import _check_options
+    from .collision import Scene, check_margin
 
     da, zarr = _need_scale()
     _check_options(tol, max_iter, "exact")
+    margin = check_margin(margin)
+    if scene is not None and not isinstance(scene, Scene):
+        raise InvalidInputError(f"scene must be an offsetik.Scene, got {type(scene).__name__}")
+    if scene is None and margin != 0.0:
+        raise InvalidInputError(f"margin={margin} is a collision margin: it needs scene= "
+                                "(an empty Scene() checks self-collisions only)")
     retries = int(retries)
     if retries < 0:
         raise InvalidInputError(f"retries must be >= 0, got {retries}")
@@ -607,6 +657,9 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         "orientation_set": orient_attrs, "orientations_sha256": rot_sha, "tol": float(tol),
         "max_iter": int(max_iter), "chunk": int(chunk), "columns": list(columns),
         "voxels": grid.size, "manipulability": bool(manipulability),
+        "scene_sha256": None if scene is None else scene.sha256(),
+        "scene_obstacles": None if scene is None else [o.name for o in scene],
+        "collision_margin": float(margin),
     }
     path = Path(out)
     exists = path.exists()
@@ -614,9 +667,9 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         root = zarr.open_group(str(path), mode="a")
         diff = _same_map(dict(root.attrs), attrs)
         if diff:
-            raise InvalidInputError(f"{path} holds a different map (differs in {', '.join(diff)}); "
-                                    "resume with the same robot, grid, orientations and options, "
-                                    "or write to a new store")
+            raise MapMismatchError(f"{path} holds a different map (differs in {', '.join(diff)}); "
+                                    "resume with the same robot, grid, orientations, scene and "
+                                    "options, or write to a new store", differs=diff)
     elif exists and not overwrite:
         raise InvalidInputError(f"{path} exists: pass resume=True (--resume) to continue that map, "
                                 "overwrite=True to replace it, or choose another path")
@@ -628,16 +681,25 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         todo = todo[:max_chunks]
     if todo:
         _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max_iter,
-                 bool(manipulability), client, workers, retries, progress)
+                 bool(manipulability), client, workers, retries, progress, scene, margin)
     return dataclasses.replace(load_map(path), computed_chunks=tuple(todo))
 
 
 def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max_iter, manip,
-             client, workers, retries, progress):
+             client, workers, retries, progress, scene, margin):
     """Run the missing chunks on Dask and write each into the store as it arrives."""
-    key = hashlib.sha256("\0".join([attrs["urdf_sha256"], arm.tip, str(arm.base), rot_sha])
+    from .viewer import _package_roots
+
+    srdf = None if arm.srdf_path is None else Path(arm.srdf_path).read_text(encoding="utf-8")
+    key = hashlib.sha256("\0".join([attrs["urdf_sha256"], arm.tip, str(arm.base), rot_sha,
+                                    str(attrs["scene_sha256"]), repr(float(margin)), str(srdf)])
                          .encode()).hexdigest()
-    payload = {"urdf": urdf, "tip": arm.tip, "base": arm.base, "rotations": R}
+    # what a worker needs, sent once (the plugin): the arm, the orientations, the scene (a
+    # small picklable description: obstacles, sizes, poses; meshes by path)
+    payload = {"urdf": urdf, "tip": arm.tip, "base": arm.base, "rotations": R,
+               "urdf_path": str(arm.urdf_path), "srdf": srdf,
+               "package_dirs": [str(d) for d in _package_roots(Path(arm.urdf_path), arm.package_dirs)],
+               "scene": scene, "margin": float(margin)}
     ids = da.arange(grid.size, chunks=chunk, dtype=np.int64)
     sel = ids.blocks[todo]
     ncol = len(_columns(manip))

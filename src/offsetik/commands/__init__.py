@@ -47,12 +47,13 @@ def add_progress_arguments(parser) -> None:
                      help="never draw a progress bar")
 
 
-def add_scene_argument(parser) -> None:
-    """Add ``--scene FILE`` and ``--margin M`` (collision-aware solving)."""
+def add_scene_argument(parser, margin: str = "--margin") -> None:
+    """Add ``--scene FILE`` and ``--margin M`` (collision-aware solving); ``margin`` renames
+    the second option (``offsetik reach``, whose ``--margin`` grows the sampled box)."""
     parser.add_argument("--scene", metavar="FILE", default=None,
                         help="obstacles (YAML/JSON scene file, base frame): keep to solutions "
                              "that collide neither with the arm itself nor with them")
-    parser.add_argument("--margin", type=float, default=0.0,
+    parser.add_argument(margin, type=float, default=0.0, metavar="M",
                         help="with --scene: closer than this (metres) counts as a collision")
 
 

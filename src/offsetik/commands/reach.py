@@ -7,7 +7,10 @@ position gets one orientation: ``--orientation down`` (the tool's z axis pointin
 base's −z, the same rotation everywhere) or ``any`` (a uniformly random rotation per
 point).  The in-limit solutions of each pose are counted with
 :func:`offsetik.batch.ik_all_batch`, and a histogram (how many points have 0, 1, 2, ...
-solutions) is printed.
+solutions) is printed.  With ``--scene FILE`` (a scene file, see :mod:`offsetik.collision`)
+only the solutions that collide neither with the arm itself nor with the scene's obstacles
+count, ``--collision-margin M`` metres counting as a collision (``--margin`` is the box's
+growth).
 
 ``--out reach.npz`` saves ``points`` (M, 3) metres and ``counts`` (M,) int32 — a point
 cloud to colour by count — together with ``rotations`` (M, 3, 3), ``box`` (2, 3),
@@ -18,7 +21,9 @@ Capability map (``--voxel M``): voxels of M metres over the box (or ``--box``), 
 computed by :func:`offsetik.reach.capability_map` on Dask — a local cluster of ``--workers``
 processes (default: one per core) or the scheduler at ``--scheduler tcp://HOST:PORT`` — into
 the Zarr store ``--out map.zarr``; ``--resume`` completes an interrupted map, ``--slice
-FILE.png`` plots a slice of the reachability index (matplotlib).  Needs the ``scale`` extra.
+FILE.png`` plots a slice of the reachability index (matplotlib); ``--scene`` makes it a map
+of collision-free solutions (the store records the scene's hash: ``--resume`` refuses another
+scene).  Needs the ``scale`` extra.
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..paths import quaternion_to_matrix
 from ..reach import workspace_box
-from . import add_progress_arguments, add_robot_argument, load_robot
+from . import add_progress_arguments, add_robot_argument, add_scene_argument, load_robot, load_scene
 
 #: The "tool pointing down" rotation: tool z along base −z (a half turn about x).
 DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
@@ -80,6 +85,7 @@ def register(parser) -> None:
                      help="plot the reachability index on the horizontal slice through --slice-z")
     cap.add_argument("--slice-z", type=float, metavar="Z", default=None,
                      help="height of the slice, metres (default: the arm's base height, 0)")
+    add_scene_argument(parser, margin="--collision-margin")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_progress_arguments(parser)
 
@@ -128,29 +134,34 @@ def reach_poses(arm, grid=None, random=None, orientation="down", margin=0.05, rn
 
 def run(args) -> int:
     """Sample, count, print the histogram, optionally save."""
-    from ..batch import ik_all_batch
     from ..trajectory import ProgressBar
     from .batch import want_progress
 
     if args.workers is not None and args.workers < 1:
         raise InvalidInputError(f"--workers must be >= 1, got {args.workers}")
+    if args.scene is None and args.collision_margin != 0.0:
+        raise InvalidInputError("--collision-margin needs --scene FILE (the obstacles it keeps "
+                                "the arm away from)")
     if args.voxel is not None:
         return run_map(args)
     if args.workers is None:
         args.workers = 1
+    scene = load_scene(args)
     arm = load_robot(args)
     T, pts, box = reach_poses(arm, args.grid, args.random, args.orientation, args.margin, args.rng)
     m = T.shape[0]
     bar = ProgressBar(f"reach {arm.name}", interval=0.2) if want_progress(args, m) else None
-    res = ik_all_batch(arm, T, tol=args.tol, workers=args.workers if args.workers > 1 else None,
-                       progress=bar)
+    res = arm.ik_all_batch(T, tol=args.tol, workers=args.workers if args.workers > 1 else None,
+                           progress=bar, scene=scene, margin=args.collision_margin)
     counts = res.counts.astype(np.int32)
     hist = np.bincount(counts, minlength=1)
     reachable = int((counts > 0).sum())
     if args.out:
         np.savez(args.out, points=pts, counts=counts, rotations=T[:, :3, :3], box=box,
                  orientation=np.array(args.orientation), robot=np.array(arm.name),
-                 histogram=hist)
+                 histogram=hist, scene=np.array(args.scene or ""),
+                 scene_sha256=np.array("" if scene is None else scene.sha256()),
+                 collision_margin=np.array(args.collision_margin))
     summary = {
         "robot": arm.name,
         "points": m,
@@ -161,6 +172,8 @@ def run(args) -> int:
         "reachable": reachable,
         "histogram": {int(k): int(v) for k, v in enumerate(hist) if v},
         "max_solutions": int(counts.max()) if m else 0,
+        "scene": args.scene,
+        "collision_margin": args.collision_margin,
         "out": args.out,
     }
     if args.json:
@@ -171,6 +184,8 @@ def run(args) -> int:
     print(f"sampling     {summary['sampling']} points in the box "
           f"[{lo[0]:.3f}, {hi[0]:.3f}] x [{lo[1]:.3f}, {hi[1]:.3f}] x [{lo[2]:.3f}, {hi[2]:.3f}] m")
     print(f"orientation  {'tool pointing down (z along -z of the base)' if args.orientation == 'down' else 'random per point'}")
+    if scene is not None:
+        print(_scene_line(args, scene))
     print(f"reachable    {reachable} / {m}  ({100.0 * reachable / max(m, 1):.1f} %)")
     print()
     print("solutions   points")
@@ -186,6 +201,11 @@ def run(args) -> int:
         print(f"saved        {args.out}  (points (M, 3), counts (M,))")
     sys.stdout.flush()
     return 0
+
+
+def _scene_line(args, scene) -> str:
+    margin = f", {args.collision_margin:g} m margin" if args.collision_margin else ""
+    return f"scene        {args.scene} ({len(scene)} obstacles): collision-free solutions only{margin}"
 
 
 def _quiet_dask() -> None:
@@ -213,6 +233,7 @@ def run_map(args) -> int:
         raise InvalidInputError("--voxel needs --out MAP.zarr, the store the map is written to")
     if args.scheduler is not None and args.workers is not None:
         raise InvalidInputError("--workers sizes the local cluster; it cannot be used with --scheduler")
+    scene = load_scene(args)
     arm = load_robot(args)
     region = None if args.box is None else np.reshape(args.box, (2, 3))
     if region is None:
@@ -229,7 +250,8 @@ def run_map(args) -> int:
         m = reach.capability_map(arm, region, args.voxel, args.orientations, out=args.out, cone=cone,
                                  manipulability=args.manipulability, client=args.scheduler,
                                  workers=args.workers, chunk=args.chunk, resume=args.resume,
-                                 overwrite=args.overwrite, tol=args.tol, progress=bar)
+                                 overwrite=args.overwrite, scene=scene,
+                                 margin=args.collision_margin, tol=args.tol, progress=bar)
     except KeyboardInterrupt:
         print(f"\ninterrupted: the chunks written so far are kept in {args.out}; "
               "run the same command with --resume to finish the map", file=sys.stderr)
@@ -244,7 +266,9 @@ def run_map(args) -> int:
         "complete": m.complete, "reachable_voxels": int((index > 0).sum()),
         "mean_index_reachable": float(index[index > 0].mean()) if (index > 0).any() else 0.0,
         "max_index": float(index.max()), "seconds": elapsed,
-        "solves_per_second": solved / elapsed if elapsed > 0 else 0.0, "out": args.out,
+        "solves_per_second": solved / elapsed if elapsed > 0 else 0.0,
+        "scene": args.scene, "scene_sha256": m.attrs.get("scene_sha256"),
+        "collision_margin": args.collision_margin, "out": args.out,
     }
     if args.slice:
         z = 0.0 if args.slice_z is None else args.slice_z
@@ -255,6 +279,8 @@ def run_map(args) -> int:
     print(f"robot        {arm.name}")
     print(f"grid         {m.grid.shape[0]} x {m.grid.shape[1]} x {m.grid.shape[2]} voxels of "
           f"{m.grid.voxel:g} m, {K} orientations each ({m.grid.size * K} poses)")
+    if scene is not None:
+        print(_scene_line(args, scene))
     print(f"computed     {len(m.computed_chunks)} of {m.done.size} chunks in {elapsed:.1f} s"
           + ("" if m.complete else "  (incomplete: run again with --resume)"))
     print(f"reachable    {summary['reachable_voxels']} / {m.grid.size} voxels; "
