@@ -16,6 +16,7 @@ __all__ = [
     "InvalidInputError",
     "LinkNotFoundError",
     "MapChunkError",
+    "MapMismatchError",
     "MissingDependencyError",
     "OffsetIKError",
     "OutputFileError",
@@ -145,3 +146,18 @@ class MapChunkError(OffsetIKError, RuntimeError):
 class OutputFileError(OffsetIKError, OSError):
     """An output file cannot be written (missing or read-only folder, a directory or the
     input in the way); the message names the path and what to do."""
+
+
+class MapMismatchError(InvalidInputError):
+    """``resume`` was asked of a capability map store that holds a different map (another
+    arm, grid, orientation set, scene, margin, tolerance or chunk size).
+
+    Attributes
+    ----------
+    differs : tuple of str
+        The store attributes that differ (``"scene_sha256"``, ``"grid"``, ...).
+    """
+
+    def __init__(self, message: str, differs=()):
+        super().__init__(message)
+        self.differs = tuple(differs)
