@@ -72,6 +72,7 @@ import dataclasses
 import hashlib
 import math
 import os
+import time
 from pathlib import Path
 
 import numpy as np
@@ -106,6 +107,8 @@ MIN_CHUNKS = 256
 MIN_POSES_PER_CHUNK = 2000
 #: Chunk flags per Zarr chunk of the ``done`` array.
 DONE_BLOCK = 4096
+#: Seconds to wait for a local cluster's workers to stop before closing its scheduler.
+SHUTDOWN_WAIT = 10.0
 #: Super-Fibonacci constants (Alexa 2022): φ = √2 and ψ, the real root of ψ⁴ = ψ + 4.
 _PHI = math.sqrt(2.0)
 _PSI = 1.533751168755204288118041
@@ -513,6 +516,28 @@ def _open_client(client, workers):
     return client, False
 
 
+def _close(cl) -> None:
+    """Close a client we opened, and its local cluster if we started one.
+
+    The workers are stopped first, while the scheduler still answers: closing a
+    ``LocalCluster`` stops the scheduler first, and a worker whose heartbeat is in flight
+    then prints a "Failed to communicate with scheduler during heartbeat" traceback on
+    stderr (dask/distributed#7105) after a run that went well.
+    """
+    cluster = getattr(cl, "cluster", None)
+    if cluster is not None:
+        try:
+            cluster.scale(0)
+            deadline = time.monotonic() + SHUTDOWN_WAIT
+            while cl.scheduler_info().get("workers") and time.monotonic() < deadline:
+                time.sleep(0.05)
+        except Exception:  # noqa: BLE001 - closing below is what matters
+            pass
+    cl.close()
+    if cluster is not None:
+        cluster.close()
+
+
 def _create_store(zarr, path, attrs, grid, R, chunk, ncol):
     root = zarr.open_group(str(path), mode="w")
     make = getattr(root, "create_array", None) or root.create_dataset
@@ -749,10 +774,9 @@ def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max
         if pending:  # a chunk failed (or Ctrl-C): do not leave the others running
             cl.cancel(pending)
         if owned:
-            cluster = getattr(cl, "cluster", None)
-            cl.close()
-            if cluster is not None:
-                cluster.close()
+            if futures:  # release the results held on the workers before they stop
+                cl.cancel(futures)
+            _close(cl)
 
 
 def load_map(path) -> CapabilityMap:
