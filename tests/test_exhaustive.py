@@ -394,13 +394,6 @@ def test_ur5_wrist_singular_ik_is_the_family_point_nearest_q_ref(ur5, ur5_chain,
     assert not farther, f"{len(farther)} of 40 farther than the generating q: {farther[:2]}"
 
 
-BUG_WARM_SINGULAR_FLAG = (
-    "ik(T, q_ref) at a singular pose returns the warm-start result with singular=False: "
-    "when q_ref already solves the pose (distance 0) Solver._isolated accepts it without "
-    "looking at the Jacobian, so a member of the UR5's theta5 = 0 family is not flagged"
-)
-
-
 def test_ur5_wrist_singular_ik_with_q_ref_is_flagged(ur5, ur5_chain):
     rng = np.random.default_rng(41)
     unflagged = []
