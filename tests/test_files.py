@@ -13,6 +13,7 @@ import subprocess
 import sys
 import time
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -175,3 +176,32 @@ def test_batch_killed_at_random_moments_never_leaves_a_broken_file(tmp_path, hsr
     assert main(["batch", "hsr_br606", str(new_in), "--out", str(out), "--no-progress"]) == 0
     assert _same(_contents(out), new)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["new.npy", "old.npy", "out.npz", "ref.npz"]
+
+
+def test_batch_killed_while_removing_its_parts_resumes(tmp_path, hsr, monkeypatch):
+    """A run stopped after OUT is written, while ``OUT.parts/`` is being removed (a kill
+    there once made the next ``--resume`` fail on a half-deleted state): ``--resume``
+    then starts again and writes the same file."""
+    import shutil
+
+    poses = tmp_path / "p.npy"
+    np.save(poses, hsr.fk_batch(hsr.random_q(30, np.random.default_rng(3))))
+    ref, out = tmp_path / "ref.npz", tmp_path / "out.npz"
+    argv = ["batch", "hsr_br606", str(poses), "--chunk", "10", "--no-progress", "--out"]
+    assert main(argv + [str(ref)]) == 0
+    real = shutil.rmtree
+
+    def stopped_midway(path, *a, **kw):  # removes one raw file, then the "kill" comes
+        path = Path(path)
+        if path.name.endswith(".parts") and path.is_dir():
+            next(path.glob("*.raw")).unlink()
+            raise KeyboardInterrupt
+        return real(path, *a, **kw)
+
+    monkeypatch.setattr(shutil, "rmtree", stopped_midway)
+    assert main(argv + [str(out)]) != 0
+    monkeypatch.setattr(shutil, "rmtree", real)
+    assert (tmp_path / "out.npz.parts").is_dir()  # what the stopped run left
+    assert main(argv + [str(out), "--resume"]) == 0
+    assert _same(_contents(out), _contents(ref))
+    assert not (tmp_path / "out.npz.parts").exists()

@@ -211,8 +211,7 @@ class StreamWriter:
         self.extra: dict = {}
         state = self._read_state() if resume else None
         if state is None:
-            if self.parts.exists():
-                shutil.rmtree(self.parts)
+            self._remove_parts()
             self.parts.mkdir(parents=True)
             mode = "wb"
         else:
@@ -294,8 +293,15 @@ class StreamWriter:
                         np.lib.format.write_array(fh, arr, allow_pickle=False)
                         fh.flush()
                         os.fsync(fh.fileno())
-        shutil.rmtree(self.parts, ignore_errors=True)
+        self._remove_parts()
         return self.out
+
+    def _remove_parts(self) -> None:
+        """Remove ``OUT.parts/``, ``state.json`` first: a run killed during the removal
+        leaves no state, so the next ``--resume`` starts again instead of finding a
+        state whose raw files are half deleted."""
+        self.state_file.unlink(missing_ok=True)
+        shutil.rmtree(self.parts, ignore_errors=True)
 
     def abort(self) -> bool:
         """Close the raw files; keep the parts when some poses are done (for ``--resume``),
@@ -304,7 +310,7 @@ class StreamWriter:
             f.close()
         if self.done > 0:
             return True
-        shutil.rmtree(self.parts, ignore_errors=True)
+        self._remove_parts()
         return False
 
     def _write(self, fh, name, dtype, tail) -> None:
