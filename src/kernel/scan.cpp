@@ -361,12 +361,31 @@ void Scan::extremum(std::vector<Golden>& g, Fn fun) const {
 
 namespace {
 
+// Joints 1-3 of the samples are evaluated only where a far test asks for them (the brackets
+// of a windowed search are a few of its 4 n samples): `done` marks the (branch, sample)
+// pairs already evaluated into t[0..2].
 struct FarCtx {
-    const double* t[3];
+    double* t[3];
+    char* done;
     const double* exc;
     const double* ref;
     double half;
     int n;
+    const Scan* scan;
+    const Mat3* K;
+    const Mat3* B;
+    const double* cs;
+    const double* sn;
+    void need(int b, int i) const {
+        const int k = b * n + i;
+        if (done[k]) return;
+        Scan::Eval e;
+        scan->evaluate(*K, *B, cs[i], sn[i], b, e);
+        t[0][k] = e.t1;
+        t[1][k] = e.t2;
+        t[2][k] = e.t3;
+        done[k] = 1;
+    }
 };
 
 // _far: no root in samples i0..i1 of branch b can lie within half of ref
@@ -376,6 +395,7 @@ bool far(const FarCtx& c, int b, int i0, int i1) {
     if (i1 < i0) return false;
     for (int i = i0; i <= i1; ++i)
         if (c.exc[b * c.n + i] != 0.0) return false;
+    for (int i = i0; i <= i1; ++i) c.need(b, i);
     for (int j = 0; j < 3; ++j) {
         const double* a = c.t[j] + b * c.n;
         double amax = a[i0], amin = a[i0], dmin = std::fabs(angdiff(a[i0], c.ref[j]));
@@ -393,6 +413,10 @@ bool far(const FarCtx& c, int b, int i0, int i1) {
 // _far_arc: no root on the arc through the merge of b and partner (valid i, clamped j)
 bool far_arc(const FarCtx& c, int b, int partner, int i, int j) {
     const int n = c.n;
+    c.need(b, i);
+    c.need(partner, i);
+    c.need(b, j);
+    c.need(partner, j);
     for (int k = 0; k < 3; ++k) {
         const double* t = c.t[k];
         const double v[4] = {t[b * n + i], t[partner * n + i], t[b * n + j], t[partner * n + j]};
@@ -510,17 +534,7 @@ bool Scan::candidates(const Mat3& R, const Vec3& p, const double* window,
             }
         }
     }
-    if (ref != nullptr) {  // joints 1-3 on the grid, for the far tests
-        for (int b = 0; b < 4; ++b)
-            for (int i = 0; i < n; ++i) {
-                Eval e;
-                evaluate(K, B, w.cs[i], w.sn[i], b, e);
-                const int k = b * n + i;
-                w.t1[k] = e.t1;
-                w.t2[k] = e.t2;
-                w.t3[k] = e.t3;
-            }
-    }
+    if (ref != nullptr) w.tdone.assign(4 * static_cast<size_t>(n), 0);  // joints 1-3: FarCtx::need
     if (extra) {
         // the known root's branch: the one whose joints 1-3 at its θ6 are its own
         const double c = std::cos(known[5]), s = std::sin(known[5]);
@@ -549,7 +563,8 @@ bool Scan::candidates(const Mat3& R, const Vec3& p, const double* window,
     const double* E = w.exc.data();
     const double* M1 = w.m1.data();
     const double* th = w.th.data();
-    FarCtx fc{{w.t1.data(), w.t2.data(), w.t3.data()}, E, ref, half, n};
+    FarCtx fc{{w.t1.data(), w.t2.data(), w.t3.data()}, w.tdone.data(), E, ref, half, n, this, &K, &B,
+              w.cs.data(), w.sn.data()};
     w.known_found = false;
     w.valid.resize(4 * n);
     for (int k = 0; k < 4 * n; ++k) w.valid[k] = E[k] <= 1e-12;

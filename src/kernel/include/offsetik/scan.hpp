@@ -66,7 +66,7 @@ struct ScanWork {
     // internal buffers of scan.cpp (sized on first use, then reused)
     std::vector<double> th, cs, sn;                  // samples θ6 and their cos, sin
     std::vector<double> F, exc, m1, m3, t1, t2, t3;  // per (branch, sample): b * n + i
-    std::vector<char> valid;
+    std::vector<char> valid, tdone;                  // tdone: t1..t3 of (branch, sample) evaluated
     std::vector<double> br_a, br_b, br_fa, br_fb;  // brackets of the last call (for refine)
     std::vector<int> br_branch;
     std::vector<double> ia, ib, ifa, ifb, it;      // Illinois state
@@ -100,10 +100,14 @@ public:
     void joint_angles(const Mat3& R, const Vec3& p, const double* t6, const int* branch, int n, double* q,
                       double* excess) const;
 
-private:
+    // f, the margins and joints 1-3 at θ6 given by its cos c and sin s, on branch b (angles
+    // by atan2/acos: for the roots' joint angles and the ref tests)
     struct Eval {
         double f, exc, m1, m3, t1, t2, t3;
     };
+    void evaluate(const Mat3& K, const Mat3& B, double c, double s, int b, Eval& e) const;
+
+private:
     // the trigonometry-free evaluation (see scan.cpp): stage 1 depends on θ6 only, stage 2
     // on θ6 and the shoulder sign, stage 3 on the elbow sign as well
     struct Stage1 {
@@ -125,9 +129,6 @@ private:
     // f and the margins at θ6 (cos c, sin s) on branch b, without the angles
     Fast fast(const Mat3& K, const Mat3& B, double c, double s, int b) const;
     void pose_constants(const Mat3& R, const Vec3& p, Mat3& K, Mat3& B) const;
-    // f, the margins and joints 1-3 at θ6 given by its cos c and sin s, on branch b (angles
-    // by atan2/acos: for the roots' joint angles and the ref tests)
-    void evaluate(const Mat3& K, const Mat3& B, double c, double s, int b, Eval& e) const;
     double f_at(const Mat3& K, const Mat3& B, double t, int b) const;
     void illinois(const Mat3& K, const Mat3& B, ScanWork& w, int iters) const;
     template <class Fn>
