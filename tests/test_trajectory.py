@@ -294,6 +294,30 @@ def test_summary_is_json_serialisable_and_consistent(rect_result):
     assert s["robot"] == "hsr_br606"
 
 
+def test_kernel_path_loop_makes_the_choices_of_point_by_point_continuation(hsr, ab_path):
+    """track runs the points continuation accepts in one kernel call
+    (Solver.follow_path); stepping the same rules point by point through the public
+    Solver.follow (predictor q_k-1 + (q_k-1 - q_k-2), step widened by the prediction's own
+    step, accepted within max_step of the last point) gives the same configurations, and
+    the solutions solve their poses by the MDH FK of the test."""
+    _, targets = ab_path
+    T = targets[:300]
+    res = track(hsr, T, Q_A, max_step=0.05)
+    solver = hsr._solver()
+    q_good, q_last = np.array(Q_A, dtype=float), None
+    for k in range(len(T)):
+        pred = q_good if q_last is None else q_good + (q_good - q_last)
+        widen = 0.0 if q_last is None else float(np.abs(pred - q_good).max())
+        r = solver.follow(T[k], pred, 0.05 + widen)
+        assert r is not None and np.abs(r.q - q_good).max() <= 0.05, k
+        np.testing.assert_array_equal(res.q[k], r.q)
+        assert res.iterations[k] == r.iterations and res.branch[k] == "continuation"
+        q_last, q_good = q_good, np.array(r.q)
+    dp, da = fk_errors(res.q, T)
+    assert res.all_solved and dp.max() < 1e-9 and da.max() < 1e-9
+    assert res.time.min() >= 0.0 and res.time.sum() <= res.total_time
+
+
 def test_progress_callback_and_bar(hsr, ab_path):
     _, targets = ab_path
     calls = []

@@ -330,6 +330,35 @@ nb::object follow_one(const Kernel& k, In T, In q_prev, double max_step, double 
 }
 
 // Many poses: ik for each, in C++ with the GIL released (one workspace for the loop).
+// trajectory.track's continuation from point k0 (solve.hpp follow_path), up to the first
+// point it does not accept or that is not a clean pose: (k1, q, iterations, pe, oe, step,
+// time) of points k0..k1−1.
+nb::tuple follow_path_many(const Kernel& k, In T, int k0, In q_good, nb::object q_last, double max_step,
+                           double tol, int max_iter) {
+    check_shape(T, {-1, 4, 4}, "poses");
+    check_shape(q_good, {6}, "q_good");
+    const int n = static_cast<int>(T.shape(0));
+    if (k0 < 0 || k0 > n) throw std::invalid_argument("kernel: k0 outside the path");
+    double ql[6];
+    const double* qlp = read_vec6(q_last, ql, "q_last");
+    const size_t m = static_cast<size_t>(n - k0);
+    auto q = empty<double>({m, 6});
+    auto it = empty<int>({m});
+    auto pe = empty<double>({m});
+    auto oe = empty<double>({m});
+    auto step = empty<double>({m});
+    auto tm = empty<double>({m});
+    int k1;
+    {
+        nb::gil_scoped_release release;
+        int clean_end = k0;
+        while (clean_end < n && pose_is_clean(T.data() + 16 * static_cast<size_t>(clean_end))) ++clean_end;
+        k1 = follow_path(k.arm(), T.data(), k0, clean_end, q_good.data(), qlp, max_step, tol, max_iter, q.data(),
+                         it.data(), pe.data(), oe.data(), step.data(), tm.data());
+    }
+    return nb::make_tuple(k1, q, it, pe, oe, step, tm);
+}
+
 // Poses with status 2 carry no diagnosis here: the caller asks ik_one for them.
 nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool nearest) {
     check_shape(T, {-1, 4, 4}, "poses");
@@ -667,6 +696,8 @@ NB_MODULE(_core, m) {
     m.def("newton_many", &newton_many, "kernel"_a, "q0"_a, "pose"_a, "tol"_a, "max_iter"_a);
     m.def("ik_one", &ik_one, "kernel"_a, "pose"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a, "nearest"_a);
     m.def("follow", &follow_one, "kernel"_a, "pose"_a, "q_prev"_a, "max_step"_a, "tol"_a, "max_iter"_a);
+    m.def("follow_path", &follow_path_many, "kernel"_a, "poses"_a, "k0"_a, "q_good"_a, "q_last"_a.none(),
+          "max_step"_a, "tol"_a, "max_iter"_a);
     m.def("ik_many", &ik_many, "kernel"_a, "poses"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a, "nearest"_a);
     m.def("sigma_min", &sigma_min, "kernel"_a, "q"_a);
     m.def("solve_all", &solve_all_one, "kernel"_a, "pose"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a,

@@ -1,6 +1,7 @@
 #include "offsetik/solve.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "offsetik/all.hpp"
@@ -229,6 +230,52 @@ bool follow(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const doubl
         if (std::fabs(qw[i] - q_prev[i]) > max_step) return false;
     solved_from_newton(res, qw, n, jacobian_sigma_min(arm, n.q));
     return true;
+}
+
+namespace {
+double max_abs_diff(const double* a, const double* b) {
+    double m = 0.0;
+    for (int i = 0; i < 6; ++i) m = std::max(m, std::fabs(a[i] - b[i]));
+    return m;
+}
+}  // namespace
+
+int follow_path(const ArmConstants& arm, const double* T, int k0, int k_end, const double* q_good,
+                const double* q_last, double max_step, double tol, int max_iter, double* q_out, int* it_out,
+                double* pe_out, double* oe_out, double* step_out, double* time_out) {
+    using clock = std::chrono::steady_clock;
+    double good[6], last[6], pred[6];
+    copy6(q_good, good);
+    bool have_last = q_last != nullptr;
+    if (have_last) copy6(q_last, last);
+    for (int k = k0; k < k_end; ++k) {
+        const auto t0 = clock::now();
+        const double* Tk = T + 16 * static_cast<size_t>(k);
+        const Mat3 R{Tk[0], Tk[1], Tk[2], Tk[4], Tk[5], Tk[6], Tk[8], Tk[9], Tk[10]};
+        const Vec3 p{Tk[3], Tk[7], Tk[11]};
+        double widen = 0.0;
+        if (have_last) {
+            for (int i = 0; i < 6; ++i) pred[i] = good[i] + (good[i] - last[i]);
+            widen = max_abs_diff(pred, good);
+        } else {
+            copy6(good, pred);
+        }
+        PoseResult r;
+        if (!follow(arm, R, p, pred, max_step + widen, tol, max_iter, r)) return k;
+        const double step = max_abs_diff(r.q, good);
+        if (step > max_step) return k;
+        const int j = k - k0;
+        copy6(r.q, q_out + 6 * static_cast<size_t>(j));
+        it_out[j] = r.iterations;
+        pe_out[j] = r.pe;
+        oe_out[j] = r.oe;
+        step_out[j] = step;
+        copy6(good, last);
+        have_last = true;
+        copy6(r.q, good);
+        time_out[j] = std::chrono::duration<double>(clock::now() - t0).count();
+    }
+    return k_end;
 }
 
 void solve_pose_complete(const ArmConstants& arm, const Scan* scan, const Mat3& Rt, const Vec3& pt,

@@ -448,6 +448,24 @@ class Solver:
         return IKResult(q=q, success=pe + oe < tol, iterations=it, position_error=pe,
                         orientation_error=oe, branch="continuation", singular=singular)
 
+    def follow_path(self, T_all: np.ndarray, k0: int, q_good: np.ndarray, q_last, max_step: float, *,
+                    tol: float = 1e-10, max_iter: int = 30):
+        """:meth:`follow` for points ``k0, k0 + 1, ...`` of a path in one kernel call, each
+        from the joint-velocity prediction of the two points before (from ``q_good`` alone
+        when ``q_last`` is None), accepted while no joint moves more than ``max_step``.
+
+        ``T_all`` is the checked float (N, 4, 4) path (a pose that is not a clean rigid
+        transform ends the run, for the caller's full check).  Returns ``(k1, q, iterations,
+        position_error, orientation_error, step, time)`` for points ``k0 .. k1 - 1``; ``k1``
+        is the first point not accepted (N when all are).
+        """
+        T = np.ascontiguousarray(T_all, dtype=float)
+        ql = None if q_last is None else np.ascontiguousarray(q_last, dtype=float)
+        k1, *arrays = _core.follow_path(self._k, T, int(k0), np.ascontiguousarray(q_good, dtype=float), ql,
+                                        float(max_step), float(tol), int(max_iter))
+        m = k1 - int(k0)
+        return (k1, *(a[:m] for a in arrays))
+
     def _failure(self, R, p, best, outside, excess, tol, max_iter, seed,
                  best_effort, near=None) -> IKResult:
         """Result for a pose with no in-limit solution: say why, never NaN.

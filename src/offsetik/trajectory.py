@@ -67,6 +67,8 @@ PROGRESS_MIN_POINTS = 200
 #: Failure reasons that are about the pose itself (no in-limit solution exists), not about
 #: the reference: retrying without a reference cannot help.
 _POSE_VERDICTS = (Reason.OUT_OF_REACH, Reason.OUTSIDE_LIMITS)
+#: The reason recorded for a point that continuation solved (see Solver.follow).
+_FOLLOWED_REASON = Reason.CONVERGED.value
 
 _FORMAT = "offsetik.TrajectoryResult"
 _VERSION = 1
@@ -586,7 +588,33 @@ def _track_points(arm, T_all, q0, tol, max_step, callback, ik_options, first=Non
     q_prev = q0  # q of the previous point, good or not, for joint_step
     gap = 0
     t_start = time.perf_counter()
-    for k in range(n):
+    T_c = np.ascontiguousarray(T_all, dtype=float) if follow is not None else None
+    k = -1
+    while k + 1 < n:
+        k += 1
+        if follow is not None and q_good is not None and gap == 0 and not (k == 0 and first is not None):
+            # the points continuation accepts, in one kernel call (the rules of the loop below)
+            k1, qs, its, pes, oes, dqs, dts = solver.follow_path(
+                T_c, k, q_good, q_last, max_step, tol=tol, **ik_options)
+            if k1 > k:
+                Q[k:k1] = qs
+                success[k:k1] = True
+                iterations[k:k1] = its
+                perr[k:k1] = pes
+                oerr[k:k1] = oes
+                steps[k:k1] = dqs
+                times[k:k1] = dts
+                reasons.extend([_FOLLOWED_REASON] * (k1 - k))
+                branches.extend(["continuation"] * (k1 - k))
+                q_last = Q[k1 - 2].copy() if k1 - k >= 2 else q_good
+                q_good = Q[k1 - 1].copy()
+                q_prev = q_good
+                if callback is not None:
+                    for j in range(k, k1):
+                        callback(j + 1, n)
+                k = k1
+                if k >= n:
+                    break
         t0 = time.perf_counter()
         T = T_all[k]
         limit = max_step * (gap + 1)

@@ -7,10 +7,12 @@
 //
 // Build and run: cmake -S . -B build/t -DOFFSETIK_PYTHON=OFF -DOFFSETIK_TESTS=ON &&
 //                cmake --build build/t && ctest --test-dir build/t --output-on-failure
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "offsetik/all.hpp"
 #include "offsetik/arm.hpp"
@@ -484,6 +486,52 @@ void test_solve_pose(const ArmConstants& arm, std::mt19937_64& rng) {
     check(outside == 0, "solve_pose's solutions are within the limits", fmt("%g outside", outside));
 }
 
+// follow_path (trajectory.track's continuation): a joint-space line of 200 points, poses by
+// the test's MDH FK, is followed to its end with every point reproducing its pose and the
+// steps within max_step; with one point moved 5 m out of reach, the run stops at that point.
+void test_follow_path(const ArmConstants& arm, std::mt19937_64& rng) {
+    const int n = 200;
+    double qa[6], qb[6];
+    std::uniform_real_distribution<double> u(0.25, 0.75);
+    for (int i = 0; i < 6; ++i) {
+        qa[i] = arm.lower[i] + u(rng) * (arm.upper[i] - arm.lower[i]);
+        qb[i] = arm.lower[i] + u(rng) * (arm.upper[i] - arm.lower[i]);
+    }
+    qb[4] = qa[4] = 0.8;  // away from the wrist singularity
+    std::vector<double> T(16 * n), q(6 * n), pe(n), oe(n), step(n), tm(n);
+    std::vector<int> it(n);
+    for (int k = 0; k < n; ++k) {
+        double qk[6];
+        for (int i = 0; i < 6; ++i) qk[i] = qa[i] + (qb[i] - qa[i]) * k / (n - 1);
+        const T4 t = mdh_fk(qk);
+        for (int j = 0; j < 16; ++j) T[16 * k + j] = t.m[j];
+    }
+    const double max_step = 0.1;
+    const int k1 = follow_path(arm, T.data(), 0, n, qa, nullptr, max_step, 1e-10, 30, q.data(), it.data(), pe.data(),
+                               oe.data(), step.data(), tm.data());
+    check(k1 == n, "follow_path follows a smooth in-limit path to its end", fmt("stopped at %g of %g", k1, n));
+    int wrong = 0, bad_step = 0;
+    for (int k = 0; k < k1; ++k) {
+        Mat3 R;
+        Vec3 p;
+        for (int i = 0; i < 3; ++i) {
+            for (int j = 0; j < 3; ++j) R[3 * i + j] = T[16 * k + 4 * i + j];
+            p[i] = T[16 * k + 4 * i + 3];
+        }
+        if (!(max_abs_pose_diff(R, p, mdh_fk(&q[6 * k])) < 1e-9)) ++wrong;
+        const double* prev = k ? &q[6 * (k - 1)] : qa;
+        double m = 0.0;
+        for (int i = 0; i < 6; ++i) m = std::max(m, std::fabs(q[6 * k + i] - prev[i]));
+        if (m != step[k] || m > max_step || !(tm[k] >= 0.0)) ++bad_step;
+    }
+    check(wrong == 0, "follow_path's points reproduce their poses (MDH FK)", fmt("%g wrong", wrong));
+    check(bad_step == 0, "follow_path's steps are the joint changes, within max_step", fmt("%g bad", bad_step));
+    T[16 * 120 + 3] += 5.0;
+    const int k2 = follow_path(arm, T.data(), 0, n, qa, nullptr, max_step, 1e-10, 30, q.data(), it.data(), pe.data(),
+                               oe.data(), step.data(), tm.data());
+    check(k2 == 120, "follow_path stops at an unreachable point", fmt("stopped at %g", k2));
+}
+
 }  // namespace
 
 // The complete search (scan + solve_all) and the whole of ik: every random in-limit pose's
@@ -589,6 +637,7 @@ int main() {
         test_solve_pose(arm, rng);
         test_complete(arm, rng);
         test_family_nearest(rng);
+        test_follow_path(arm, rng);
     } catch (const GeometryError& e) {
         check(false, "ArmConstants accepts the HSR-BR606", e.what);
         failed_geometry = 1;
