@@ -92,18 +92,30 @@ PAPER = {
     "rect_ijt_s": 2.09,
 }
 
+#: Issue 11's targets: (number, workload, our row, the peer's row or None, needed, kind,
+#: text).  kind "ratio": peer median ÷ ours ≥ needed; "max_ms": our median ≤ needed ms;
+#: "min_rate": 1 / our median per pose ≥ needed poses/s.  Rows are "solver:mode".
 TARGETS = (
-    ("1", "random", "cold", "rtb_lm", "offsetik", 2.0,
-     "`ik` cold vs RTB `ik_LM` cold: ≥ 2× faster, with our success within limits 100 %"),
-    ("2", "random", "warm", "rtb_lm", "offsetik", 1.0,
-     "`ik` warm vs RTB `ik_LM` warm: no slower (ratio ≥ 1); ours proves its answer is the "
-     "nearest solution"),
-    ("2b", "random", "warm", "rtb_lm", "offsetik_fast", 1.0,
+    ("1", "random", "offsetik:cold", "rtb_lm:cold", 10.0, "ratio",
+     "`ik` cold vs RTB `ik_LM` cold: ≥ 10× faster, with our success within limits 100 %"),
+    ("2", "random", "offsetik:warm", "rtb_lm:warm", 1.5, "ratio",
+     "`ik` warm vs RTB `ik_LM` warm: ≥ 1.5× faster; ours proves its answer is the nearest "
+     "solution"),
+    ("2b", "random", "offsetik_fast:warm", "rtb_lm:warm", 3.0, "ratio",
      "the same with `ik(T, q_ref, nearest=False)`: Newton from the guess, like `ik_LM` "
-     "(no proof of nearest)"),
-    ("3", "random", "all", "ssik", "offsetik_all", 5.0,
-     "`ik_all` vs ssik: ≥ 5× faster while finding every solution"),
+     "(no proof of nearest): ≥ 3×"),
+    ("3", "random", "offsetik_all:all", "ssik:all", 30.0, "ratio",
+     "`ik_all` vs ssik: ≥ 30× faster while finding every solution"),
+    ("3b", "random", "offsetik_all:all", "rtb_lm:cold", 1.0, "ratio",
+     "`ik_all` (every solution) faster than one RTB `ik_LM` cold solve"),
+    ("4", "random", "offsetik_batch:cold", None, 300_000, "min_rate",
+     "`ik_batch` cold: ≥ 300,000 poses/s (one core)"),
+    ("4b", "random", "offsetik_batch:all", None, 30_000, "min_rate",
+     "`ik_all_batch`: ≥ 30,000 poses/s (one core)"),
+    ("5", "ab", "offsetik_track:path", None, 15.0, "max_ms",
+     "`track` of the paper's 1000-point A→B trajectory: ≤ 15 ms (the paper: 149 ms in MATLAB)"),
 )
+
 
 
 def quintic(qa, qb, n: int) -> np.ndarray:
@@ -857,22 +869,28 @@ def render(info, args, status, results, crx) -> str:
     # ------------------------------------------------------------------ targets
     a("## The target ratios (random poses)")
     a("")
-    a("| # | target | offsetik median | peer median | ratio (peer ÷ offsetik) | needed | "
-      "verdict |")
+    a("| # | target | offsetik median | peer median | measured | needed | verdict |")
     a("|---|---|---|---|---|---|---|")
     target_out = []
-    for num, wl, mode, peer, ours, need, text in TARGETS:
+    for num, wl, ours, peer, need, kind, text in TARGETS:
         rows = results.get(wl, {}).get("rows", {})
-        o = rows.get(f"{ours}:{mode}")
-        p = rows.get(f"{peer}:{mode}")
-        if not o or not p or "median_us" not in p:
-            a(f"| {num} | {text} | {fmt_us(o['median_us']) if o else '—'} µs | peer not run | "
-              "— | — | not measured |")
+        o = rows.get(ours)
+        p = rows.get(peer) if peer else None
+        if not o or "median_us" not in o or (peer and (not p or "median_us" not in p)):
+            a(f"| {num} | {text} | {fmt_us(o['median_us']) + ' µs' if o and 'median_us' in o else '—'} | "
+              f"{'peer not run' if peer else '—'} | — | — | not measured |")
             target_out.append({"target": num, "verdict": "not measured"})
             continue
-        r = p["median_us"] / o["median_us"]
         extra = ""
-        met = r >= need
+        if kind == "ratio":
+            r = p["median_us"] / o["median_us"]
+            met, shown, needed = r >= need, fmt_ratio(r), f"≥ {need:g}×"
+        elif kind == "min_rate":
+            r = 1e6 / o["median_us"]
+            met, shown, needed = r >= need, f"{r:,.0f} poses/s", f"≥ {need:,.0f} poses/s"
+        else:
+            r = o["median_us"] / 1e3
+            met, shown, needed = r <= need, f"{r:.2f} ms", f"≤ {need:g} ms"
         if num == "1":
             lim = o["in_limits"]
             met = met and lim == 1.0
@@ -885,9 +903,9 @@ def render(info, args, status, results, crx) -> str:
                      f"{rows['_union']['mean']:.2f} per pose); offsetik complete on "
                      f"{fmt_pct(comp)} of poses, ssik on {fmt_pct(p['complete'])}")
         verdict = "**met**" if met else "**not met**"
-        a(f"| {num} | {text} | {fmt_us(o['median_us'])} µs | {fmt_us(p['median_us'])} µs | "
-          f"{fmt_ratio(r)} | ≥ {need:g}× | {verdict}{extra} |")
-        target_out.append({"target": num, "ratio": r, "needed": need, "met": bool(met)})
+        a(f"| {num} | {text} | {fmt_us(o['median_us'])} µs | "
+          f"{fmt_us(p['median_us']) + ' µs' if p else '—'} | {shown} | {needed} | {verdict}{extra} |")
+        target_out.append({"target": num, "measured": r, "needed": need, "kind": kind, "met": bool(met)})
     a("")
     info["targets"] = target_out
 

@@ -260,6 +260,9 @@ def check_options(tol, max_iter, seed) -> None:
     ``tol`` must be a finite number in (0, :data:`~offsetik.config.MAX_TOL`] (metres +
     radians), ``max_iter`` a whole number in [0, :data:`~offsetik.config.MAX_ITER`].
     """
+    if (type(tol) is float and 0.0 < tol <= MAX_TOL and type(max_iter) is int
+            and 0 <= max_iter <= MAX_ITER and type(seed) is str and seed in SEEDS):
+        return  # the common call, in a few comparisons (NaN and inf fail the range test)
     if (isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating))
             or not math.isfinite(tol) or not 0 < tol <= MAX_TOL):
         raise InvalidInputError(
@@ -412,11 +415,9 @@ class Solver:
         (status, q, it, pe, oe, branch, from_scan, reason, singular, best, near, excess,
          outside) = st
         if status == 0:
-            return IKResult(q=q, success=pe + oe < tol, iterations=it, position_error=pe,
-                            orientation_error=oe,
-                            branch=_LABELS[branch + 1 + (9 if from_scan else 0)],
-                            reason=Reason.ANALYTIC if reason == 1 else Reason.CONVERGED,
-                            singular=singular)
+            return IKResult._solved(q, pe + oe < tol, it, pe, oe,
+                                    _LABELS[branch + 1 + (9 if from_scan else 0)],
+                                    Reason.ANALYTIC if reason == 1 else Reason.CONVERGED, singular)
         R = np.ascontiguousarray(Tt[:3, :3])
         p = Tt[:3, 3].copy()
         best = None if best is None else (best[0], np.array(best[1]), *best[2:5], _label(best[5]))
