@@ -354,6 +354,21 @@ def test_random_q_and_within_limits(hsr):
     assert hsr.within_limits(q)
     q[5] = math.pi + 1e-6
     assert not hsr.within_limits(q)
+    assert hsr.random_q(0).shape == (0, 6) and hsr.random_q(np.int64(2)).shape == (2, 6)
+
+
+@pytest.mark.parametrize("n", [-1, 2.7, "3", True, None])
+def test_random_q_refuses_a_count_that_is_not_one(hsr, n):
+    if n is None:  # None is "one vector", not an error
+        assert hsr.random_q(n).shape == (6,)
+        return
+    with pytest.raises(offsetik.InvalidInputError, match="n must be a whole number >= 0"):
+        hsr.random_q(n)
+
+
+def test_random_q_refuses_a_bad_generator(hsr):
+    with pytest.raises(offsetik.InvalidInputError, match="rng must be a numpy.random.Generator"):
+        hsr.random_q(3, rng="seven")
 
 
 def test_so3_log_helper_is_correct():

@@ -623,6 +623,8 @@ nb::dict constants() {
     d["RCOND_MIN"] = c::RCOND_MIN;
     d["CHECK_STEP"] = c::CHECK_STEP;
     d["DAMPING"] = c::DAMPING;
+    d["BOUNDS_KAPPA_MAX"] = c::BOUNDS_KAPPA_MAX;
+    d["BOUNDS_MARGIN"] = c::BOUNDS_MARGIN;
     d["SUB_EPS"] = c::SUB_EPS;
     d["PARALLEL"] = c::PARALLEL;
     d["WRIST_SINGULAR"] = c::WRIST_SINGULAR;

@@ -1,5 +1,7 @@
 #include "offsetik/linalg.hpp"
 
+#include "offsetik/config.hpp"
+
 #include <algorithm>
 
 namespace offsetik {
@@ -112,6 +114,25 @@ double lu_solve6(const Mat6& A, const Vec6& b, Vec6& x) {
     lu6_solve(LU, piv, x.data());
     const double rc = 1.0 / (anorm * inorm);
     return std::isfinite(rc) ? rc : 0.0;
+}
+
+bool sigma_min_bounds6(const Mat6& A, double& lo, double& hi) {
+    Mat6 LU = A;
+    int piv[6];
+    if (!lu6(LU, piv)) return false;
+    double a2 = 0.0, f2 = 0.0;
+    for (int i = 0; i < 36; ++i) a2 += A[i] * A[i];
+    for (int j = 0; j < 6; ++j) {
+        double e[6] = {0, 0, 0, 0, 0, 0};
+        e[j] = 1.0;
+        lu6_solve(LU, piv, e);
+        for (int i = 0; i < 6; ++i) f2 += e[i] * e[i];
+    }
+    const double finv = std::sqrt(f2);
+    if (!(finv * std::sqrt(a2) < config::BOUNDS_KAPPA_MAX)) return false;  // (NaN: false too)
+    lo = (1.0 - config::BOUNDS_MARGIN) / finv;
+    hi = (1.0 + config::BOUNDS_MARGIN) * std::sqrt(6.0) / finv;
+    return true;
 }
 
 double sigma_min6(const Mat6& A) {

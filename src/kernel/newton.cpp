@@ -82,4 +82,26 @@ double jacobian_sigma_min(const ArmConstants& arm, const double* q) {
     return sigma_min6(J);
 }
 
+JacobianSigma::JacobianSigma(const ArmConstants& arm, const double* q) {
+    Mat3 R;
+    Vec3 p;
+    fk_jacobian(arm, q, R, p, J_);
+    bounded_ = sigma_min_bounds6(J_, lo_, hi_);
+}
+
+double JacobianSigma::exact() {
+    if (!have_) {
+        s_ = sigma_min6(J_);
+        have_ = true;
+    }
+    return s_;
+}
+
+double JacobianSigma::for_flag() {
+    if (have_) return s_;
+    if (bounded_ && lo_ >= config::SINGULAR_SIGMA) return lo_;
+    if (bounded_ && hi_ < config::SINGULAR_SIGMA) return hi_;
+    return exact();
+}
+
 }  // namespace offsetik

@@ -161,11 +161,17 @@ void warm(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double*
             // Two distinct solutions q, q' satisfy 0 = J Δ + ½ H[Δ, Δ], so ‖Δ‖ ≥ 2 σ_min / ‖H‖:
             // no other solution lies within σ_min / hess_bound of q, and q is the nearest
             // to q_ref when dist ≤ half that (and within WARM_RADIUS).
-            const double smin = jacobian_sigma_min(arm, n.q);
-            res.warm_smin = smin;
-            const bool isolated = dist <= config::WARM_RADIUS && dist <= 0.5 * smin / arm.hess_bound;
+            // (σ_min from cheap bounds where they decide: JacobianSigma)
+            JacobianSigma sm(arm, n.q);
+            bool isolated = false;
+            if (dist <= config::WARM_RADIUS && opt.nearest) {
+                if (sm.bounded() && dist <= 0.5 * sm.lo() / arm.hess_bound) isolated = true;
+                else if (sm.bounded() && dist > 0.5 * sm.hi() / arm.hess_bound) isolated = false;
+                else isolated = dist <= 0.5 * sm.exact() / arm.hess_bound;
+            }
+            res.warm_smin = sm.for_flag();
             if (isolated || (!opt.nearest && dist <= config::WARM_RADIUS)) {
-                solved_from_newton(res, qw, n, smin);
+                solved_from_newton(res, qw, n, res.warm_smin);
                 return;
             }
         }
@@ -220,7 +226,7 @@ int nearest_found(const ArmConstants& arm, const Scan* scan, const Mat3& Rt, con
 }  // namespace
 
 bool follow(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_prev, double max_step,
-            double tol, int max_iter, PoseResult& res) {
+            double tol, int max_iter, PoseResult& res, bool flag_singular) {
     res = PoseResult{};
     const NewtonResult n = newton(arm, q_prev, Rt, pt, tol, max_iter);
     if (!(n.err() < tol)) return false;
@@ -228,7 +234,7 @@ bool follow(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const doubl
     if (wrap_into_limits(arm, n.q, q_prev, qw) > 0.0) return false;
     for (int i = 0; i < 6; ++i)
         if (std::fabs(qw[i] - q_prev[i]) > max_step) return false;
-    solved_from_newton(res, qw, n, jacobian_sigma_min(arm, n.q));
+    solved_from_newton(res, qw, n, flag_singular ? JacobianSigma(arm, n.q).for_flag() : config::SINGULAR_SIGMA);
     return true;
 }
 
@@ -261,7 +267,7 @@ int follow_path(const ArmConstants& arm, const double* T, int k0, int k_end, con
             copy6(good, pred);
         }
         PoseResult r;
-        if (!follow(arm, R, p, pred, max_step + widen, tol, max_iter, r)) return k;
+        if (!follow(arm, R, p, pred, max_step + widen, tol, max_iter, r, false)) return k;
         const double step = max_abs_diff(r.q, good);
         if (step > max_step) return k;
         const int j = k - k0;

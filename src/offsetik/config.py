@@ -9,7 +9,8 @@ Kernel constants (see config.hpp for each one's role)
 ORTHO_TOL (max |RᵀR − I| of a target rotation accepted as it is; up to ORTHO_REPAIR_TOL
 it is re-orthonormalised with a warning), MAX_TRANSLATION (m, largest |x|, |y|, |z| of a
 target: beyond, the pose is refused as not in metres),
-MAX_STEP (rad), RCOND_MIN, CHECK_STEP (m + rad), DAMPING (m/rad), SUB_EPS (m²), PARALLEL,
+MAX_STEP (rad), RCOND_MIN, CHECK_STEP (m + rad), DAMPING (m/rad), BOUNDS_KAPPA_MAX and
+BOUNDS_MARGIN (the cheap σ_min bounds of the nearest certificate), SUB_EPS (m²), PARALLEL,
 WRIST_SINGULAR, EXACT_REFINE, NEAR_SOLUTION (m + rad), DEDUP_TOL (rad), LIMIT_TOL (rad),
 COLD_TRIES, COLD_ITER, SINGULAR_SIGMA, WARM_RADIUS (rad), SCAN_EXCESS_TOL (m),
 MERGE_EXCESS (m), SLOW_POLISH, BRACKET_SLACK (rad), NEAR_TOL (rad), MID_FACTOR, MID_FLOOR (m + rad), CLIP_TOL

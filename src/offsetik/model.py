@@ -289,6 +289,10 @@ class Arm:
         name : str
             The argument's name, used in the message.
         """
+        if type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (6,):
+            a, b, c, d, e, f = q.tolist()  # the common call: x * 0 is 0 only for finite x
+            if a * 0.0 + b * 0.0 + c * 0.0 + d * 0.0 + e * 0.0 + f * 0.0 == 0.0:
+                return q
         try:
             arr = np.asarray(q)
         except (TypeError, ValueError) as exc:
@@ -410,8 +414,20 @@ class Arm:
             How many; ``None`` returns a single (6,) vector, otherwise an (n, 6) array.
         rng : numpy.random.Generator or int, optional
             Random generator or seed.
+
+        Raises
+        ------
+        InvalidInputError
+            ``n`` is not a whole number ≥ 0, or ``rng`` is neither a generator nor a seed.
         """
-        rng = np.random.default_rng(rng)
+        if n is not None and (isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer))
+                              or n < 0):
+            raise InvalidInputError(f"n must be a whole number >= 0 (how many joint vectors), got {n!r}")
+        try:
+            rng = np.random.default_rng(rng)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError(
+                f"rng must be a numpy.random.Generator or an integer seed, got {rng!r}") from exc
         size = (6,) if n is None else (int(n), 6)
         return rng.uniform(self.lower, self.upper, size=size)
 

@@ -382,6 +382,30 @@ void test_sigma_min6(std::mt19937_64& rng) {
     const double s2v = sigma_min6(mul6(mul6(U, D2), V));
     check(std::fabs(s2v - 1e-6) <= 1e-6 * 1e-6, "sigma_min6 of U D Vᵀ (orthogonal U, V)",
           fmt("sigma_min %.17g", s2v));
+
+    // sigma_min_bounds6: lo ≤ σ_min ≤ hi on U D Vᵀ with known values (the smallest from 1e-6
+    // to 3, so from ill- to well-conditioned); no bounds for singular or κ ≥ BOUNDS_KAPPA_MAX
+    // (its own generator: the draws of the tests after it stay as they were)
+    std::mt19937_64 own(7);
+    int bounded = 0, wrong = 0;
+    std::uniform_real_distribution<double> e(-6.5, 0.5);
+    for (int k = 0; k < 200; ++k) {
+        Mat6 Dk = D;
+        const double smallest = std::pow(10.0, e(own));
+        Dk[7 * 3] = smallest;
+        double lo = 0.0, hi = 0.0;
+        if (!sigma_min_bounds6(mul6(mul6(U, Dk), V), lo, hi)) continue;
+        ++bounded;
+        const double truth = std::min(smallest, 0.5);
+        if (!(lo <= truth && truth <= hi && hi <= 2.5 * lo)) ++wrong;
+    }
+    check(bounded >= 150, "sigma_min_bounds6 bounds the well-conditioned matrices", fmt("%g of 200", bounded));
+    check(wrong == 0, "sigma_min_bounds6: lo <= sigma_min <= hi <= 2.5 lo", fmt("%g wrong", wrong));
+    double lo = 0.0, hi = 0.0;
+    check(!sigma_min_bounds6(Z, lo, hi), "sigma_min_bounds6 gives no bounds for a singular matrix");
+    Mat6 Dt = D;
+    Dt[7 * 3] = 1e-9;
+    check(!sigma_min_bounds6(Dt, lo, hi), "sigma_min_bounds6 gives no bounds when kappa >= BOUNDS_KAPPA_MAX");
 }
 
 void test_newton(const ArmConstants& arm, std::mt19937_64& rng) {

@@ -13,6 +13,8 @@ inline constexpr double MAX_STEP = 0.5;     // rad, largest joint step (max norm
 inline constexpr double RCOND_MIN = 1e-9;   // below: the Jacobian is treated as singular
 inline constexpr double CHECK_STEP = 0.05;  // m + rad, above this error steps are capped
 inline constexpr double DAMPING = 1e-4;     // m/rad, damping of the least-squares step
+inline constexpr double BOUNDS_KAPPA_MAX = 1e7;  // κ_F(J) from which σ_min bounds are not used (sigma_min_bounds6)
+inline constexpr double BOUNDS_MARGIN = 1e-6;    // relative widening of those bounds (their rounding: < 1e-8)
 
 // --- analytic seeds ---
 inline constexpr double SUB_EPS = 1e-12;         // subproblem degeneracy (m^2)

@@ -103,6 +103,11 @@ Vec3 log3(const Mat3& R);
 double lu_solve6(const Mat6& A, const Vec6& b, Vec6& x);
 // Smallest singular value of a 6x6 matrix (one-sided Jacobi: accurate for small values).
 double sigma_min6(const Mat6& A);
+// Cheap bounds lo ≤ σ_min(A) ≤ hi from A⁻¹ (LU): σ_min = 1/‖A⁻¹‖₂ and
+// ‖A⁻¹‖₂ ≤ ‖A⁻¹‖_F ≤ √6 ‖A⁻¹‖₂, widened by a margin far above the rounding of A⁻¹.
+// False (no bounds) when A is singular or κ_F(A) ≥ BOUNDS_KAPPA_MAX, where that rounding
+// could reach the margin: then use sigma_min6.
+bool sigma_min_bounds6(const Mat6& A, double& lo, double& hi);
 // Least-squares solve of the m columns `cols` of a 6xn matrix (normal equations by
 // Householder QR on the selected columns); returns false when rank deficient.
 bool lstsq6(const Mat6& A, const int* cols, int m, const Vec6& b, double* x);

@@ -21,4 +21,22 @@ NewtonResult newton(const ArmConstants& arm, const double* q0, const Mat3& Rt, c
 // Smallest singular value of the Jacobian at q.
 double jacobian_sigma_min(const ArmConstants& arm, const double* q);
 
+// σ_min of the Jacobian at q computed only as far as a decision needs it: the bounds of
+// sigma_min_bounds6 first, the one-sided Jacobi value (sigma_min6) when they do not decide.
+class JacobianSigma {
+public:
+    JacobianSigma(const ArmConstants& arm, const double* q);
+    bool bounded() const { return bounded_; }
+    double lo() const { return lo_; }
+    double hi() const { return hi_; }
+    double exact();
+    // a value v with (v < SINGULAR_SIGMA) exactly when σ_min < SINGULAR_SIGMA (for the flag)
+    double for_flag();
+
+private:
+    Mat6 J_;
+    double lo_ = 0.0, hi_ = 0.0, s_ = 0.0;
+    bool bounded_ = false, have_ = false;
+};
+
 }  // namespace offsetik

@@ -56,9 +56,10 @@ void solve_pose(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const d
                 const SolveOptions& opt, PoseResult& res);
 
 // Continuation along a path: Newton from q_prev; true (res filled, branch −1) when it
-// converges within the limits and no joint moved more than max_step (rad).
+// converges within the limits and no joint moved more than max_step (rad).  Without
+// flag_singular res.singular is left false (σ_min is not computed).
 bool follow(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_prev, double max_step,
-            double tol, int max_iter, PoseResult& res);
+            double tol, int max_iter, PoseResult& res, bool flag_singular = true);
 
 // Points [k0, k_end) of a path followed by continuation, as trajectory.track does for each
 // point while the path stays on one branch: point k is solved by follow() from the
