@@ -3,8 +3,10 @@
 
 A change to the solver is judged by a ratio against the code before it, measured on the
 same machine at the same time.  Two versions of one package cannot share a process, so
-this script checks the other revision out into a temporary ``git worktree`` and times both
-versions in child processes that alternate (old, new, old, new, ...), each timing every pose
+this script checks the other revision out into a temporary ``git worktree``, builds a wheel
+of each tree (the compiled kernel included; the build tools must be installed, as the
+``test`` extra has them) into a folder of its own, and times both versions in child
+processes that alternate (old, new, old, new, ...), each timing every pose
 several times and keeping the fastest call (the machine is shared and noisy: the minimum
 per pose, then the median over poses and over rounds)::
 
@@ -34,7 +36,9 @@ MODES = ("cold", "warm", "fast", "all")
 
 
 def child(src: str, robot: str, n: int, reps: int, modes: list[str]) -> None:
-    """Time the offsetik found under ``src`` and print one JSON line."""
+    """Time the offsetik installed under ``src`` and print one JSON line."""
+    # an editable install's import hook would take precedence over sys.path: drop it
+    sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in type(f).__module__]
     sys.path.insert(0, src)
     import numpy as np
 
@@ -94,12 +98,21 @@ def main() -> None:
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "-q", "--detach", str(wt),
                         args.rev], check=True)
         try:
+            # both sides built the same way (a wheel of each tree, with its compiled kernel),
+            # each installed into a folder of its own
+            sites = {}
+            for label, tree in (("old", wt), ("new", ROOT)):
+                sites[label] = Path(tmp) / f"site-{label}"
+                print(f"building {label} ({tree}) ...", file=sys.stderr)
+                subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-build-isolation",
+                                "--no-deps", "--target", str(sites[label]), str(tree)], check=True,
+                               env=env)
             runs = {"old": [], "new": []}
             for r in range(args.rounds):
-                for label, tree in (("old", wt), ("new", ROOT)):
+                for label in ("old", "new"):
                     cmd = [sys.executable, __file__, "--rev", args.rev, "--robot", args.robot,
                            "--poses", str(args.poses), "--reps", str(args.reps),
-                           "--modes", ",".join(modes), "--child", str(tree / "src")]
+                           "--modes", ",".join(modes), "--child", str(sites[label])]
                     res = subprocess.run(cmd, check=True, capture_output=True, text=True,
                                          env=env)
                     runs[label].append(json.loads(res.stdout.strip().splitlines()[-1]))
