@@ -329,7 +329,6 @@ nb::object follow_one(const Kernel& k, In T, In q_prev, double max_step, double 
     return nb::make_tuple(qa, r.iterations, r.pe, r.oe, r.singular);
 }
 
-// Many poses: ik for each, in C++ with the GIL released (one workspace for the loop).
 // trajectory.track's continuation from point k0 (solve.hpp follow_path), up to the first
 // point it does not accept or that is not a clean pose: (k1, q, iterations, pe, oe, step,
 // time) of points k0..k1−1.
@@ -359,6 +358,7 @@ nb::tuple follow_path_many(const Kernel& k, In T, int k0, In q_good, nb::object 
     return nb::make_tuple(k1, q, it, pe, oe, step, tm);
 }
 
+// Many poses: ik for each, in C++ with the GIL released (one workspace for the loop).
 // Poses with status 2 carry no diagnosis here: the caller asks ik_one for them.
 nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool nearest) {
     check_shape(T, {-1, 4, 4}, "poses");
