@@ -612,3 +612,16 @@ def test_scene_obstacles_and_colliding_solutions_in_red(viewer, hsr):
         assert red == (k in bad)
         assert f"{M}/solutions/{k}/scene/post/body" in paths
     viewer.show(Q_A)
+
+
+@pytest.mark.parametrize(("method", "args", "typo", "meant"), [
+    ("set_camera", (), "postion", "position"),
+    ("show_target", (np.eye(4),), "scal", "scale"),
+    ("show_scene", (None,), "rot", "root"),
+    ("scene_paths", (), "knd", "kind"),
+    ("serve_forever", (), "pol", "poll"),
+])
+def test_viewer_methods_name_a_misspelt_option(viewer, method, args, typo, meant):
+    with pytest.raises(offsetik.UnknownOptionError, match=f"did you mean '{meant}'") as info:
+        getattr(viewer, method)(*args, **{typo: 1})
+    assert isinstance(info.value, TypeError) and meant in info.value.valid

@@ -727,6 +727,7 @@ class Viewer:
         return self
 
     # ------------------------------------------------------------------ drawing
+    @keyword_options
     def set_camera(self, position=None) -> None:
         """Put the camera at ``position`` (world frame, metres), looking at the world origin.
 
@@ -759,6 +760,7 @@ class Viewer:
             self.set_camera()
         self.visualizer.display(self._to_pin(q))
 
+    @keyword_options
     def show_target(self, T, name: str = "target", scale: float | None = None) -> str:
         """Draw pose ``T`` (4x4, base frame, metres) as an axes triad (x red, y green, z blue).
 
@@ -790,6 +792,7 @@ class Viewer:
         self.vis[f"{path}/origin"].set_object(
             mg.Sphere(1.8 * radius), mg.MeshLambertMaterial(color=0xFFFFFF))
 
+    @keyword_options
     def show_scene(self, scene, root: str | None = None) -> None:
         """Draw a :class:`~offsetik.Scene`'s obstacles (at ``offsetik/scene/<name>``).
 
@@ -1024,6 +1027,7 @@ class Viewer:
         self._playing = bool(play)
 
     # ------------------------------------------------------------------ capability maps
+    @keyword_options
     def show_map(self, cmap, column: str = "index", *, legend: bool = True) -> int:
         """Draw a capability map (:class:`offsetik.reach.CapabilityMap`) as voxels coloured by
         ``column`` (the reachability index by default), with a colour legend beside it.
@@ -1103,10 +1107,12 @@ class Viewer:
         """
         return _scene_commands(self._window)
 
+    @keyword_options
     def scene_paths(self, kind: str = "set_object") -> list[str]:
         """Sorted scene paths (``/meshcat/offsetik/...``) that the server holds a ``kind`` for."""
         return sorted({c["path"] for c in self.scene() if c.get("type") == kind})
 
+    @keyword_options
     def serve_forever(self, poll: float = 0.5) -> None:
         """Block until Ctrl-C (or until the server started here exits), then :meth:`close`."""
         try:
