@@ -93,7 +93,9 @@ def main(argv=None) -> int:
     ap.add_argument("--robot", default="hsr_br606")
     ap.add_argument("--voxel", type=float, default=0.1, help="voxel edge, metres (default 0.1)")
     ap.add_argument("--orientations", type=int, default=20, help="per voxel (default 20)")
-    ap.add_argument("--chunk", type=int, default=40, help="voxels per chunk (default 40)")
+    ap.add_argument("--chunk", type=int, default=None,
+                    help="voxels per chunk (default: capability_map's own choice, at least "
+                         "MIN_POSES_PER_CHUNK poses per chunk)")
     ap.add_argument("--repeat", type=int, default=3, help="timed runs per worker count (default 3)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
