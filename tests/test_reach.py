@@ -483,3 +483,24 @@ def test_reach_grid_with_a_scene_counts_the_free_solutions(hsr, tmp_path, capsys
     assert (counts["scene"] < counts["plain"]).any()
     assert main(args + ["--collision-margin", "0.05"]) == 1
     assert "--collision-margin needs --scene" in capsys.readouterr().err
+
+
+def test_a_locked_arm_maps_the_same_on_dask_and_a_resume_with_other_locks_is_refused(
+        tmp_path, cluster):
+    """xarm7 with joint3 locked at 0.4 rad: the Dask workers lock it too (before, they loaded
+    the URDF without the lock), so the Dask store equals the serial one byte for byte; the
+    store records the lock, and resuming it with another lock value is refused."""
+    from offsetik.bundled import example_robot_data_dir
+
+    _, client = cluster
+    path = example_robot_data_dir() / "robots" / "xarm_description/urdf/xarm7.urdf"
+    arm = offsetik.Arm.from_urdf(path, locked={"joint3": 0.4})
+    box = np.array([[0.2, -0.2, 0.2], [0.5, 0.2, 0.5]])
+    serial = reach.capability_map(arm, box, 0.15, 3, out=tmp_path / "s.zarr", client="serial", chunk=3)
+    dask = reach.capability_map(arm, box, 0.15, 3, out=tmp_path / "d.zarr", client=client, chunk=3)
+    assert serial.complete and dask.complete and serial.stats[:, 0].sum() > 0
+    assert store_files(tmp_path / "s.zarr") == store_files(tmp_path / "d.zarr")
+    other = offsetik.Arm.from_urdf(path, locked={"joint3": -0.4})
+    with pytest.raises(offsetik.MapMismatchError, match="locked"):
+        reach.capability_map(other, box, 0.15, 3, out=tmp_path / "s.zarr", client="serial", chunk=3,
+                             resume=True)

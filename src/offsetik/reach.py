@@ -59,7 +59,8 @@ The group's attributes hold the grid (``origin``, ``voxel``, ``shape``), the ori
 set's description, the robot's name, tip and base, the SHA-256 of its URDF, offsetik's
 version, ``tol``, ``max_iter``, the chunk size and, for a collision-aware map, the scene's
 content hash ``scene_sha256``, its obstacles' names and ``collision_margin`` (None, None, 0
-without a scene).  :func:`load_map` reads a store back as a
+without a scene), and ``locked``: the joints the arm was loaded with locked (name: radians;
+the workers load it with the same locks).  :func:`load_map` reads a store back as a
 :class:`CapabilityMap`.
 
 Dask and Zarr are in the optional extra ``scale`` (``pip install "offsetik[scale]"``); this
@@ -340,7 +341,8 @@ def _load_job(payload: dict):
             srdf = Path(tmp) / "robot.srdf"
             srdf.write_text(payload["srdf"], encoding="utf-8")
         arm = Arm.from_urdf(path, tip=payload["tip"], base=payload["base"],
-                            package_dirs=payload.get("package_dirs"), srdf=srdf)
+                            package_dirs=payload.get("package_dirs"), srdf=srdf,
+                            locked=payload.get("locked") or None)
         arm._kernel  # build the kernel's constants now, once
         if scene is not None:
             arm._collision_model()  # reads the URDF's collision geometry and the SRDF: now
@@ -552,12 +554,12 @@ def _create_store(zarr, path, attrs, grid, R, chunk, ncol):
 
 
 #: Attributes a store written before scenes existed lacks, and what they meant there.
-_ATTR_DEFAULTS = {"scene_sha256": None, "collision_margin": 0.0}
+_ATTR_DEFAULTS = {"scene_sha256": None, "collision_margin": 0.0, "locked": {}}
 
 
 def _same_map(old: dict, new: dict) -> list:
     keys = ("format", "urdf_sha256", "tip", "base", "grid", "orientation_set", "orientations_sha256",
-            "tol", "max_iter", "chunk", "columns", "scene_sha256", "collision_margin")
+            "tol", "max_iter", "chunk", "columns", "scene_sha256", "collision_margin", "locked")
     return [k for k in keys if old.get(k, _ATTR_DEFAULTS.get(k)) != new.get(k)]
 
 
@@ -598,8 +600,8 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         per core).
     resume : bool
         Continue the map already in ``out``: only the chunks not yet written are computed.
-        The store must hold the same map (arm, grid, orientations, scene, tolerance, chunk
-        size).
+        The store must hold the same map (arm and its locked joints, grid, orientations,
+        scene, tolerance, chunk size).
     overwrite : bool
         Replace an existing store at ``out``.
     scene : Scene, optional
@@ -685,6 +687,8 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         "scene_sha256": None if scene is None else scene.sha256(),
         "scene_obstacles": None if scene is None else [o.name for o in scene],
         "collision_margin": float(margin),
+        # joints the arm was loaded with locked (name: radians); the workers lock them too
+        "locked": {k: float(v) for k, v in sorted(getattr(arm, "locked_values", {}).items())},
     }
     path = Path(out)
     exists = path.exists()
@@ -717,14 +721,15 @@ def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max
 
     srdf = None if arm.srdf_path is None else Path(arm.srdf_path).read_text(encoding="utf-8")
     key = hashlib.sha256("\0".join([attrs["urdf_sha256"], arm.tip, str(arm.base), rot_sha,
-                                    str(attrs["scene_sha256"]), repr(float(margin)), str(srdf)])
+                                    str(attrs["scene_sha256"]), repr(float(margin)), str(srdf),
+                                    repr(sorted(attrs["locked"].items()))])
                          .encode()).hexdigest()
     # what a worker needs, sent once (the plugin): the arm, the orientations, the scene (a
     # small picklable description: obstacles, sizes, poses; meshes by path)
     payload = {"urdf": urdf, "tip": arm.tip, "base": arm.base, "rotations": R,
                "urdf_path": str(arm.urdf_path), "srdf": srdf,
                "package_dirs": [str(d) for d in _package_roots(Path(arm.urdf_path), arm.package_dirs)],
-               "scene": scene, "margin": float(margin)}
+               "scene": scene, "margin": float(margin), "locked": dict(attrs["locked"])}
     ids = da.arange(grid.size, chunks=chunk, dtype=np.int64)
     sel = ids.blocks[todo]
     ncol = len(_columns(manip))
