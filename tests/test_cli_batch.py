@@ -201,3 +201,48 @@ def test_resume_refuses_parts_of_another_run(tmp_path, hsr, capsys):
     assert main(base) == 0  # without --resume: from the start
     with np.load(out) as d:
         _check_ik_output(hsr, T2, d)
+
+
+def test_batch_with_a_scene_answers_as_ik_and_ik_all_with_the_scene(tmp_path, hsr, capsys):
+    """``batch --scene`` (default mode and --all) gives, pose by pose, what arm.ik(T, scene=)
+    and arm.ik_all(T, scene=) give; it changes some answers of the same poses without the
+    scene; and --resume refuses parts made with another margin."""
+    from pathlib import Path
+
+    from offsetik import Scene
+
+    scene_file = Path(__file__).resolve().parents[1] / "robots" / "scenes" / "hsr_br606_demo.yaml"
+    scene = Scene.load(scene_file)
+    T = hsr.fk_batch(hsr.random_q(150, np.random.default_rng(21)))
+    src = tmp_path / "poses.npy"
+    np.save(src, T)
+    base = ["batch", "hsr_br606", str(src), "--chunk", "40", "--no-progress", "--out"]
+    assert main(base + [str(tmp_path / "plain.npz")]) == 0
+    assert main(base + [str(tmp_path / "free.npz"), "--scene", str(scene_file)]) == 0
+    assert "scene      " in capsys.readouterr().out
+    plain, free = np.load(tmp_path / "plain.npz"), np.load(tmp_path / "free.npz")
+    reasons = list(free["reasons"])
+    changed = 0
+    for i in range(len(T)):
+        r = hsr.ik(T[i], scene=scene)
+        assert bool(free["success"][i]) == r.success and reasons[int(free["reason"][i])] == r.reason.value
+        assert np.abs(free["q"][i] - r.q).max() < 1e-10
+        if r.success:
+            assert not hsr.collides(free["q"][i], scene)
+        changed += bool(np.abs(free["q"][i] - plain["q"][i]).max() > 1e-9)
+    assert changed > 0
+    assert main(base + [str(tmp_path / "all.npz"), "--all", "--scene", str(scene_file)]) == 0
+    a = np.load(tmp_path / "all.npz")
+    for i in range(0, len(T), 5):
+        sols = hsr.ik_all(T[i], scene=scene)
+        got = a["solutions"][a["offsets"][i]:a["offsets"][i + 1]]
+        assert len(got) == len(sols) and all(np.abs(g - s.q).max() < 1e-10 for g, s in zip(got, sols))
+    # a stopped run's parts, then --resume with another margin: refused
+    bad = T.copy()
+    bad[100, 3, 3] = 2.0
+    np.save(src, bad)
+    stopped = base + [str(tmp_path / "r.npz"), "--scene", str(scene_file)]
+    assert main(stopped) == 1
+    capsys.readouterr()
+    assert main(stopped + ["--margin", "0.01", "--resume"]) == 1
+    assert "another input or other options" in capsys.readouterr().err

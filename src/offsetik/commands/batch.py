@@ -34,6 +34,12 @@ always
     ``reasons`` and ``branches`` (the code tables, strings), ``joint_names``, ``robot``,
     ``tol``.
 
+``--scene FILE`` (with ``--margin M``) solves collision-aware, as ``arm.ik_batch(...,
+scene=)`` and ``arm.ik_all_batch(..., scene=)`` do: the default mode replaces each colliding
+answer by the nearest collision-free solution (reason COLLISION when there is none), ``--all``
+keeps only the collision-free solutions.  The scene's content hash and the margin are part
+of what ``--resume`` checks.
+
 Prints a summary (or ``--json``); exit code 0 once the file is processed (failed poses are
 marked in ``success`` / have ``counts == 0``), 1 on an error.
 """
@@ -56,7 +62,7 @@ from ..errors import InvalidInputError, OutputFileError, PoseFileError
 from ..files import atomic_dir, atomic_file, check_output
 from ..paths import quaternion_to_matrix
 from ..trajectory import ProgressBar
-from . import add_progress_arguments, add_robot_argument, load_robot
+from . import add_progress_arguments, add_robot_argument, add_scene_argument, load_robot, load_scene
 
 #: Fields of the default (ik) output: name -> (dtype, trailing shape).
 IK_FIELDS = {
@@ -109,6 +115,7 @@ def register(parser) -> None:
                         help="continue a run that stopped (error, Ctrl-C, kill) from the poses "
                              "it kept in OUT.parts/")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_scene_argument(parser)
     add_progress_arguments(parser)
 
 
@@ -337,7 +344,7 @@ def _reader(path, layout: str, loaded):
     return lambda a, b: read_chunk(path, a, b, layout)
 
 
-def _solve_chunks(arm, path, n, read, args, writer, bar):
+def _solve_chunks(arm, path, n, read, args, writer, bar, scene=None):
     from .. import batch as B
 
     kind = "all" if args.all else "ik"
@@ -385,9 +392,18 @@ def _solve_chunks(arm, path, n, read, args, writer, bar):
         if kind == "ik":
             res = B._solve_serial(arm, T, repair, None, args.tol, args.max_iter, args.seed,
                                   False, None, workers=args.workers)
+            if scene is not None:
+                from ..collision import filter_batch_ik
+
+                res = filter_batch_ik(arm, res, T, None, scene, args.margin,
+                                      {"tol": args.tol, "max_iter": args.max_iter, "seed": args.seed})
         else:
             res = B._all_serial(arm, T, None, args.tol, args.max_iter, args.seed, None,
                                 workers=args.workers)
+            if scene is not None:
+                from ..collision import filter_batch_all
+
+                res = filter_batch_all(arm, res, scene, args.margin)
         consume(res)
         writer.commit(b, digest.hexdigest(), stats)
         if bar is not None:
@@ -441,16 +457,24 @@ def run(args) -> int:
         loaded = load_poses(args.poses)
         n, layout = len(loaded), "file"
     arm = load_robot(args)
+    scene = load_scene(args)
+    if scene is not None:
+        from ..collision import check_margin
+
+        args.margin = check_margin(args.margin)
     fields = ALL_FIELDS if args.all else IK_FIELDS
     src = Path(args.poses).resolve()
     signature = {"input": str(src), "poses": n, "layout": layout, "mode": "all" if args.all else "ik",
                  "tol": args.tol, "max_iter": args.max_iter, "seed": args.seed,
-                 "robot": arm.name, "joints": list(arm.joint_names)}
+                 "robot": arm.name, "joints": list(arm.joint_names),
+                 "scene_sha256": None if scene is None else scene.sha256(),
+                 "margin": float(args.margin) if scene is not None else 0.0}
     writer = StreamWriter(out, fields, signature, resume=args.resume)
     bar = ProgressBar(f"batch {arm.name}", interval=0.2) if want_progress(args, n) else None
     t0 = time.perf_counter()
     try:
-        stats = _solve_chunks(arm, args.poses, n, _reader(args.poses, layout, loaded), args, writer, bar)
+        stats = _solve_chunks(arm, args.poses, n, _reader(args.poses, layout, loaded), args, writer, bar,
+                              scene)
         writer.add("reasons", np.array([r.value for r in B.REASONS]))
         writer.add("reason_names", np.array([r.name for r in B.REASONS]))
         writer.add("branches", np.array(B.BRANCHES))
@@ -475,6 +499,7 @@ def run(args) -> int:
         "time_s": elapsed,
         "poses_per_s": n / elapsed if elapsed > 0 else float("inf"),
         "workers": args.workers,
+        "scene": None if scene is None else str(args.scene),
         "out": str(out),
     }
     if args.all:
@@ -488,6 +513,8 @@ def run(args) -> int:
     print(f"robot      {arm.name}")
     print(f"input      {args.poses}  ({n} poses, {_LAYOUT_TEXT[layout]})")
     print(f"mode       {summary['mode']}")
+    if scene is not None:
+        print(f"scene      {args.scene}  ({len(scene)} obstacle(s), margin {args.margin:g} m)")
     print(f"solved     {stats['solved']} / {n}  ({stats['failed']} without solution)")
     if args.all:
         print(f"solutions  {stats['solutions']}")
