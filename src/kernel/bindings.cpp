@@ -54,26 +54,6 @@ void check_shape(const In& a, std::initializer_list<long> shape, const char* nam
     if (!ok) throw std::invalid_argument(std::string("kernel: ") + name + " has the wrong shape");
 }
 
-// The common case of a target pose, checked in C++: finite, translation within
-// MAX_TRANSLATION, last row exactly (0, 0, 0, 1), rotation orthonormal within ORTHO_TOL and
-// right-handed.  Anything else is left to the
-// Python layer's full check (which names the fault, or repairs and warns).
-bool pose_is_clean(const double* T) {
-    if (T[12] != 0.0 || T[13] != 0.0 || T[14] != 0.0 || T[15] != 1.0) return false;
-    for (int i = 0; i < 12; ++i)
-        if (!std::isfinite(T[i])) return false;
-    for (int i = 3; i < 12; i += 4)
-        if (std::fabs(T[i]) > config::MAX_TRANSLATION) return false;
-    for (int i = 0; i < 3; ++i)
-        for (int j = i; j < 3; ++j) {
-            const double d = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j] - (i == j ? 1.0 : 0.0);
-            if (std::fabs(d) > config::ORTHO_TOL) return false;
-        }
-    const double det = T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8]) +
-                       T[2] * (T[4] * T[9] - T[5] * T[8]);
-    return det >= 0.0;
-}
-
 void to_pose(const double* T, Mat3& R, Vec3& p) {
     R = {T[0], T[1], T[2], T[4], T[5], T[6], T[8], T[9], T[10]};
     p = {T[3], T[7], T[11]};
@@ -350,10 +330,8 @@ nb::tuple follow_path_many(const Kernel& k, In T, int k0, In q_good, nb::object 
     int k1;
     {
         nb::gil_scoped_release release;
-        int clean_end = k0;
-        while (clean_end < n && pose_is_clean(T.data() + 16 * static_cast<size_t>(clean_end))) ++clean_end;
-        k1 = follow_path(k.arm(), T.data(), k0, clean_end, q_good.data(), qlp, max_step, tol, max_iter, q.data(),
-                         it.data(), pe.data(), oe.data(), step.data(), tm.data());
+        k1 = follow_path(k.arm(), T.data(), k0, n, q_good.data(), qlp, max_step, tol, max_iter, q.data(), it.data(),
+                         pe.data(), oe.data(), step.data(), tm.data());
     }
     return nb::make_tuple(k1, q, it, pe, oe, step, tm);
 }

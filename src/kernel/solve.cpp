@@ -238,6 +238,22 @@ bool follow(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const doubl
     return true;
 }
 
+bool pose_is_clean(const double* T) {
+    if (T[12] != 0.0 || T[13] != 0.0 || T[14] != 0.0 || T[15] != 1.0) return false;
+    for (int i = 0; i < 12; ++i)
+        if (!std::isfinite(T[i])) return false;
+    for (int i = 3; i < 12; i += 4)
+        if (std::fabs(T[i]) > config::MAX_TRANSLATION) return false;
+    for (int i = 0; i < 3; ++i)
+        for (int j = i; j < 3; ++j) {
+            const double d = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j] - (i == j ? 1.0 : 0.0);
+            if (std::fabs(d) > config::ORTHO_TOL) return false;
+        }
+    const double det = T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8]) +
+                       T[2] * (T[4] * T[9] - T[5] * T[8]);
+    return det >= 0.0;
+}
+
 namespace {
 double max_abs_diff(const double* a, const double* b) {
     double m = 0.0;
@@ -257,6 +273,7 @@ int follow_path(const ArmConstants& arm, const double* T, int k0, int k_end, con
     for (int k = k0; k < k_end; ++k) {
         const auto t0 = clock::now();
         const double* Tk = T + 16 * static_cast<size_t>(k);
+        if (!pose_is_clean(Tk)) return k;  // for the caller's full check
         const Mat3 R{Tk[0], Tk[1], Tk[2], Tk[4], Tk[5], Tk[6], Tk[8], Tk[9], Tk[10]};
         const Vec3 p{Tk[3], Tk[7], Tk[11]};
         double widen = 0.0;

@@ -589,9 +589,8 @@ def _track_points(arm, T_all, q0, tol, max_step, callback, ik_options, first=Non
     gap = 0
     t_start = time.perf_counter()
     T_c = np.ascontiguousarray(T_all, dtype=float) if follow is not None else None
-    k = -1
-    while k + 1 < n:
-        k += 1
+    k = 0
+    while k < n:
         if follow is not None and q_good is not None and gap == 0 and not (k == 0 and first is not None):
             # the points continuation accepts, in one kernel call (the rules of the loop below)
             k1, qs, its, pes, oes, dqs, dts = solver.follow_path(
@@ -687,6 +686,7 @@ def _track_points(arm, T_all, q0, tol, max_step, callback, ik_options, first=Non
         times[k] = time.perf_counter() - t0
         if callback is not None:
             callback(k + 1, n)
+        k += 1
     total = time.perf_counter() - t_start
     if until_failure:
         return n

@@ -554,6 +554,10 @@ void test_follow_path(const ArmConstants& arm, std::mt19937_64& rng) {
     const int k2 = follow_path(arm, T.data(), 0, n, qa, nullptr, max_step, 1e-10, 30, q.data(), it.data(), pe.data(),
                                oe.data(), step.data(), tm.data());
     check(k2 == 120, "follow_path stops at an unreachable point", fmt("stopped at %g", k2));
+    T[16 * 60 + 15] = 1.0 + 1e-3;  // not a rigid transform: left to the caller's full check
+    const int k3 = follow_path(arm, T.data(), 0, n, qa, nullptr, max_step, 1e-10, 30, q.data(), it.data(), pe.data(),
+                               oe.data(), step.data(), tm.data());
+    check(k3 == 60, "follow_path stops at a pose that is not clean", fmt("stopped at %g", k3));
 }
 
 }  // namespace

@@ -61,12 +61,18 @@ void solve_pose(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const d
 bool follow(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_prev, double max_step,
             double tol, int max_iter, PoseResult& res, bool flag_singular = true);
 
+// The common case of a target pose (row-major 4×4): finite, translation within
+// MAX_TRANSLATION, last row exactly (0, 0, 0, 1), rotation orthonormal within ORTHO_TOL and
+// right-handed.  Anything else is left to the Python layer's full check (which names the
+// fault, or repairs and warns).
+bool pose_is_clean(const double* T);
+
 // Points [k0, k_end) of a path followed by continuation, as trajectory.track does for each
 // point while the path stays on one branch: point k is solved by follow() from the
 // joint-velocity prediction q_good + (q_good − q_last) (from q_good alone when q_last is null,
 // i.e. at the first point after a start or a failure), with max_step widened by the
 // prediction's own step, and accepted when no joint moved more than max_step from q_good.
-// T: row-major 4×4 poses (clean rigid transforms; the caller checks them).  Writes, for
+// T: row-major 4×4 poses; the run also stops at a pose that is not pose_is_clean.  Writes, for
 // each accepted point j = k − k0: q_out[6 j ..], it_out, pe_out, oe_out, step_out (largest
 // joint change from the point before, rad) and time_out (s).  Returns the index of the
 // first point not accepted (k_end when every one is).
