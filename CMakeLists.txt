@@ -27,6 +27,10 @@ add_library(offsetik_kernel STATIC
   src/kernel/solve.cpp
   src/kernel/all.cpp
   src/kernel/scan.cpp
+  src/kernel/dense.cpp
+  src/kernel/general.cpp
+  src/kernel/model.cpp
+  src/kernel/pieper.cpp
 )
 target_include_directories(offsetik_kernel PUBLIC src/kernel/include)
 set_target_properties(offsetik_kernel PROPERTIES POSITION_INDEPENDENT_CODE ON)

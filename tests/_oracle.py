@@ -327,6 +327,21 @@ class Chain:
     def errors(self, q, T) -> tuple[float, float]:
         return pose_errors(self.fk(q), T)
 
+    def locked(self, index: int, value: float) -> Chain:
+        """The chain with joint ``index`` (0-based) fixed at ``value`` (radians): its rotation
+        folded into the next joint's ``pre`` (or the tool)."""
+        R = homog(_rodrigues(self.axes[index], np.array([value]))[0])
+        fold = self.pre[index] @ R
+        pre = list(self.pre[:index]) + list(self.pre[index + 1:])
+        tool = self.tool
+        if index + 1 < len(self.pre):
+            pre[index] = fold @ self.pre[index + 1]
+        else:
+            tool = fold @ self.tool
+        keep = [i for i in range(len(self.axes)) if i != index]
+        return Chain(pre, [self.axes[i] for i in keep], tool, self.lower[keep], self.upper[keep],
+                     tuple(self.names[i] for i in keep) if self.names else ())
+
 
 # ----------------------------------------------------------------------------- oracle
 def _orientation_error(R: np.ndarray, Rt: np.ndarray) -> np.ndarray:

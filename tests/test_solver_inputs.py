@@ -294,21 +294,22 @@ def test_error_types(hsr):
         hsr.ik(np.eye(3))
 
 
-def test_unsupported_geometry_is_reported_and_solved_numerically(odd_arm, rng):
+def test_arm_outside_the_seed_structure_is_solved_by_the_general_elimination(odd_arm, rng):
     """tests/models/odd_frames.urdf (foundation tests) has axes 2 and 3 perpendicular: the
     virtual-wrist method does not apply.  The arm says so at load time, and both entry points
-    still solve with the multi-start Newton, flagged complete=False (checked by yourdfpy-free
-    Pinocchio FK of the arm: every answer reproduces the pose)."""
+    solve it completely with the general 6R elimination (checked by Pinocchio FK of the arm:
+    every answer reproduces the pose; the configuration the pose came from is found)."""
     sc = odd_arm.solver_class
-    assert sc.kind == "numeric" and not sc.complete and "axes 2 and 3" in sc.reason
-    q = rng.uniform(odd_arm.lower, odd_arm.upper)
-    T = odd_arm.fk(q)
-    r = odd_arm.ik(T)
-    assert r.success and not r.complete
-    assert np.abs(odd_arm.fk(r.q) - T).max() < 1e-9 and odd_arm.within_limits(r.q)
-    sols = odd_arm.ik_all(T)
-    assert sols and all(not s.complete for s in sols)
-    assert min(np.linalg.norm(s.q - q) for s in sols) < 1e-6  # the configuration FK came from
+    assert sc.kind == "general" and sc.complete and "axes 2 and 3" in sc.reason
+    for _ in range(5):
+        q = rng.uniform(odd_arm.lower, odd_arm.upper)
+        T = odd_arm.fk(q)
+        r = odd_arm.ik(T)
+        assert r.success and r.complete
+        assert np.abs(odd_arm.fk(r.q) - T).max() < 1e-9 and odd_arm.within_limits(r.q)
+        sols = odd_arm.ik_all(T)
+        assert sols and all(s.complete for s in sols)
+        assert min(O.angle_diff(s.q, q).max() for s in sols) < 1e-6  # the configuration FK came from
 
 
 def test_unreachable_pose_never_gives_nan(hsr):

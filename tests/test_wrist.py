@@ -168,18 +168,23 @@ def test_general_wrist_distances(general_arm):
     assert f"{expected[2] * 1e3:.3f}" in w.summary
 
 
-def test_general_wrist_results_are_not_complete(general_arm):
-    """A general wrist has no complete search: ik_all says so, and what it returns is right."""
+def test_general_wrist_results_are_complete(general_arm):
+    """A general wrist is solved by the general 6R elimination: ik_all says its set is
+    complete, and it is the in-limit set the test's brute-force oracle finds."""
     arm, chain = general_arm
+    assert arm.solver_class.kind == "general" and arm.solver_class.complete
     rng = np.random.default_rng(5)
     for q in arm.random_q(5, rng):
         T = chain.fk(q)
         res = arm.ik_all(T)
-        assert res, "seeded Newton found nothing on a general wrist"
         for r in res:
-            assert r.complete is False
+            assert r.complete is True
             pe, oe = chain.errors(r.q, T)
             assert pe < 1e-10 and oe < 1e-10
+        oracle = O.in_limit_solutions(chain, T, n_starts=400, rng=rng, extra_starts=q)
+        assert len(res) == len(oracle)
+        for o in oracle:
+            assert any(O.same_mod_2pi(o, r.q, 1e-6) for r in res)
 
 
 def test_classify_wrist_tolerance_argument(general_arm):

@@ -12,15 +12,6 @@ namespace {
 
 using Start = AllStart;
 
-double max_angle_diff(const double* a, const double* b) {
-    double m = 0.0;
-    for (int i = 0; i < 6; ++i) {
-        double d = pymod(std::fabs(a[i] - b[i]), kTwoPi);
-        d = std::min(d, kTwoPi - d);
-        m = std::max(m, d);
-    }
-    return m;
-}
 bool same(const double* a, const double* b) { return max_angle_diff(a, b) < config::DEDUP_TOL; }
 
 double error_of(const ArmConstants& arm, const double* q, const Mat3& R, const Vec3& p) {
@@ -98,7 +89,7 @@ void repolish(const ArmConstants& arm, const Scan& scan, const Mat3& R, const Ve
               const std::vector<Start>& starts, std::vector<NewtonResult>& polished, const std::vector<int>& scan_pos,
               ScanWork& sw, std::vector<int>& bad, std::vector<int>& good, std::vector<double>& buf, AllWork& aw) {
     const double tol = opt.tol;
-    auto bracketed = [&](int k) { return sw.cand[scan_pos[k]].bracket >= 0; };
+    auto bracketed = [&](int k) { return scan_pos[k] >= 0 && sw.cand[scan_pos[k]].bracket >= 0; };
     // Newton from a quickly refined root landed on a root outside that root's bracket (two
     // roots a fold apart: both starts may land on one of them)
     auto left_bracket = [&](int k) {
@@ -169,11 +160,102 @@ void repolish(const ArmConstants& arm, const Scan& scan, const Mat3& R, const Ve
     for (int m : back) polished[bad[m]] = old[m];
 }
 
+// Branch `branch` of the θ6 search sampled on the grid: θ6 into w.t2, joints (n x 6) into
+// w.Q2, reach excess into w.e2.
+void sample_branch(const Scan& scan, const Mat3& R, const Vec3& p, int branch, AllWork& w) {
+    const int n = config::GRID;
+    const double h = kTwoPi / n;
+    w.t2.resize(n);
+    w.Q2.resize(6 * n);
+    w.e2.resize(n);
+    w.br2.resize(n);
+    for (int i = 0; i < n; ++i) {
+        w.t2[i] = -kPi + h * i;
+        w.br2[i] = branch;
+    }
+    scan.joint_angles(R, p, w.t2.data(), w.br2.data(), n, w.Q2.data(), w.e2.data());
+}
+
+// Golden-section minimum of f(t, q) (q: the configuration at t, written by f) over [a, b]
+// in `iters` steps; the argmin's configuration goes to q_best, its value is returned.
+template <class Fn>
+double golden_min(double a, double b, int iters, Fn f, double* q_best) {
+    constexpr double g = 0.6180339887498949;
+    double q1[6], q2[6];
+    double x1 = b - g * (b - a), x2 = a + g * (b - a);
+    double f1 = f(x1, q1), f2 = f(x2, q2);
+    for (int it = 0; it < iters; ++it) {
+        if (f1 <= f2) {
+            b = x2;
+            x2 = x1;
+            f2 = f1;
+            for (int c = 0; c < 6; ++c) q2[c] = q1[c];
+            x1 = b - g * (b - a);
+            f1 = f(x1, q1);
+        } else {
+            a = x1;
+            x1 = x2;
+            f1 = f2;
+            for (int c = 0; c < 6; ++c) q1[c] = q2[c];
+            x2 = a + g * (b - a);
+            f2 = f(x2, q2);
+        }
+    }
+    const double* best = f1 <= f2 ? q1 : q2;
+    for (int c = 0; c < 6; ++c) q_best[c] = best[c];
+    return std::min(f1, f2);
+}
+
+// A branch of the θ6 search flagged a family: when the pose is only near a family pose
+// (θ5 = 1e-8 on a UR), its isolated solutions are where the pose error along the branch is
+// least.  Sampled on the grid (joints 1-5 from the scan's closed form at each θ6), every
+// marked local minimum below FAMILY_NEAR_ERR is refined by golden section on the pose error
+// and added as a start.  An exact family (the error along its stretch is rounding noise,
+// below FAMILY_FLAT_ERR) adds nothing: its representative stands for it.
+void family_minima(const ArmConstants& arm, const Scan& scan, const Mat3& R, const Vec3& p, int branch,
+                   AllWork& w, std::vector<Start>& starts) {
+    const int n = config::GRID;
+    const double h = kTwoPi / n;
+    sample_branch(scan, R, p, branch, w);
+    const std::vector<double>&t6 = w.t2, &Q = w.Q2, &exc = w.e2;
+    std::vector<double>& err = w.buf;
+    err.resize(n);
+    double emax = 0.0;  // over the family's stretch (the samples near solving the pose)
+    for (int i = 0; i < n; ++i) {
+        err[i] = exc[i] > config::SCAN_EXCESS_TOL ? 1e300 : error_of(arm, &Q[6 * i], R, p);
+        if (err[i] < config::FAMILY_NEAR_ERR) emax = std::max(emax, err[i]);
+    }
+    if (emax < config::FAMILY_FLAT_ERR) return;  // an exact family: rounding noise, no dip
+    auto err_at = [&](double t, double* q) {
+        double e;
+        scan.joint_angles(R, p, &t, &branch, 1, q, &e);
+        return e > config::SCAN_EXCESS_TOL ? 1e300 : error_of(arm, q, R, p);
+    };
+    for (int i = 0; i < n; ++i) {
+        const double el = err[(i + n - 1) % n], e = err[i], er = err[(i + 1) % n];
+        // a dip: both neighbours clearly above the rounding noise of an exact family's stretch
+        const double en = std::min(el, er);
+        if (!(e < config::FAMILY_NEAR_ERR && en > config::FAMILY_FLAT_ERR && e <= el && e <= er)) continue;
+        double best[6];
+        golden_min(t6[i] - h, t6[i] + h, config::FAMILY_NEAREST_ITERS, err_at, best);
+        Start st;
+        for (int c = 0; c < 6; ++c) st.q[c] = best[c];
+        st.origin = Origin::Scan;
+        st.branch = branch;
+        st.singular = true;
+        starts.push_back(st);
+    }
+}
+
 }  // namespace
 
-void solve_all(const ArmConstants& arm, const Scan* scan, const Mat3& R, const Vec3& p, const double* qr,
-               const AllOptions& opt, const double* window, const double* known, AllWork& w) {
-    arm.require_analytic();
+void solve_all(const Model& model, const Mat3& R, const Vec3& p, const double* qr, const AllOptions& opt,
+               const double* window, const double* known, AllWork& w) {
+    model.require_complete();
+    const ArmConstants& arm = model.arm();
+    const Scan* scan = model.scan();
+    w.incomplete = false;
+    w.best = Attempt{};
     const double tol = opt.tol;
     w.found.clear();
     w.outside.clear();
@@ -256,10 +338,41 @@ void solve_all(const ArmConstants& arm, const Scan* scan, const Mat3& R, const V
             extra_seeds = false;
             if (starts.empty()) return;
         }
+        if (sw.families > 0 && !window) {
+            bool done[4] = {false, false, false, false};
+            const size_t scan_starts = starts.size();
+            for (const Candidate& c : sw.cand)
+                if (c.family && !done[c.branch]) {
+                    done[c.branch] = true;
+                    family_minima(arm, *scan, R, p, c.branch, w, starts);
+                }
+            for (size_t k = scan_starts; k < starts.size(); ++k) scan_pos.push_back(-1);
+        }
     }
+    // the candidates of the general elimination or of Pieper's quartic (q_of(k): the k-th)
+    auto add_candidates = [&](int n, Origin origin, auto q_of) {
+        for (int k = 0; k < n; ++k) {
+            Start st;
+            const double* q = q_of(k);
+            for (int c = 0; c < 6; ++c) st.q[c] = q[c];
+            st.origin = origin;
+            st.branch = k;
+            st.singular = false;
+            starts.push_back(st);
+        }
+    };
+    if (const General* g = model.general()) {
+        const int n = g->candidates(R, p, w.gcand, w.general);
+        if (n < 0) w.incomplete = true;  // the elimination failed numerically on this pose
+        add_candidates(n, Origin::General, [&](int k) { return w.gcand[k].q; });
+    }
+    if (const Pieper* pp = model.pieper())
+        add_candidates(pp->candidates(R, p, w.pcand), Origin::Pieper, [&](int k) { return w.pcand[k].q; });
     const int families = scan ? sw.families : 0;
     if (scan && sw.unreachable) return;  // no θ6 places the wrist centre: nothing to polish
-    if (!scan || extra_seeds || starts.empty()) {
+    const bool seeded = (model.general() || model.pieper()) ? (extra_seeds || w.incomplete)
+                                                            : (!scan || extra_seeds || starts.empty());
+    if (model.has_seeds() && seeded) {
         AnalyticSolution s[8];
         seeds(arm, R, p, opt.seed, qr, s);
         for (const AnalyticSolution& a : s) {
@@ -289,6 +402,16 @@ void solve_all(const ArmConstants& arm, const Scan* scan, const Mat3& R, const V
     }
     for (size_t k = 0; k < starts.size(); ++k) {
         const NewtonResult& r = polished[k];
+        if (!w.best.valid || r.err() < w.best.err) {
+            w.best.valid = true;
+            w.best.err = r.err();
+            for (int c = 0; c < 6; ++c) w.best.q[c] = r.q[c];
+            w.best.iterations = r.iterations;
+            w.best.pe = r.pe;
+            w.best.oe = r.oe;
+            w.best.branch = starts[k].branch;
+            w.best.origin = starts[k].origin;
+        }
         if (r.err() >= tol) continue;
         double qw[6];
         double viol = wrap_into_limits(arm, r.q, qr, qw);
@@ -349,17 +472,8 @@ void family_nearest(const ArmConstants& arm, const Scan& scan, const Mat3& R, co
                     const AllOptions& opt, AllWork& w, Solution& s) {
     const int n = config::GRID;
     const double h = kTwoPi / n;
-    std::vector<double>&t6 = w.t2, &Q = w.Q2, &exc = w.e2;
-    std::vector<int>& br = w.br2;
-    t6.resize(n);
-    Q.resize(6 * n);
-    exc.resize(n);
-    br.resize(n);
-    for (int i = 0; i < n; ++i) {
-        t6[i] = -kPi + h * i;
-        br[i] = s.branch;
-    }
-    scan.joint_angles(R, p, t6.data(), br.data(), n, Q.data(), exc.data());
+    sample_branch(scan, R, p, s.branch, w);
+    const std::vector<double>&t6 = w.t2, &Q = w.Q2, &exc = w.e2;
     // squared distance to qr of the family's point at θ6 (wrapped into the limits nearest
     // qr), +inf off the family (not solving the pose to tol) or outside the limits
     constexpr double kOff = 1e300;
@@ -388,29 +502,11 @@ void family_nearest(const ArmConstants& arm, const Scan& scan, const Mat3& R, co
         return d2_of(q, e, x);
     };
     // golden section on [θ − h, θ + h] around the nearest sample
-    constexpr double g = 0.6180339887498949;
-    double a = t6[ib] - h, b = t6[ib] + h, q1[6], q2[6];
-    double x1 = b - g * (b - a), x2 = a + g * (b - a);
-    double f1 = d2_at(x1, q1), f2 = d2_at(x2, q2);
-    for (int it = 0; it < config::FAMILY_NEAREST_ITERS; ++it) {
-        if (f1 <= f2) {
-            b = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = b - g * (b - a);
-            f1 = d2_at(x1, q1);
-        } else {
-            a = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = a + g * (b - a);
-            f2 = d2_at(x2, q2);
-        }
-    }
+    double golden[6];
+    const double fg = golden_min(t6[ib] - h, t6[ib] + h, config::FAMILY_NEAREST_ITERS, d2_at, golden);
     // the golden-section point, else the nearest sample: taken as it is when it solves the
     // pose to tol, polished by Newton otherwise; s replaced when the result is nearer qr
-    const double* golden = f1 <= f2 ? q1 : q2;
-    const double* tries[2] = {std::min(f1, f2) < best ? golden : &Q[6 * ib], &Q[6 * ib]};
+    const double* tries[2] = {fg < best ? golden : &Q[6 * ib], &Q[6 * ib]};
     double dold = 0.0;
     for (int c = 0; c < 6; ++c) dold += (s.q[c] - qr[c]) * (s.q[c] - qr[c]);
     for (const double* start : tries) {

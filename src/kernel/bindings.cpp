@@ -19,6 +19,8 @@
 #include "offsetik/all.hpp"
 #include "offsetik/arm.hpp"
 #include "offsetik/config.hpp"
+#include "offsetik/general.hpp"
+#include "offsetik/model.hpp"
 #include "offsetik/newton.hpp"
 #include "offsetik/scan.hpp"
 #include "offsetik/seed.hpp"
@@ -99,6 +101,7 @@ const double* read_qref_many(nb::object o, size_t n, In& hold) {
     return hold.data();
 }
 
+// The Python handle of a Model (model.hpp): built once, read-only afterwards.
 class Kernel {
 public:
     Kernel(In screws, In home, In lower, In upper, int kind, In center, In shifts, double hess_bound) {
@@ -109,22 +112,94 @@ public:
         check_shape(center, {3}, "center");
         check_shape(shifts, {3, 3}, "shifts");
         if (kind < 0 || kind > 2) throw std::invalid_argument("kernel: wrist kind must be 0, 1 or 2");
-        arm_ = std::make_unique<ArmConstants>(screws.data(), home.data(), lower.data(), upper.data(), kind,
-                                              center.data(), shifts.data(), hess_bound);
-        if (kind == 1) scan_ = std::make_unique<Scan>(*arm_);
+        model_ = std::make_unique<Model>(screws.data(), home.data(), lower.data(), upper.data(), kind, center.data(),
+                                         shifts.data(), hess_bound);
     }
-    const ArmConstants& arm() const { return *arm_; }
-    // the θ6 search (offset wrists only; null otherwise)
-    const Scan* scan() const { return scan_.get(); }
+    const Model& model() const { return *model_; }
+    const ArmConstants& arm() const { return model_->arm(); }
+    const Scan* scan() const { return model_->scan(); }
     const Scan& require_scan() const {
-        if (!scan_) throw std::invalid_argument("kernel: the θ6 scan exists for offset wrists (kind 1) only");
-        return *scan_;
+        if (!scan()) throw std::invalid_argument("kernel: the θ6 scan exists for offset wrists (kind 1) only");
+        return *scan();
+    }
+    const General& require_general() const {
+        if (!model_->general())
+            throw std::invalid_argument("kernel: the general elimination exists for general arms only");
+        return *model_->general();
     }
 
 private:
-    std::unique_ptr<const ArmConstants> arm_;
-    std::unique_ptr<const Scan> scan_;
+    std::unique_ptr<const Model> model_;
 };
+
+// The arm's solver class (model.hpp SolverKind as a name) and, for general arms, the
+// elimination's arrangement and self-test.
+nb::dict solver_info(const Kernel& k) {
+    static const char* kinds[5] = {"spherical", "offset", "general", "numeric", "pieper"};
+    nb::dict d;
+    d["kind"] = kinds[static_cast<int>(k.model().kind())];
+    d["seeds"] = k.model().has_seeds();
+    d["complete"] = k.model().complete();
+    if (const Pieper* pp = k.model().pieper()) d["reversed"] = pp->reversed();
+    if (!k.model().general()) return d;
+    const General& g = *k.model().general();
+    d["ok"] = g.ok();
+    d["shift"] = g.arrangement().shift;
+    d["rev"] = g.arrangement().rev;
+    d["eig"] = g.arrangement().eig;
+    d["mult"] = g.arrangement().mult;
+    d["tested"] = g.tested();
+    d["recovered"] = g.recovered();
+    d["score"] = g.score();
+    return d;
+}
+
+// Pieper's method built on this arm (whatever its class) and its candidates for one pose:
+// (applies, reversed, q (n, 6)) -- for the tests of pieper.cpp.
+nb::tuple pieper_candidates(const Kernel& k, In T) {
+    check_shape(T, {4, 4}, "pose");
+    Mat3 R;
+    Vec3 p;
+    to_pose(T.data(), R, p);
+    const Pieper pp(k.arm(), config::PIEPER_MEET_TOL);
+    PieperCandidate c[16];
+    const int n = pp.candidates(R, p, c);
+    auto q = empty<double>({static_cast<size_t>(n), 6});
+    for (int i = 0; i < n; ++i) std::memcpy(q.data() + 6 * i, c[i].q, sizeof(double) * 6);
+    return nb::make_tuple(pp.ok(), pp.reversed(), q);
+}
+
+nb::list branch_labels() {
+    nb::list out;
+    char buf[24];
+    for (int c = 0; c < kBranchCodes; ++c) {
+        branch_label(c, buf);
+        out.append(nb::str(buf));
+    }
+    return out;
+}
+
+nb::tuple general_candidates(const Kernel& k, In T) {
+    check_shape(T, {4, 4}, "pose");
+    Mat3 R;
+    Vec3 p;
+    to_pose(T.data(), R, p);
+    GeneralWork w;
+    GeneralCandidate c[24];
+    int n;
+    {
+        nb::gil_scoped_release release;
+        n = k.require_general().candidates(R, p, c, w);
+    }
+    const size_t m = n < 0 ? 0 : static_cast<size_t>(n);
+    auto q = empty<double>({m, 6});
+    auto im = empty<double>({m});
+    for (size_t i = 0; i < m; ++i) {
+        std::memcpy(q.data() + 6 * i, c[i].q, sizeof(double) * 6);
+        im.data()[i] = c[i].imag;
+    }
+    return nb::make_tuple(n, q, im);
+}
 
 nb::tuple fk_many(const Kernel& k, In Q, bool with_jacobian) {
     check_shape(Q, {-1, 6}, "q");
@@ -247,22 +322,25 @@ nb::tuple newton_many(const Kernel& k, In Q0, In T, double tol, int max_iter) {
 }
 
 // ---- every solution, and the whole of ik (first stage + complete search) ----
-nb::tuple attempt_tuple(const Attempt& a) { return nb::make_tuple(a.err, vec6(a.q), a.iterations, a.pe, a.oe, a.branch); }
+// (err, q, iterations, pe, oe, branch code)
+nb::tuple attempt_tuple(const Attempt& a) {
+    return nb::make_tuple(a.err, vec6(a.q), a.iterations, a.pe, a.oe, branch_code(a.origin, a.branch));
+}
 
 nb::list found_list(const AllWork& w) {
     nb::list out;
     for (const Solution& s : w.found)
-        out.append(nb::make_tuple(vec6(s.q), s.iterations, s.pe, s.oe, static_cast<int>(s.origin), s.branch, s.singular));
+        out.append(nb::make_tuple(vec6(s.q), s.iterations, s.pe, s.oe, branch_code(s.origin, s.branch), s.singular));
     return out;
 }
 nb::list outside_list(const AllWork& w) {
     nb::list out;
     for (const OutsideSolution& s : w.outside)
-        out.append(nb::make_tuple(s.violation, vec6(s.q), s.iterations, s.pe, s.oe, static_cast<int>(s.origin), s.branch));
+        out.append(nb::make_tuple(s.violation, vec6(s.q), s.iterations, s.pe, s.oe, branch_code(s.origin, s.branch)));
     return out;
 }
 
-// ik of one pose, complete: (status, q, it, pe, oe, branch, from_scan, reason, singular,
+// ik of one pose, complete: (status, q, it, pe, oe, branch code, reason, singular, complete,
 // best, near, min_excess, outside).  status 2: no in-limit solution (best/near/outside
 // and min_excess feed the failure diagnosis); status 3: the pose is not a clean rigid
 // transform (nothing solved: the caller checks it in full).  q is a read-only array.
@@ -278,14 +356,14 @@ nb::tuple ik_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
     AllWork w;
     {
         nb::gil_scoped_release release;
-        solve_pose_complete(k.arm(), k.scan(), R, p, qp, options(tol, max_iter, seed, nearest), w, r);
+        solve_pose_complete(k.model(), R, p, qp, options(tol, max_iter, seed, nearest), w, r);
     }
     nb::object best = r.best.valid ? nb::object(attempt_tuple(r.best)) : nb::none();
     nb::object near = r.near.valid ? nb::object(attempt_tuple(r.near)) : nb::none();
     const bool failed = r.status == Status::Failed;
     auto qa = readonly6(r.q);
-    return nb::make_tuple(static_cast<int>(r.status), qa, r.iterations, r.pe, r.oe, r.branch, r.from_scan,
-                          static_cast<int>(r.reason), r.singular, best, near,
+    return nb::make_tuple(static_cast<int>(r.status), qa, r.iterations, r.pe, r.oe, branch_code(r.origin, r.branch),
+                          static_cast<int>(r.reason), r.singular, r.complete, best, near,
                           k.scan() && failed ? w.scan.min_excess : 0.0, failed ? outside_list(w) : nb::list());
 }
 
@@ -349,28 +427,27 @@ nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
     auto pe = empty<double>({n});
     auto oe = empty<double>({n});
     auto branch = empty<int8_t>({n});
-    auto from_scan = empty<bool>({n});
+    auto complete = empty<bool>({n});
     auto reason = empty<int8_t>({n});
     auto singular = empty<bool>({n});
     const SolveOptions opt = options(tol, max_iter, seed, nearest);
-    k.arm().require_analytic();
+    k.model().require_complete();
     {
         nb::gil_scoped_release release;
-        const ArmConstants& arm = k.arm();
         AllWork w;
         for (size_t i = 0; i < n; ++i) {
             Mat3 R;
             Vec3 p;
             to_pose(T.data() + 16 * i, R, p);
             PoseResult r;
-            solve_pose_complete(arm, k.scan(), R, p, qr ? qr + 6 * i : nullptr, opt, w, r);
+            solve_pose_complete(k.model(), R, p, qr ? qr + 6 * i : nullptr, opt, w, r);
             status.data()[i] = static_cast<int8_t>(r.status);
             std::memcpy(q.data() + 6 * i, r.q, sizeof r.q);
             it.data()[i] = r.iterations;
             pe.data()[i] = r.pe;
             oe.data()[i] = r.oe;
-            branch.data()[i] = static_cast<int8_t>(r.branch);
-            from_scan.data()[i] = r.from_scan;
+            branch.data()[i] = static_cast<int8_t>(branch_code(r.origin, r.branch));
+            complete.data()[i] = r.complete;
             reason.data()[i] = static_cast<int8_t>(r.reason);
             singular.data()[i] = r.singular;
         }
@@ -382,7 +459,7 @@ nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
     d["position_error"] = pe;
     d["orientation_error"] = oe;
     d["branch"] = branch;
-    d["from_scan"] = from_scan;
+    d["complete"] = complete;
     d["reason"] = reason;
     d["singular"] = singular;
     return d;
@@ -397,7 +474,8 @@ AllOptions all_options(double tol, int max_iter, int seed, bool extra_seeds) {
     return o;
 }
 
-// Every in-limit solution of one pose: (found, outside, min_excess).
+// Every in-limit solution of one pose: (found, outside, min_excess, complete); found rows
+// (q, it, pe, oe, branch code, singular), outside rows (violation, q, it, pe, oe, code).
 nb::tuple solve_all_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool extra_seeds) {
     check_shape(T, {4, 4}, "pose");
     Mat3 R;
@@ -409,20 +487,21 @@ nb::tuple solve_all_one(const Kernel& k, In T, nb::object q_ref, double tol, int
     thread_local AllWork w;
     {
         nb::gil_scoped_release release;
-        solve_all(k.arm(), k.scan(), R, p, qp, all_options(tol, max_iter, seed, extra_seeds), nullptr, nullptr, w);
+        solve_all(k.model(), R, p, qp, all_options(tol, max_iter, seed, extra_seeds), nullptr, nullptr, w);
     }
-    return nb::make_tuple(found_list(w), outside_list(w), k.scan() ? w.scan.min_excess : 0.0);
+    return nb::make_tuple(found_list(w), outside_list(w), k.scan() ? w.scan.min_excess : 0.0, !w.incomplete);
 }
 
-// Every in-limit solution of many poses, flat: counts (N,), and per solution q, it, pe, oe,
-// origin, branch, singular.
+// Every in-limit solution of many poses, flat: counts (N,) and complete (N,), and per
+// solution q, it, pe, oe, branch code, singular.
 nb::dict ik_all_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool extra_seeds) {
     check_shape(T, {-1, 4, 4}, "poses");
     const size_t n = T.shape(0);
     In Qr;
     const double* qr = read_qref_many(q_ref, n, Qr);
-    k.arm().require_analytic();
+    k.model().require_complete();
     auto counts = empty<int32_t>({n});
+    auto complete = empty<bool>({n});
     std::vector<Solution> all;
     {
         nb::gil_scoped_release release;
@@ -433,8 +512,9 @@ nb::dict ik_all_many(const Kernel& k, In T, nb::object q_ref, double tol, int ma
             Mat3 R;
             Vec3 p;
             to_pose(T.data() + 16 * i, R, p);
-            solve_all(k.arm(), k.scan(), R, p, qr ? qr + 6 * i : nullptr, opt, nullptr, nullptr, w);
+            solve_all(k.model(), R, p, qr ? qr + 6 * i : nullptr, opt, nullptr, nullptr, w);
             counts.data()[i] = static_cast<int32_t>(w.found.size());
+            complete.data()[i] = !w.incomplete;
             all.insert(all.end(), w.found.begin(), w.found.end());
         }
     }
@@ -443,7 +523,6 @@ nb::dict ik_all_many(const Kernel& k, In T, nb::object q_ref, double tol, int ma
     auto it = empty<int32_t>({m});
     auto pe = empty<double>({m});
     auto oe = empty<double>({m});
-    auto origin = empty<int8_t>({m});
     auto branch = empty<int8_t>({m});
     auto singular = empty<bool>({m});
     for (size_t j = 0; j < m; ++j) {
@@ -451,8 +530,7 @@ nb::dict ik_all_many(const Kernel& k, In T, nb::object q_ref, double tol, int ma
         it.data()[j] = all[j].iterations;
         pe.data()[j] = all[j].pe;
         oe.data()[j] = all[j].oe;
-        origin.data()[j] = static_cast<int8_t>(all[j].origin);
-        branch.data()[j] = static_cast<int8_t>(all[j].branch);
+        branch.data()[j] = static_cast<int8_t>(branch_code(all[j].origin, all[j].branch));
         singular.data()[j] = all[j].singular;
     }
     nb::dict d;
@@ -461,8 +539,8 @@ nb::dict ik_all_many(const Kernel& k, In T, nb::object q_ref, double tol, int ma
     d["iterations"] = it;
     d["position_error"] = pe;
     d["orientation_error"] = oe;
-    d["origin"] = origin;
     d["branch"] = branch;
+    d["complete"] = complete;
     d["singular"] = singular;
     return d;
 }
@@ -592,58 +670,19 @@ double sigma_min(const Kernel& k, In q) {
     return jacobian_sigma_min(k.arm(), q.data());
 }
 
+// every config.hpp constant by name, and its description (units first)
 nb::dict constants() {
-    namespace c = offsetik::config;
     nb::dict d;
-    d["ORTHO_TOL"] = c::ORTHO_TOL;
-    d["MAX_TRANSLATION"] = c::MAX_TRANSLATION;
-    d["MAX_STEP"] = c::MAX_STEP;
-    d["RCOND_MIN"] = c::RCOND_MIN;
-    d["CHECK_STEP"] = c::CHECK_STEP;
-    d["DAMPING"] = c::DAMPING;
-    d["BOUNDS_KAPPA_MAX"] = c::BOUNDS_KAPPA_MAX;
-    d["BOUNDS_MARGIN"] = c::BOUNDS_MARGIN;
-    d["SUB_EPS"] = c::SUB_EPS;
-    d["PARALLEL"] = c::PARALLEL;
-    d["WRIST_SINGULAR"] = c::WRIST_SINGULAR;
-    d["EXACT_REFINE"] = c::EXACT_REFINE;
-    d["NEAR_SOLUTION"] = c::NEAR_SOLUTION;
-    d["DEDUP_TOL"] = c::DEDUP_TOL;
-    d["LIMIT_TOL"] = c::LIMIT_TOL;
-    d["COLD_TRIES"] = c::COLD_TRIES;
-    d["COLD_ITER"] = c::COLD_ITER;
-    d["SINGULAR_SIGMA"] = c::SINGULAR_SIGMA;
-    d["WARM_RADIUS"] = c::WARM_RADIUS;
-    d["SCAN_EXCESS_TOL"] = c::SCAN_EXCESS_TOL;
-    d["MERGE_EXCESS"] = c::MERGE_EXCESS;
-    d["SLOW_POLISH"] = c::SLOW_POLISH;
-    d["NEAR_TOL"] = c::NEAR_TOL;
-    d["MID_FACTOR"] = c::MID_FACTOR;
-    d["MID_FLOOR"] = c::MID_FLOOR;
-    d["CLIP_TOL"] = c::CLIP_TOL;
-    d["POLISH_BELOW"] = c::POLISH_BELOW;
-    d["REPLACE_MARGIN"] = c::REPLACE_MARGIN;
-    d["PIN_ITERS"] = c::PIN_ITERS;
-    d["GRID"] = c::GRID;
-    d["QUICK_ITERS"] = c::QUICK_ITERS;
-    d["REFINE_ITERS"] = c::REFINE_ITERS;
-    d["MIN_ITERS"] = c::MIN_ITERS;
-    d["ROOT_TOL"] = c::ROOT_TOL;
-    d["MERGE_F"] = c::MERGE_F;
-    d["ARC_ITERS"] = c::ARC_ITERS;
-    d["ARC_SUB"] = c::ARC_SUB;
-    d["MERGE_ITERS"] = c::MERGE_ITERS;
-    d["MIN_MARGIN"] = c::MIN_MARGIN;
-    d["TOUCH_TOL"] = c::TOUCH_TOL;
-    d["CLUSTER_F"] = c::CLUSTER_F;
-    d["BRACKET_SLACK"] = c::BRACKET_SLACK;
-    d["CLUSTER_SUB"] = c::CLUSTER_SUB;
-    d["FAMILY_TOL"] = c::FAMILY_TOL;
-    d["FAMILY_MIN"] = c::FAMILY_MIN;
-    d["FAMILY_NEAREST_ITERS"] = c::FAMILY_NEAREST_ITERS;
-    d["TOUCH_EXC"] = c::TOUCH_EXC;
-    d["FAR_MARGIN"] = c::FAR_MARGIN;
-    d["FAR_SPREAD"] = c::FAR_SPREAD;
+#define OFFSETIK_EXPORT_CONSTANT(type, name, value, doc) d[#name] = offsetik::config::name;
+    OFFSETIK_CONFIG(OFFSETIK_EXPORT_CONSTANT)
+#undef OFFSETIK_EXPORT_CONSTANT
+    return d;
+}
+nb::dict constant_docs() {
+    nb::dict d;
+#define OFFSETIK_EXPORT_DOC(type, name, value, doc) d[#name] = doc;
+    OFFSETIK_CONFIG(OFFSETIK_EXPORT_DOC)
+#undef OFFSETIK_EXPORT_DOC
     return d;
 }
 
@@ -686,7 +725,12 @@ NB_MODULE(_core, m) {
           "extra_seeds"_a);
     m.def("wrap_limits", &wrap_limits, "kernel"_a, "q"_a, "ref"_a.none() = nb::none());
     m.def("log3_many", &log3_many, "rotations"_a);
+    m.def("solver_info", &solver_info, "kernel"_a);
+    m.def("branch_labels", &branch_labels);
+    m.def("pieper_candidates", &pieper_candidates, "kernel"_a, "pose"_a);
+    m.def("general_candidates", &general_candidates, "kernel"_a, "pose"_a);
     m.def("constants", &constants);
+    m.def("constant_docs", &constant_docs);
     m.def("pose_is_clean", [](In T) {
         check_shape(T, {4, 4}, "pose");
         return pose_is_clean(T.data());

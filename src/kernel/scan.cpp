@@ -593,7 +593,7 @@ bool Scan::candidates(const Mat3& R, const Vec3& p, const double* window,
         fam[b] = true;
         if (nflat >= cfg::FAMILY_MIN) {
             int ib = -1;
-            double best = 0.0;
+            double best = 0.0, fmax = 0.0;
             for (int i = 0; i < n; ++i) {
                 if (!(std::fabs(F[b * n + i]) < cfg::FAMILY_TOL && valid[b * n + i])) continue;
                 // the representative does not depend on q_ref (ik's nearest point of the
@@ -603,8 +603,39 @@ bool Scan::candidates(const Mat3& R, const Vec3& p, const double* window,
                     ib = i;
                     best = d;
                 }
+                fmax = std::max(fmax, std::fabs(F[b * n + i]));
             }
-            out.push_back({th[ib], b, true, -1});
+            int roots = 0;
+            if (fmax >= cfg::FAMILY_FLAT) {
+                // a pose within rounding of a family pose (e.g. θ5 = 1e-8 on a UR): its isolated
+                // solutions are the sign changes of f along the branch, each bisected to the root
+                for (int i = 0; i < n; ++i) {
+                    const int j = (i + 1) % n;
+                    const double fi = F[b * n + i], fj = F[b * n + j];
+                    if (!(valid[b * n + i] && valid[b * n + j] && std::fabs(fi) < cfg::FAMILY_TOL &&
+                          std::fabs(fj) < cfg::FAMILY_TOL && ((fi < 0.0 && fj > 0.0) || (fi > 0.0 && fj < 0.0))))
+                        continue;
+                    double a = th[i], c = th[i] + step, fa = fi;
+                    for (int it = 0; it < cfg::FAMILY_BISECT; ++it) {
+                        const double m = 0.5 * (a + c), fm = f_at(K, B, m, b);
+                        if (fm == 0.0) {
+                            a = c = m;
+                            break;
+                        }
+                        if ((fm < 0.0) == (fa < 0.0)) {
+                            a = m;
+                            fa = fm;
+                        } else {
+                            c = m;
+                        }
+                    }
+                    out.push_back({wrap(0.5 * (a + c)), b, true, -1});
+                    ++roots;
+                }
+            }
+            // an exact family (any point solves the pose), or no root seen: the representative
+            // (solve_all adds the near family's most exact points, by the pose error itself)
+            if (fmax < cfg::FAMILY_FLAT || roots == 0) out.push_back({th[ib], b, true, -1});
         } else {
             // out of reach on (nearly) every sample: the point of least reach excess
             int ib = 0;

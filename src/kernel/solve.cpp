@@ -183,12 +183,12 @@ void warm(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double*
 }
 }  // namespace
 
-void solve_pose(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_ref,
-                const SolveOptions& opt, PoseResult& res) {
-    arm.require_analytic();
+void solve_pose(const Model& m, const Mat3& Rt, const Vec3& pt, const double* q_ref, const SolveOptions& opt,
+                PoseResult& res) {
+    m.require_complete();
     res = PoseResult{};
-    if (q_ref) warm(arm, Rt, pt, q_ref, opt, res);
-    else cold(arm, Rt, pt, opt, res);
+    if (q_ref) warm(m.arm(), Rt, pt, q_ref, opt, res);
+    else if (m.has_seeds()) cold(m.arm(), Rt, pt, opt, res);
 }
 
 
@@ -200,7 +200,7 @@ void take(const Solution& s, PoseResult& res) {
     res.pe = s.pe;
     res.oe = s.oe;
     res.branch = s.branch;
-    res.from_scan = s.origin == Origin::Scan;
+    res.origin = s.origin;
     res.reason = ReasonCode::Converged;
     res.singular = s.singular;
 }
@@ -213,8 +213,10 @@ double dist2(const double* a, const double* b) {
 
 // The solution of w.found nearest q_ref, a family's representative standing for its point
 // nearest q_ref (family_nearest); -1 when none.
-int nearest_found(const ArmConstants& arm, const Scan* scan, const Mat3& Rt, const Vec3& pt, const double* q_ref,
-                  const AllOptions& ao, AllWork& w) {
+int nearest_found(const Model& m, const Mat3& Rt, const Vec3& pt, const double* q_ref, const AllOptions& ao,
+                  AllWork& w) {
+    const ArmConstants& arm = m.arm();
+    const Scan* scan = m.scan();
     int best = -1;
     for (int j = 0; j < static_cast<int>(w.found.size()); ++j) {
         Solution& s = w.found[j];
@@ -301,9 +303,10 @@ int follow_path(const ArmConstants& arm, const double* T, int k0, int k_end, con
     return k_end;
 }
 
-void solve_pose_complete(const ArmConstants& arm, const Scan* scan, const Mat3& Rt, const Vec3& pt,
-                         const double* q_ref, const SolveOptions& opt, AllWork& w, PoseResult& res) {
-    solve_pose(arm, Rt, pt, q_ref, opt, res);
+void solve_pose_complete(const Model& m, const Mat3& Rt, const Vec3& pt, const double* q_ref,
+                         const SolveOptions& opt, AllWork& w, PoseResult& res) {
+    const Scan* scan = m.scan();
+    solve_pose(m, Rt, pt, q_ref, opt, res);
     if (res.status == Status::Solved) return;
     AllOptions ao;
     ao.tol = opt.tol;
@@ -313,8 +316,9 @@ void solve_pose_complete(const ArmConstants& arm, const Scan* scan, const Mat3& 
     if (q_ref && res.warm_converged && res.warm_viol == 0.0 && res.warm_dist <= config::WARM_RADIUS && scan) {
         // a nearer solution has |θ6 − q_ref6| < dist: polish only those roots
         const double dist = res.warm_dist;
-        solve_all(arm, scan, Rt, pt, q_ref, ao, &dist, res.warm_q, w);
-        const int j = nearest_found(arm, scan, Rt, pt, q_ref, ao, w);
+        solve_all(m, Rt, pt, q_ref, ao, &dist, res.warm_q, w);
+        res.complete = !w.incomplete;
+        const int j = nearest_found(m, Rt, pt, q_ref, ao, w);
         // (on a singular flat the scan's root may differ from Newton's landing point by
         // ~1e-6 without being a different configuration)
         if (j < 0 || std::sqrt(dist2(w.found[j].q, q_ref)) > dist - config::DEDUP_TOL) {
@@ -324,7 +328,7 @@ void solve_pose_complete(const ArmConstants& arm, const Scan* scan, const Mat3& 
             res.pe = res.best.pe;
             res.oe = res.best.oe;
             res.branch = -1;
-            res.from_scan = false;
+            res.origin = Origin::Virtual;
             res.reason = ReasonCode::Converged;
             res.singular = res.warm_smin < config::SINGULAR_SIGMA;
             return;
@@ -332,8 +336,10 @@ void solve_pose_complete(const ArmConstants& arm, const Scan* scan, const Mat3& 
         take(w.found[j], res);
         return;
     }
-    solve_all(arm, scan, Rt, pt, q_ref, ao, nullptr, nullptr, w);
-    const int j = q_ref ? nearest_found(arm, scan, Rt, pt, q_ref, ao, w) : (w.found.empty() ? -1 : 0);
+    solve_all(m, Rt, pt, q_ref, ao, nullptr, nullptr, w);
+    res.complete = !w.incomplete;
+    if (w.best.valid && (!res.best.valid || w.best.err < res.best.err)) res.best = w.best;
+    const int j = q_ref ? nearest_found(m, Rt, pt, q_ref, ao, w) : (w.found.empty() ? -1 : 0);
     if (j >= 0) {
         take(w.found[j], res);
         return;

@@ -51,13 +51,10 @@ WORKER_CHUNK = 20000
 REASONS: tuple = tuple(Reason)
 _REASON_CODE = {r: i for i, r in enumerate(REASONS)}
 #: Branch codes: ``BatchIKResult.branch[i]`` indexes this tuple (−1: see ``other_branches``).
-BRANCHES: tuple = (("", "q_ref", "least-squares")
-                   + tuple(f"virtual:{b}" for b in range(8))
-                   + tuple(f"scan:{b}" for b in range(4)))
+#: After "" and "least-squares" (the Python layer's), the kernel's own table, in its order.
+BRANCHES: tuple = ("", "least-squares") + tuple(_core.branch_labels())
 _BRANCH_CODE = {b: i for i, b in enumerate(BRANCHES)}
-_VIRTUAL0 = _BRANCH_CODE["virtual:0"]
-_Q_REF = _BRANCH_CODE["q_ref"]
-_SCAN0 = _BRANCH_CODE["scan:0"]
+_KERNEL0 = 2  # BRANCHES index of the kernel's code 0
 #: kernel reason codes (0 converged, 1 analytic) -> REASONS codes
 _KERNEL_REASON = np.array([_REASON_CODE[Reason.CONVERGED], _REASON_CODE[Reason.ANALYTIC]], np.int8)
 
@@ -347,8 +344,8 @@ def _solve_serial(arm, T, repair, Qr, tol, max_iter, seed, best_effort, progress
         out["position_error"][done] = st["position_error"][done]
         out["orientation_error"][done] = st["orientation_error"][done]
         out["reason"][done] = _KERNEL_REASON[st["reason"][done]]
-        br = st["branch"][done].astype(np.int16)
-        out["branch"][done] = np.where(br < 0, _Q_REF, np.where(st["from_scan"][done], _SCAN0, _VIRTUAL0) + br)
+        out["branch"][done] = st["branch"][done].astype(np.int16) + _KERNEL0
+        out["complete"][done] = st["complete"][done]
         out["singular"][done] = st["singular"][done]
         if progress is not None:
             progress(offset + int(done.sum()), total)
@@ -470,7 +467,7 @@ def _all_per_pose(arm, T, Qr, tol, max_iter, seed, progress, offset, total) -> B
 def _all_serial(arm, T, Qr, tol, max_iter, seed, progress, offset=0, total=None, workers=1):
     n = T.shape[0]
     total = n if total is None else total
-    if arm.solver_class.kind != "analytic":  # what arm.ik_all adds to the kernel's search
+    if arm.solver_class.kind == "numeric":  # the multi-start Newton runs pose by pose
         return _all_per_pose(arm, T, Qr, tol, max_iter, seed, progress, offset, total)
     k = arm._kernel
     code = _solver_mod._SEED_CODE[seed]
@@ -485,16 +482,16 @@ def _all_serial(arm, T, Qr, tol, max_iter, seed, progress, offset=0, total=None,
     counts = cat("counts", np.int32)
     offsets = np.zeros(n + 1, np.int64)
     np.cumsum(counts, out=offsets[1:])
-    origin = cat("origin", np.int16)
     branch = cat("branch", np.int16)
+    pose_complete = cat("complete", bool)
     m = branch.shape[0]
     return BatchAllResult(
         solutions=cat("q", float).reshape(-1, 6), counts=counts, offsets=offsets,
         iterations=cat("iterations", np.int32), position_error=cat("position_error", float),
         orientation_error=cat("orientation_error", float),
-        branch=np.where(origin == 0, _SCAN0, _VIRTUAL0).astype(np.int16) + branch,
+        branch=branch + _KERNEL0,
         reason=np.full(m, _REASON_CODE[Reason.CONVERGED], np.int8), singular=cat("singular", bool),
-        complete=np.full(m, arm.wrist.kind != "general"), other_branches={})
+        complete=np.repeat(pose_complete, counts), other_branches={})
 
 
 @keyword_options

@@ -4,21 +4,8 @@ The numeric ones the compiled kernel uses are defined once, in
 ``src/kernel/include/offsetik/config.hpp``, and read here from the compiled module
 (``offsetik._core.constants()``); the rest belong to the Python layer (input checks).
 
-Kernel constants (see config.hpp for each one's role)
------------------------------------------------------
-ORTHO_TOL (max |RᵀR − I| of a target rotation accepted as it is; up to ORTHO_REPAIR_TOL
-it is re-orthonormalised with a warning), MAX_TRANSLATION (m, largest |x|, |y|, |z| of a
-target: beyond, the pose is refused as not in metres),
-MAX_STEP (rad), RCOND_MIN, CHECK_STEP (m + rad), DAMPING (m/rad), BOUNDS_KAPPA_MAX and
-BOUNDS_MARGIN (the cheap σ_min bounds of the nearest certificate), SUB_EPS (m²), PARALLEL,
-WRIST_SINGULAR, EXACT_REFINE, NEAR_SOLUTION (m + rad), DEDUP_TOL (rad), LIMIT_TOL (rad),
-COLD_TRIES, COLD_ITER, SINGULAR_SIGMA, WARM_RADIUS (rad), SCAN_EXCESS_TOL (m),
-MERGE_EXCESS (m), SLOW_POLISH, BRACKET_SLACK (rad), NEAR_TOL (rad), MID_FACTOR, MID_FLOOR (m + rad), CLIP_TOL
-(rad), POLISH_BELOW, REPLACE_MARGIN (m + rad), PIN_ITERS, and the θ6 search's GRID,
-QUICK_ITERS, REFINE_ITERS, MIN_ITERS, ROOT_TOL, MERGE_F, ARC_ITERS, MERGE_ITERS,
-MIN_MARGIN, TOUCH_TOL, CLUSTER_F, CLUSTER_SUB, FAMILY_TOL, FAMILY_MIN, TOUCH_EXC (m),
-FAMILY_NEAREST_ITERS, FAR_MARGIN (rad),
-FAR_SPREAD (rad).
+The kernel's constants are listed below, each with its description (units first), as
+``offsetik._core.constant_docs()`` gives them.
 """
 
 from __future__ import annotations
@@ -28,6 +15,11 @@ from . import _core
 #: Every kernel constant by name.
 KERNEL: dict = dict(_core.constants())
 globals().update(KERNEL)
+#: Their descriptions (units first), from config.hpp.
+KERNEL_DOCS: dict = dict(_core.constant_docs())
+if __doc__ is not None:  # python -OO drops docstrings
+    __doc__ += "\nKernel constants\n----------------\n" + "\n".join(
+        f"{name} = {KERNEL[name]!r}\n    {KERNEL_DOCS[name]}" for name in KERNEL) + "\n"
 
 #: Numeric-only arms (outside the analytic class): Newton starts per pose, spread within the
 #: limits by a fixed generator (the same poses give the same answers), plus q_ref when given.
@@ -54,6 +46,6 @@ MAX_WORKERS = 1024
 #: Largest number of points a path builder (``offsetik.paths``) makes, and ``track`` solves.
 MAX_POINTS = 1_000_000
 
-__all__ = sorted([*KERNEL, "KERNEL", "MAX_ITER", "MAX_POINTS", "MAX_TOL", "MAX_WORKERS",
+__all__ = sorted([*KERNEL, "KERNEL", "KERNEL_DOCS", "MAX_ITER", "MAX_POINTS", "MAX_TOL", "MAX_WORKERS",
                   "NUMERIC_ITER", "NUMERIC_RETRY_STARTS", "NUMERIC_ROUND", "NUMERIC_STARTS",
                   "ORTHO_REPAIR_TOL", "ORTHO_TOL"])

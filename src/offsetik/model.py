@@ -87,7 +87,7 @@ class Arm:
     tip_choice : str or None
         When no tip was given: which link was chosen as the end of the serial chain, and why.
     solver_class : SolverClass
-        Which solver applies (analytic + complete, analytic seed + Newton, numeric only) and why.
+        Which solver applies (analytic + complete, general 6R + complete, numeric only) and why.
     """
 
     def __init__(self, urdf_path: str | Path, tip: str | None = None, base: str | None = None,
@@ -464,19 +464,15 @@ class Arm:
     @property
     def solver_class(self):
         """Which solver applies (:class:`~offsetik.wrist.SolverClass`): analytic + complete,
-        analytic seed + Newton, or numeric only, and why.  Decided from the geometry alone."""
+        general 6R + complete, or numeric only, and why.  Decided by the kernel at load time
+        from the geometry alone."""
         sc = getattr(self, "_solver_class", None)
         if sc is None:
             from . import _core
-            from .errors import UnsupportedGeometryError
-            from .wrist import classify_solver
+            from .wrist import classify_solver, near_structure
 
-            try:  # the kernel refuses the analytic seed of an arm outside its class
-                _core.seeds(self._kernel, np.eye(4), 0, None)
-                why = None
-            except UnsupportedGeometryError as exc:
-                why = str(exc)
-            sc = self._solver_class = classify_solver(self.wrist, why)
+            sc = self._solver_class = classify_solver(self.wrist, dict(_core.solver_info(self._kernel)),
+                                                      near_structure(self))
         return sc
 
     @property

@@ -32,6 +32,7 @@ returned.  (Constants: :mod:`offsetik.config`.)
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -304,12 +305,14 @@ class Solver:
         self._mid = 0.5 * (self._lower + self._upper)
         # a reference beyond these is more than a turn outside the limits
         self._far = ((self._lower - _TWO_PI).tolist(), (self._upper + _TWO_PI).tolist())
-        # outside the analytic class: multi-start Newton only; general wrists: it backs up
-        # the analytic seed when the seeds fail, and adds to what ik_all finds
-        kind = arm.solver_class.kind
-        self._numeric = kind == "numeric"
+        # the kernel's class: analytic (closed form, θ6 search), general (elimination) or
+        # numeric (the multi-start Newton, for a geometry the elimination could not take)
+        sc = arm.solver_class
+        self._numeric = sc.kind == "numeric"
+        self._complete = sc.complete
+        self._seeds = _core.solver_info(self._k)["seeds"]  # the virtual-wrist seeds apply
         self._multi = None
-        if kind != "analytic":
+        if self._numeric:
             from .multistart import MultiStart
 
             self._multi = MultiStart(self)
@@ -403,26 +406,21 @@ class Solver:
             R, p = parse_pose(T)  # names what is wrong, or repairs the rotation and warns
             Tt = _pose44(R, p)
             st = _core.ik_one(self._k, Tt, *args)
-        if st[0] != 0 and self._multi is not None:  # general wrist: the seeds failed
-            r = self._multi.ik(np.ascontiguousarray(Tt), qr, float(tol), int(max_iter), False,
-                               bool(nearest), diagnose=False)
-            if r is not None:
-                return r
         return self._finish(Tt, qr, st, tol, max_iter, seed, best_effort)
 
     def _finish(self, Tt, qr, st, tol, max_iter, seed, best_effort) -> IKResult:
         """The IKResult of one pose from the kernel's answer ``st`` (see ``_core.ik_one``)."""
-        (status, q, it, pe, oe, branch, from_scan, reason, singular, best, near, excess,
+        (status, q, it, pe, oe, code, reason, singular, complete, best, near, excess,
          outside) = st
         if status == 0:
-            return IKResult._solved(q, pe + oe < tol, it, pe, oe,
-                                    _LABELS[branch + 1 + (9 if from_scan else 0)],
-                                    Reason.ANALYTIC if reason == 1 else Reason.CONVERGED, singular)
+            r = IKResult._solved(q, pe + oe < tol, it, pe, oe, BRANCH_LABELS[code],
+                                 Reason.ANALYTIC if reason == 1 else Reason.CONVERGED, singular)
+            return r if complete else dataclasses.replace(r, complete=False)
         R = np.ascontiguousarray(Tt[:3, :3])
         p = Tt[:3, 3].copy()
-        best = None if best is None else (best[0], np.array(best[1]), *best[2:5], _label(best[5]))
-        near = None if near is None else (near[0], np.array(near[1]), *near[2:5], _label(near[5]))
-        outside = [(o[0], np.array(o[1]), o[2], o[3], o[4], _origin_label(o[5], o[6])) for o in outside]
+        best = None if best is None else (best[0], np.array(best[1]), *best[2:5], BRANCH_LABELS[best[5]])
+        near = None if near is None else (near[0], np.array(near[1]), *near[2:5], BRANCH_LABELS[near[5]])
+        outside = [(o[0], np.array(o[1]), o[2], o[3], o[4], BRANCH_LABELS[o[5]]) for o in outside]
         return self._failure(R, p, best, outside, excess, tol, max_iter, seed, best_effort, near)
 
     def follow(self, T, q_prev, max_step: float, *, tol: float = 1e-10,
@@ -476,12 +474,6 @@ class Solver:
         joints 1-3 (offset wrists).
         """
         Rw, pw = R, p
-        if not outside and not self._offset:
-            for s in self.seeds(R, p, seed):
-                q, it, pe, oe = self._newton(np.array(s.q), _pose44(Rw, pw), tol, max_iter)
-                if pe + oe < tol:
-                    qw, viol = self._wrap_into_limits(q)
-                    outside.append((viol, qw, it, pe, oe, f"virtual:{s.branch}"))
         if near is not None:
             _, qb, it, pe, oe, br = near
             return IKResult(
@@ -498,14 +490,20 @@ class Solver:
                             reason=Reason.OUTSIDE_LIMITS, detail=detail)
         if self._offset:
             excess = max(excess, 0.0)  # from the search just run for this pose
-        else:
+        elif self._seeds:
             excess = self.reach_excess(R, p, seed)
-        if best_effort or best is None:
+        else:  # a complete search found no configuration at all, in or outside the limits
+            excess = math.inf
+        if best is None and not best_effort:  # nothing was even tried: no start exists
+            qw = self._mid.copy()
+            pe, oe = self._pose_error(qw, R, p)
+            best = (pe + oe, qw, 0, pe, oe, "")
+        if best_effort:
             # the plain answer's configuration (below) is a start: LM only descends from it,
             # so best effort is never further from the pose than the plain answer
-            starts = [s.q for s in self.seeds(R, p, seed)]
-            if best is not None:
-                starts.insert(0, self._wrap_into_limits(best[1])[0])
+            starts = self._lsq_starts(R, p, seed)
+            # (without a best attempt the plain answer is the middle of the limits)
+            starts.insert(0, self._mid.copy() if best is None else self._wrap_into_limits(best[1])[0])
             qw, it, pe, oe = self._least_squares(starts, Rw, pw)
             return IKResult(q=_ro(qw), success=False,
                             iterations=it, position_error=pe, orientation_error=oe,
@@ -521,6 +519,16 @@ class Solver:
                         orientation_error=oe, branch=br, reason=reason,
                         detail=_reach_detail(excess, pe, oe))
 
+    def _lsq_starts(self, R, p, seed) -> list:
+        """Starts of the least-squares fallback: the analytic seeds, or (arms without them)
+        the general elimination's roots, whose real parts lie near the closest configurations."""
+        if self._seeds:
+            return [s.q for s in self.seeds(R, p, seed)]
+        if _core.solver_info(self._k)["kind"] != "general":
+            return []
+        n, Q, _ = _core.general_candidates(self._k, _pose44(R, p))
+        return list(Q) if n > 0 else []
+
     def _pose_error(self, q, R, p) -> tuple[float, float]:
         """(‖dP‖ m, ‖dAng‖ rad) of configuration ``q`` against the target (R, p)."""
         Tq, _ = self._fk_jac(q)
@@ -530,7 +538,8 @@ class Solver:
         """How far (metres) joints 1–3 fall short of placing the wrist centre (0 if they can).
 
         For offset wrists this is the minimum over the wrist-centre circle (exact up to the
-        θ6 sampling); otherwise it is read from the virtual-wrist seeds.
+        θ6 sampling); otherwise it is read from the virtual-wrist seeds (arms without them
+        have no such measure: ``inf`` when nothing reaches the pose is the caller's to say).
         """
         if self._offset:
             return max(_core.solve_all(self._k, _pose44(R, p), None, 1e-10, 0, _SEED_CODE[seed], False)[2], 0.0)
@@ -590,14 +599,11 @@ class Solver:
         if self._numeric:
             out = self._multi.ik_all(T, qr, float(tol), int(max_iter))
             return self._expand(out) if expand_turns else out
-        found, _, _ = _core.solve_all(self._k, T, qr, float(tol), int(max_iter), _SEED_CODE[seed],
-                                      bool(extra_seeds))
-        complete = self.wrist.kind != "general"
-        out = [self._result(np.array(q), it, pe, oe, tol, _origin_label(origin, branch), singular=singular,
+        found, _, _, complete = _core.solve_all(self._k, T, qr, float(tol), int(max_iter),
+                                                _SEED_CODE[seed], bool(extra_seeds))
+        out = [self._result(np.array(q), it, pe, oe, tol, BRANCH_LABELS[code], singular=singular,
                             complete=complete)
-               for q, it, pe, oe, origin, branch, singular in found]
-        if self._multi is not None:  # general wrist: add what a multi-start Newton finds
-            out = self._multi.more(T, qr, float(tol), int(max_iter), out)
+               for q, it, pe, oe, code, singular in found]
         return self._expand(out) if expand_turns else out
 
     def _expand(self, results: list[IKResult]) -> list[IKResult]:
@@ -634,21 +640,17 @@ def _ro(q: np.ndarray) -> np.ndarray:
 
 
 def _reach_detail(excess: float, pe: float, oe: float) -> str:
+    if math.isinf(excess):
+        return (f"no configuration reaches the pose, in or outside the limits (the complete "
+                f"search found none; best residual {pe:.3g} m, {oe:.3g} rad)")
     if excess > 0:
         return f"short by {excess:.6g} m (best residual {pe:.3g} m, {oe:.3g} rad)"
     return f"best residual {pe:.3g} m, {oe:.3g} rad"
 
 
-#: Branch labels by kernel code: index branch + 1 (−1: q_ref), + 9 for the θ6 search's.
-_LABELS = ("q_ref", *(f"virtual:{b}" for b in range(8)), "", *(f"scan:{b}" for b in range(4)))
-
-
-def _label(branch: int) -> str:
-    return "q_ref" if branch < 0 else f"virtual:{branch}"
-
-
-def _origin_label(origin: int, branch: int) -> str:
-    return f"{'scan' if origin == 0 else 'virtual'}:{branch}"
+#: Branch labels by the kernel's code (its one table: "q_ref", "virtual:0-7", "scan:0-3",
+#: "general:0-23").
+BRANCH_LABELS: tuple = tuple(_core.branch_labels())
 
 
 def _log3(R: np.ndarray) -> np.ndarray:

@@ -17,17 +17,23 @@ Distances are compared with :data:`LINE_TOL` (metres) and directions with
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["LINE_TOL", "PARALLEL_TOL", "SolverClass", "WristGeometry", "classify_solver",
-           "classify_wrist", "line_distance"]
+__all__ = ["LINE_TOL", "NEAR_ANGLE", "NEAR_LENGTH", "PARALLEL_TOL", "SolverClass", "WristGeometry",
+           "classify_solver", "classify_wrist", "line_distance", "near_structure"]
 
 #: Two axis lines closer than this (metres) are taken to intersect.
 LINE_TOL = 1e-7
 #: Two axis directions whose cross product is below this are taken to be parallel.
 PARALLEL_TOL = 1e-9
+#: Structure missed by less than this (radians) is reported as "nearly" there (a vendor
+#: file's rounding, e.g. ``rpy="3.1416"``): :func:`near_structure`.
+NEAR_ANGLE = 1e-3
+#: ... and by less than this (metres) for axes that nearly meet.
+NEAR_LENGTH = 1e-3
 
 
 def line_distance(p1, w1, p2, w2) -> tuple[float, np.ndarray | None]:
@@ -177,58 +183,140 @@ def classify_wrist(arm, tol: float = LINE_TOL) -> WristGeometry:
     )
 
 
+def _meeting_distance(lines) -> float:
+    """Largest distance from the least-squares nearest point of three lines to each of them."""
+    A = np.zeros((3, 3))
+    b = np.zeros(3)
+    for p, w in lines:
+        P = np.eye(3) - np.outer(w, w)
+        A += P
+        b += P @ p
+    if np.linalg.cond(A) > 1e12:
+        return math.inf
+    c = np.linalg.solve(A, b)
+    return max(float(np.linalg.norm((c - p) - np.dot(c - p, w) * w)) for p, w in lines)
+
+
+def near_structure(arm) -> tuple[str, ...]:
+    """The special structure an arm *nearly* has: relations between its axes that miss by
+    less than :data:`NEAR_ANGLE` / :data:`NEAR_LENGTH` but more than the exact tolerances.
+
+    A file written with 4-5 digits (``rpy="3.1416"``) misses its drawing's structure by
+    about 1e-5 rad; offsetik solves the arm as written (the general 6R elimination, every
+    solution of the file's own geometry), and this says by how much the file departs from
+    the drawing.
+
+    Returns
+    -------
+    tuple of str
+        One sentence per near relation, with the amount (degrees, millimetres).
+    """
+    lines = [(np.asarray(j.point, float), np.asarray(j.axis, float)) for j in arm.joints]
+    out = []
+    sin23 = float(np.linalg.norm(np.cross(lines[1][1], lines[2][1])))
+    if PARALLEL_TOL <= sin23 < NEAR_ANGLE:
+        out.append(f"axes 2 and 3 are {math.degrees(math.asin(sin23)):.3g}° from parallel")
+    for (i, j) in ((3, 4), (4, 5)):
+        d, _ = line_distance(*lines[i], *lines[j])
+        sin = float(np.linalg.norm(np.cross(lines[i][1], lines[j][1])))
+        if sin >= NEAR_ANGLE and LINE_TOL <= d < NEAR_LENGTH:
+            out.append(f"axes {i + 1} and {j + 1} miss meeting by {d * 1e3:.3g} mm")
+    for group, name in (((0, 1, 2), "1, 2, 3"), ((3, 4, 5), "4, 5, 6")):
+        d = _meeting_distance([lines[k] for k in group])
+        if LINE_TOL <= d < NEAR_LENGTH:
+            out.append(f"axes {name} miss meeting in one point by {d * 1e3:.3g} mm")
+    return tuple(out)
+
+
 @dataclass(frozen=True)
 class SolverClass:
     """Which solver applies to an arm, decided at load time from its geometry.
 
     Attributes
     ----------
-    kind : {"analytic", "analytic-seed", "numeric"}
-        ``"analytic"``: closed form (spherical wrist) or the analytic seed made complete by
-        the θ6 search (offset wrist); ``"analytic-seed"``: the virtual-wrist seed polished by
-        Newton (general wrist); ``"numeric"``: a multi-start Newton (joints 1-3 or the wrist
-        are outside the structure the analytic seed handles).
+    kind : {"analytic", "general", "numeric"}
+        ``"analytic"``: the virtual-wrist closed form (spherical wrist), made complete by
+        the θ6 search on offset wrists, or Pieper's position quartic (three consecutive axes
+        meeting at either end, the other three of any geometry); ``"general"``: the general 6R elimination, an
+        eigenvalue problem whose real roots are every solution (any other 6R chain:
+        skew wrists, rounded vendor geometry, 7-DOF arms with a joint locked);
+        ``"numeric"``: a multi-start Newton, for a geometry on which the elimination's
+        load-time self-test failed.
     complete : bool
         Whether ``ik_all`` is guaranteed to return every solution (``IKResult.complete``).
     reason : str
         Why, in one sentence.
+    method : str
+        The kernel's method: ``"spherical"``, ``"offset"``, ``"pieper"``, ``"general"`` or
+        ``"numeric"``.
+    details : dict
+        For ``"general"``: the elimination's arrangement (``shift``, ``rev``, ``eig``,
+        ``mult``) and its self-test (``tested``, ``recovered``, ``score``).
+    nearly : tuple of str
+        Structure the arm nearly has (:func:`near_structure`): solved as written, this says
+        how far the file is from its drawing.
     """
 
     kind: str
     complete: bool
     reason: str
+    method: str = ""
+    details: dict = field(default_factory=dict, compare=False)
+    nearly: tuple = ()
 
     @property
     def label(self) -> str:
-        """Short name for people: "analytic + complete", "analytic seed + Newton" or "numeric only"."""
-        return {"analytic": "analytic + complete", "analytic-seed": "analytic seed + Newton",
+        """Short name for people: "analytic + complete", "general 6R + complete" or "numeric only"."""
+        return {"analytic": "analytic + complete", "general": "general 6R + complete",
                 "numeric": "numeric only"}[self.kind]
 
     def as_dict(self) -> dict:
         """A JSON-friendly description."""
         return {"kind": self.kind, "label": self.label, "complete": self.complete,
-                "reason": self.reason}
+                "reason": self.reason, "method": self.method, "details": dict(self.details),
+                "nearly": list(self.nearly)}
 
 
-def classify_solver(wrist: WristGeometry, unsupported: str | None) -> SolverClass:
-    """The :class:`SolverClass` of an arm from its wrist and the kernel's verdict on joints 1-3.
+def classify_solver(wrist: WristGeometry, info: dict, nearly: tuple = ()) -> SolverClass:
+    """The :class:`SolverClass` of an arm from its wrist and the kernel's class (``info``,
+    from ``offsetik._core.solver_info``: the kernel decides which method applies).
 
     Parameters
     ----------
     wrist : WristGeometry
-    unsupported : str or None
-        The analytic seed's reason for refusing the arm (None when it applies).
+    info : dict
+        ``kind`` ("spherical", "offset", "general", "numeric"), ``seeds`` (the virtual-wrist
+        seeds apply) and, for general arms, the elimination's arrangement and self-test.
+    nearly : tuple of str
+        :func:`near_structure` of the arm.
     """
-    if unsupported:
-        return SolverClass("numeric", False,
-                           f"{unsupported}: ik and ik_all use a multi-start Newton, which may miss "
-                           "solutions (complete=False)")
-    if wrist.kind == "spherical":
-        return SolverClass("analytic", True, "spherical wrist: closed form, every solution")
-    if wrist.kind == "offset":
+    import dataclasses
+
+    sc = _classify(wrist, info)
+    return dataclasses.replace(sc, nearly=tuple(nearly)) if nearly else sc
+
+
+def _classify(wrist: WristGeometry, info: dict) -> SolverClass:
+    method = info["kind"]
+    details = {k: v for k, v in info.items() if k not in ("kind", "seeds", "complete")}
+    if method == "spherical":
+        return SolverClass("analytic", True, "spherical wrist: closed form, every solution", method)
+    if method == "offset":
         return SolverClass("analytic", True, "offset wrist: the analytic seed made complete by "
-                                             "the θ6 search, every solution")
-    return SolverClass("analytic-seed", False,
-                       "general wrist (axes 4, 5, 6 do not meet as an offset wrist's do): the "
-                       "virtual-wrist seed polished by Newton, which may miss solutions "
-                       "(complete=False)")
+                                             "the θ6 search, every solution", method)
+    if method == "pieper":
+        where = "axes 1, 2, 3 (a spherical shoulder, solved on the reversed chain)" \
+            if info.get("reversed") else "axes 4, 5, 6 (a spherical wrist)"
+        return SolverClass("analytic", True, f"{where} meet in one point (Pieper): the position "
+                                             "quartic of the other three joints, every solution",
+                           method, {"reversed": bool(info.get("reversed"))})
+    if method == "general":
+        why = ("general wrist (axes 4, 5, 6 do not meet as an offset wrist's do)" if info["seeds"]
+               else "joints 1-3 are not a shoulder with axes 2 and 3 parallel")
+        return SolverClass("general", True,
+                           f"{why}: the general 6R elimination (an eigenvalue problem whose real "
+                           "roots are every solution), polished by Newton", method, details)
+    return SolverClass("numeric", False,
+                       "no arrangement of the general 6R elimination passed its self-test on this "
+                       "geometry: ik and ik_all use a multi-start Newton, which may miss solutions "
+                       "(complete=False)", method, details)

@@ -17,6 +17,8 @@
 #include "offsetik/all.hpp"
 #include "offsetik/arm.hpp"
 #include "offsetik/config.hpp"
+#include "offsetik/dense.hpp"
+#include "offsetik/model.hpp"
 #include "offsetik/linalg.hpp"
 #include "offsetik/newton.hpp"
 #include "offsetik/solve.hpp"
@@ -167,6 +169,19 @@ HsrSetup hsr_setup(const MdhRow* rows = kHsr, const double* lower_deg = kLowerDe
 }
 
 // ------------------------------------------------------------------ helpers
+// whether q (mod 2π, 1e-6 rad) is among solve_all's solutions
+bool found_config(const AllWork& w, const double* q) {
+    for (const Solution& s : w.found)
+        if (max_angle_diff(s.q, q) < 1e-6) return true;
+    return false;
+}
+void rotation_translation(const T4& t, Mat3& R, Vec3& p) {
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) R[3 * i + j] = t.m[4 * i + j];
+        p[i] = t.m[4 * i + 3];
+    }
+}
+
 double max_abs_pose_diff(const Mat3& R, const Vec3& p, const T4& t) {
     double m = 0.0;
     for (int i = 0; i < 3; ++i) {
@@ -465,7 +480,8 @@ void test_newton(const ArmConstants& arm, std::mt19937_64& rng) {
 // solutions, usually only one or two, lie on branches no seed reaches).  Checked below.
 constexpr double kColdSolvedShare = 0.98;
 
-void test_solve_pose(const ArmConstants& arm, std::mt19937_64& rng) {
+void test_solve_pose(const Model& m, std::mt19937_64& rng) {
+    const ArmConstants& arm = m.arm();
     const int n = 2000;
     int ok = 0, handoff = 0, unexplained = 0, wrong = 0, outside = 0;
     SolveOptions opt;  // tol 1e-10, exact seeds
@@ -476,7 +492,7 @@ void test_solve_pose(const ArmConstants& arm, std::mt19937_64& rng) {
         Vec3 pt;
         fk(arm, q, Rt, pt);
         PoseResult res;
-        solve_pose(arm, Rt, pt, nullptr, opt, res);
+        solve_pose(m, Rt, pt, nullptr, opt, res);
         if (res.status != Status::Solved) {
             // the hand-off: the best attempt converged (outside the limits), none near inside
             double qw[6];
@@ -566,8 +582,8 @@ void test_follow_path(const ArmConstants& arm, std::mt19937_64& rng) {
 // generating configuration is among solve_all's solutions (mod 2π, 1e-6 rad), each solution
 // reproduces the pose by the test's MDH FK, and solve_pose_complete solves every pose,
 // cold and warm (this is what runs the θ6 search under the sanitizers).
-void test_complete(const ArmConstants& arm, std::mt19937_64& rng) {
-    const Scan scan(arm);
+void test_complete(const Model& m, std::mt19937_64& rng) {
+    const ArmConstants& arm = m.arm();
     AllWork w;
     AllOptions opt;
     int found = 0, verified = 0, total = 0, solved = 0, warm_solved = 0;
@@ -579,12 +595,9 @@ void test_complete(const ArmConstants& arm, std::mt19937_64& rng) {
         Mat3 R;
         Vec3 p;
         fk(arm, q, R, p);
-        solve_all(arm, &scan, R, p, nullptr, opt, nullptr, nullptr, w);
-        bool hit = false;
+        solve_all(m, R, p, nullptr, opt, nullptr, nullptr, w);
+        const bool hit = found_config(w, q);
         for (const Solution& s : w.found) {
-            double d = 0.0;
-            for (int i = 0; i < 6; ++i) d = std::max(d, std::fabs(angdiff(s.q[i], q[i])));
-            hit = hit || d < 1e-6;
             Mat3 Rs;
             Vec3 ps;
             fk(arm, s.q, Rs, ps);
@@ -593,11 +606,11 @@ void test_complete(const ArmConstants& arm, std::mt19937_64& rng) {
         }
         found += hit;
         PoseResult r;
-        solve_pose_complete(arm, &scan, R, p, nullptr, SolveOptions{}, w, r);
+        solve_pose_complete(m, R, p, nullptr, SolveOptions{}, w, r);
         solved += r.status == Status::Solved;
         double qr[6];
         for (int i = 0; i < 6; ++i) qr[i] = q[i] + 0.05;
-        solve_pose_complete(arm, &scan, R, p, qr, SolveOptions{}, w, r);
+        solve_pose_complete(m, R, p, qr, SolveOptions{}, w, r);
         warm_solved += r.status == Status::Solved;
     }
     check(found == n, "solve_all finds the generating configuration (300 random poses)", fmt("%d of %d", found, n));
@@ -612,8 +625,8 @@ void test_complete(const ArmConstants& arm, std::mt19937_64& rng) {
 // of one of the families: the family's point nearest q_ref, not its representative.
 void test_family_nearest(std::mt19937_64& rng) {
     const HsrSetup s = hsr_setup(kUr5, kUr5LowerDeg, kUr5UpperDeg);
-    const ArmConstants arm(s.screws, s.home, s.lower, s.upper, 1 /* offset wrist */, s.center, s.shifts, 3.0);
-    const Scan scan(arm);
+    const Model m(s.screws, s.home, s.lower, s.upper, 1 /* offset wrist */, s.center, s.shifts, 3.0);
+    const ArmConstants& arm = m.arm();
     AllWork w;
     std::normal_distribution<double> noise(0.0, 0.1);
     const int n = 100;
@@ -626,12 +639,9 @@ void test_family_nearest(std::mt19937_64& rng) {
         const T4 T = mdh_fk(q, kUr5);
         Mat3 R;
         Vec3 p;
-        for (int i = 0; i < 3; ++i) {
-            for (int j = 0; j < 3; ++j) R[3 * i + j] = T.m[4 * i + j];
-            p[i] = T.m[4 * i + 3];
-        }
+        rotation_translation(T, R, p);
         PoseResult r;
-        solve_pose_complete(arm, &scan, R, p, qr, SolveOptions{}, w, r);
+        solve_pose_complete(m, R, p, qr, SolveOptions{}, w, r);
         if (r.status != Status::Solved) continue;
         ++solved;
         exact += max_abs_pose_diff(R, p, mdh_fk(r.q, kUr5)) < 1e-9;
@@ -648,24 +658,212 @@ void test_family_nearest(std::mt19937_64& rng) {
           fmt("%d of %d", nearest, n));
 }
 
+// ------------------------------------------------------------------ dense (general.cpp's kit)
+// Eigenvalues of V D V⁻¹ with known real and complex eigenvalues; the left null space of a
+// tall matrix; least squares; a null vector of a singular matrix.
+void test_dense(std::mt19937_64& rng) {
+    std::normal_distribution<double> n(0.0, 1.0);
+    const int m = 8;
+    // block diagonal D: 4 real values, two 2x2 rotation-scale blocks (a ± b i)
+    double D[64] = {0}, V[64], Vi[64], A[64];
+    const double re[4] = {-2.5, -0.3, 0.7, 4.0};
+    for (int i = 0; i < 4; ++i) D[i * m + i] = re[i];
+    const double ca[2] = {1.5, -0.8}, cb[2] = {0.6, 2.2};
+    for (int k = 0; k < 2; ++k) {
+        const int i = 4 + 2 * k;
+        D[i * m + i] = ca[k];
+        D[(i + 1) * m + i + 1] = ca[k];
+        D[i * m + i + 1] = cb[k];
+        D[(i + 1) * m + i] = -cb[k];
+    }
+    for (double& v : V) v = n(rng);
+    for (int i = 0; i < 64; ++i) Vi[i] = V[i];
+    int piv[8];
+    dense::lu(Vi, m, piv);
+    double I[64] = {0};
+    for (int i = 0; i < m; ++i) I[i * m + i] = 1.0;
+    dense::lu_solve(Vi, m, piv, I, m);  // I := V⁻¹
+    for (int i = 0; i < m; ++i)
+        for (int j = 0; j < m; ++j) {
+            double sum = 0.0;
+            for (int k = 0; k < m; ++k)
+                for (int l = 0; l < m; ++l) sum += V[i * m + k] * D[k * m + l] * I[l * m + j];
+            A[i * m + j] = sum;
+        }
+    double wr[8], wi[8];
+    const bool ok = dense::eigenvalues(A, m, wr, wi);
+    double worst = 0.0;
+    const double er[8] = {-2.5, -0.3, 0.7, 4.0, 1.5, 1.5, -0.8, -0.8};
+    const double ei[8] = {0, 0, 0, 0, 0.6, -0.6, 2.2, -2.2};
+    for (int k = 0; k < m; ++k) {
+        double best = 1e300;
+        for (int j = 0; j < m; ++j) best = std::min(best, std::hypot(wr[j] - er[k], wi[j] - ei[k]));
+        worst = std::max(worst, best);
+    }
+    check(ok && worst < 1e-9, "eigenvalues of V D V⁻¹ (4 real, 2 complex pairs)", fmt("worst %.3g", worst));
+
+    double T[14 * 8], N[6 * 14];
+    for (double& v : T) v = n(rng);
+    const double margin = dense::left_null_space(T, 14, 8, N);
+    double nt = 0.0, orth = 0.0;
+    for (int e = 0; e < 6; ++e) {
+        for (int c = 0; c < 8; ++c) {
+            double sum = 0.0;
+            for (int r = 0; r < 14; ++r) sum += N[e * 14 + r] * T[r * 8 + c];
+            nt = std::max(nt, std::fabs(sum));
+        }
+        for (int f = 0; f < 6; ++f) {
+            double sum = 0.0;
+            for (int r = 0; r < 14; ++r) sum += N[e * 14 + r] * N[f * 14 + r];
+            orth = std::max(orth, std::fabs(sum - (e == f ? 1.0 : 0.0)));
+        }
+    }
+    check(margin > 1e-3 && nt < 1e-12 && orth < 1e-12, "left null space: N·A = 0, N Nᵀ = I",
+          fmt("margin %.3g, |NA| %.3g, |NNᵀ − I| %.3g", margin, nt, orth));
+
+    double b[14], x[8], xs[8];
+    for (double& v : xs) v = n(rng);
+    for (int r = 0; r < 14; ++r) {
+        double sum = 0.0;
+        for (int c = 0; c < 8; ++c) sum += T[r * 8 + c] * xs[c];
+        b[r] = sum;
+    }
+    const bool ls = dense::lstsq(T, 14, 8, b, x);
+    double dx = 0.0;
+    for (int c = 0; c < 8; ++c) dx = std::max(dx, std::fabs(x[c] - xs[c]));
+    check(ls && dx < 1e-11, "least squares recovers x of a consistent system", fmt("%.3g", dx));
+
+    // a singular 12x12 (rank 11) and its null vector, by both methods
+    double S[144], u[12], v[12], z[12], S2[144];
+    for (double& val : S) val = n(rng);
+    for (double& val : z) val = n(rng);
+    for (int i = 0; i < 12; ++i) {  // S := S (I − z zᵀ / zᵀz): z spans the null space
+        double zz = 0.0, row = 0.0;
+        for (int j = 0; j < 12; ++j) {
+            zz += z[j] * z[j];
+            row += S[i * 12 + j] * z[j];
+        }
+        for (int j = 0; j < 12; ++j) S[i * 12 + j] -= row * z[j] / zz;
+    }
+    for (int i = 0; i < 144; ++i) S2[i] = S[i];
+    double second;
+    dense::null_vector(S, 12, u, second);
+    dense::inverse_iteration(S2, 12, v);
+    double zn = 0.0;
+    for (double zi : z) zn += zi * zi;
+    zn = std::sqrt(zn);
+    double cu = 0.0, cv = 0.0;
+    for (int i = 0; i < 12; ++i) {
+        cu += u[i] * z[i] / zn;
+        cv += v[i] * z[i] / zn;
+    }
+    check(std::fabs(std::fabs(cu) - 1.0) < 1e-10 && second > 1e-6, "null vector by complete pivoting",
+          fmt("|cos| %.17g, second pivot %.3g", std::fabs(cu), second));
+    check(std::fabs(std::fabs(cv) - 1.0) < 1e-10, "null vector by inverse iteration", fmt("|cos| %.17g", std::fabs(cv)));
+}
+
+// ------------------------------------------------------------------ arms outside the virtual-wrist classes
+// An arm from MDH rows with any structure: its screws and home pose as hsr_setup builds
+// them, the wrist fields unused (general kind).
+struct AnyArm {
+    double screws[36], home[16], lower[6], upper[6], center[3] = {0, 0, 0}, shifts[9] = {0};
+    double reach = 1.0;
+};
+AnyArm any_arm(const MdhRow* rows) {
+    AnyArm a;
+    const double q0[6] = {0, 0, 0, 0, 0, 0};
+    T4 f[6];
+    mdh_frames(q0, f, rows);
+    for (int i = 0; i < 6; ++i) {
+        const Vec3 w = zaxis(f[i]), p = origin(f[i]);
+        const Vec3 v = scale(cross(w, p), -1.0);
+        for (int r = 0; r < 3; ++r) {
+            a.screws[6 * r + i] = v[r];
+            a.screws[6 * (r + 3) + i] = w[r];
+        }
+        a.lower[i] = -kPi;
+        a.upper[i] = kPi;
+        a.reach += std::fabs(rows[i].a) + std::fabs(rows[i].d);
+    }
+    for (int k = 0; k < 16; ++k) a.home[k] = f[5].m[k];
+    return a;
+}
+
+// solve_all on random configurations of an arm of class `kind`: the generating
+// configuration is always found (mod 2π), every solution reproduces the pose by the test's
+// MDH FK, and the whole of ik solves every pose, cold and warm.
+void test_class(const char* name, const MdhRow* rows, SolverKind kind, std::mt19937_64& rng, int n) {
+    const AnyArm a = any_arm(rows);
+    const Model m(a.screws, a.home, a.lower, a.upper, 2, a.center, a.shifts, a.reach);
+    check(m.kind() == kind && m.complete(), std::string(name) + ": classed as expected, complete",
+          fmt("kind %g", static_cast<double>(static_cast<int>(m.kind()))));
+    if (m.kind() != kind) return;
+    AllWork w;
+    AllOptions opt;
+    int found = 0, verified = 0, total = 0, solved = 0;
+    for (int k = 0; k < n; ++k) {
+        double q[6];
+        random_q(rng, m.arm(), q);
+        const T4 T = mdh_fk(q, rows);
+        Mat3 R;
+        Vec3 p;
+        rotation_translation(T, R, p);
+        solve_all(m, R, p, nullptr, opt, nullptr, nullptr, w);
+        const bool hit = found_config(w, q);
+        for (const Solution& s : w.found) {
+            ++total;
+            verified += max_abs_pose_diff(R, p, mdh_fk(s.q, rows)) < 1e-9;
+        }
+        found += hit;
+        PoseResult r;
+        solve_pose_complete(m, R, p, nullptr, SolveOptions{}, w, r);
+        double qr[6];
+        for (int i = 0; i < 6; ++i) qr[i] = q[i] + 0.03;
+        PoseResult r2;
+        solve_pose_complete(m, R, p, qr, SolveOptions{}, w, r2);
+        solved += r.status == Status::Solved && r2.status == Status::Solved;
+    }
+    check(found == n, std::string(name) + ": the generating configuration is always found", fmt("%g of %g", found, n));
+    check(verified == total, std::string(name) + ": every solution reproduces the pose (MDH FK, 1e-9)",
+          fmt("%g of %g", verified, total));
+    check(solved == n, std::string(name) + ": solve_pose_complete solves every pose, cold and warm",
+          fmt("%g of %g", solved, n));
+}
+
+const MdhRow kRandomDh[6] = {{0.0, 0.0, 0.3},   {0.12, 1.1, -0.08}, {0.35, -0.7, 0.1},
+                             {0.15, 2.0, 0.25}, {0.1, -1.3, 0.05},  {0.2, 0.5, 0.1}};
+// axes 4, 5, 6 meet (a and d zero on rows 5, 6); joints 1-3 of no special structure
+const MdhRow kPieperWrist[6] = {{0.0, 0.0, 0.3},      {0.1, 1.0, 0.05},      {0.3, 0.4, 0.1},
+                                {0.05, kPi / 2, 0.35}, {0.0, -kPi / 2, 0.0}, {0.0, kPi / 2, 0.0}};
+// axes 1, 2, 3 meet; joints 4-6 of no special structure
+const MdhRow kPieperShoulder[6] = {{0.0, 0.0, 0.3},   {0.0, -kPi / 2, 0.0}, {0.0, kPi / 2, 0.0},
+                                   {0.3, 0.5, 0.1},   {0.2, 1.1, 0.05},     {0.1, -0.7, 0.08}};
+
 int main() {
     std::mt19937_64 rng(20240606);
     const HsrSetup s = hsr_setup();
     test_setup(s);
     int failed_geometry = 0;
     try {
-        const ArmConstants arm(s.screws, s.home, s.lower, s.upper, 1 /* offset wrist */, s.center, s.shifts, 3.0);
-        check(arm.kind == WristKind::Offset && arm.has_offset, "ArmConstants: an offset wrist");
+        const Model m(s.screws, s.home, s.lower, s.upper, 1 /* offset wrist */, s.center, s.shifts, 3.0);
+        const ArmConstants& arm = m.arm();
+        check(arm.kind == WristKind::Offset && arm.has_offset && m.kind() == SolverKind::Offset,
+              "Model: an offset wrist, solved by the θ6 scan");
         test_fk(arm, rng);
         test_jacobian(arm, rng);
         test_log3(rng);
         test_lu_solve6(rng);
         test_sigma_min6(rng);
         test_newton(arm, rng);
-        test_solve_pose(arm, rng);
-        test_complete(arm, rng);
+        test_solve_pose(m, rng);
+        test_complete(m, rng);
         test_family_nearest(rng);
         test_follow_path(arm, rng);
+        test_dense(rng);
+        test_class("random DH (general 6R elimination)", kRandomDh, SolverKind::General, rng, 150);
+        test_class("spherical wrist, general shoulder (Pieper)", kPieperWrist, SolverKind::Pieper, rng, 300);
+        test_class("spherical shoulder, general wrist (Pieper, reversed)", kPieperShoulder, SolverKind::Pieper, rng,
+                   300);
     } catch (const GeometryError& e) {
         check(false, "ArmConstants accepts the HSR-BR606", e.what);
         failed_geometry = 1;

@@ -79,5 +79,7 @@ def run(args) -> int:
         print(f"wrist  {w['kind']}: {w['summary']}")
         sc = info["solver"]
         print(f"solver {sc['label']}: {sc['reason']}")
+        for line in sc["nearly"]:
+            print(f"nearly {line} (solved as written: every solution of the file's own geometry)")
     _ = np
     return 0

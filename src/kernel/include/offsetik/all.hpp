@@ -1,20 +1,19 @@
-// Every in-limit solution of one pose (the port of the former Solver._solve_all and its
-// helpers _repolish, _onto_limits, _same_solution): the θ6 scan's roots (offset wrists) or
-// the virtual-wrist seeds (other kinds) polished by Newton, put into the limits,
-// deduplicated.
+// Every in-limit solution of one pose: the starts of the arm's complete method (the θ6
+// scan's roots for offset wrists, the general elimination's roots for general arms, the
+// virtual-wrist closed form for spherical wrists) polished by Newton on the real arm, put
+// into the limits, deduplicated.
 #pragma once
 
 #include <vector>
 
 #include "offsetik/arm.hpp"
+#include "offsetik/general.hpp"
+#include "offsetik/model.hpp"
 #include "offsetik/newton.hpp"
 #include "offsetik/scan.hpp"
 #include "offsetik/seed.hpp"
 
 namespace offsetik {
-
-// Where a solution came from: "scan:<b>" (θ6 root on branch b, 0-3) or "virtual:<b>" (seed b, 0-7).
-enum class Origin : int { Scan = 0, Virtual = 1 };
 
 struct Solution {
     double q[6];
@@ -44,6 +43,11 @@ struct AllStart {  // a Newton start (all.cpp)
 
 struct AllWork {  // per-call / per-thread workspace, reused (clear()ed, never shrunk)
     ScanWork scan;
+    GeneralWork general;
+    GeneralCandidate gcand[24];
+    PieperCandidate pcand[16];
+    bool incomplete = false;  // the last solve_all could not run its complete method on the pose
+    Attempt best;             // its best Newton result, converged or not
     std::vector<Solution> found;
     std::vector<OutsideSolution> outside;
     std::vector<double> buf;
@@ -63,11 +67,11 @@ struct AllOptions {
 };
 
 // Fills w.found (in-limit, sorted by distance to qr when given) and w.outside.
-// scan is null for non-offset wrists.  window (with qr): only θ6 roots within window of
-// qr[5] are polished and no seeds are used; known: a solution already in hand (its root is
-// not polished again).
-void solve_all(const ArmConstants& arm, const Scan* scan, const Mat3& R, const Vec3& p, const double* qr,
-               const AllOptions& opt, const double* window, const double* known, AllWork& w);
+// window (with qr, offset wrists): only θ6 roots within window of qr[5] are polished and no
+// seeds are used; known: a solution already in hand (its root is not polished again).
+// Raises GeometryError for a Numeric arm.
+void solve_all(const Model& m, const Mat3& R, const Vec3& p, const double* qr, const AllOptions& opt,
+               const double* window, const double* known, AllWork& w);
 
 // On a one-parameter family (a scan solution with singular set: branch s.branch of the θ6
 // search at a singular pose) the in-limit point nearest qr: the family sampled at the scan's

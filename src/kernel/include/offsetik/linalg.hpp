@@ -2,6 +2,7 @@
 // rotations about unit axes, the SO(3) logarithm and 6x6 solves.  No allocation.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -84,6 +85,17 @@ inline double pymod(double a, double b) {
 }
 // Signed difference a − b reduced to [−π, π).
 inline double angdiff(double a, double b) { return pymod(a - b + kPi, kTwoPi) - kPi; }
+
+// The largest difference of six angles modulo 2π (radians, [0, π]).
+inline double max_angle_diff(const double* a, const double* b) {
+    double m = 0.0;
+    for (int i = 0; i < 6; ++i) {
+        double d = pymod(std::fabs(a[i] - b[i]), kTwoPi);
+        d = std::min(d, kTwoPi - d);
+        m = std::max(m, d);
+    }
+    return m;
+}
 
 // Rotation angle of R (radians, [0, π]).
 inline double angle_of(const Mat3& R) {

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "offsetik/arm.hpp"
+#include "offsetik/model.hpp"
 #include "offsetik/newton.hpp"
 #include "offsetik/seed.hpp"
 
@@ -14,22 +15,14 @@ namespace offsetik {
 enum class Status : int { Solved = 0, NeedSearch = 1, Failed = 2 };
 enum class ReasonCode : int { Converged = 0, Analytic = 1 };
 
-struct Attempt {  // the best (or nearly converged) attempt, for the failure diagnosis
-    bool valid = false;
-    double err = 0.0;
-    double q[6] = {0, 0, 0, 0, 0, 0};
-    int iterations = 0;
-    double pe = 0.0, oe = 0.0;
-    int branch = -1;  // virtual branch 0-7, or -1 for q_ref
-};
-
 struct PoseResult {
     Status status = Status::NeedSearch;
     double q[6] = {0, 0, 0, 0, 0, 0};
     int iterations = 0;
     double pe = 0.0, oe = 0.0;
-    int branch = -1;  // virtual branch 0-7 (or scan branch 0-3 when from_scan); -1: q_ref
-    bool from_scan = false;
+    int branch = -1;  // within its origin (virtual 0-7, scan 0-3, general 0-23); -1: q_ref
+    Origin origin = Origin::Virtual;
+    bool complete = true;  // false when the complete method could not run on this pose
     ReasonCode reason = ReasonCode::Converged;
     bool singular = false;
     Attempt best, near;
@@ -52,8 +45,9 @@ struct SolveOptions {
 // largest violation left (0 when within limits up to LIMIT_TOL).
 double wrap_into_limits(const ArmConstants& arm, const double* q, const double* ref, double* out);
 
-void solve_pose(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_ref,
-                const SolveOptions& opt, PoseResult& res);
+// Without q_ref on an arm without analytic seeds, status NeedSearch at once.
+void solve_pose(const Model& m, const Mat3& Rt, const Vec3& pt, const double* q_ref, const SolveOptions& opt,
+                PoseResult& res);
 
 // Continuation along a path: Newton from q_prev; true (res filled, branch −1) when it
 // converges within the limits and no joint moved more than max_step (rad).  Without
@@ -81,12 +75,11 @@ int follow_path(const ArmConstants& arm, const double* T, int k0, int k_end, con
                 double* pe_out, double* oe_out, double* step_out, double* time_out);
 
 struct AllWork;
-class Scan;
 // The whole of ik for one pose: the first stage, then (where it cannot conclude) the
 // complete search of solve_all, windowed around q_ref where Newton's answer bounds it.
 // Status Failed: no in-limit solution; w.outside and w.scan.min_excess hold what the
 // failure diagnosis needs.
-void solve_pose_complete(const ArmConstants& arm, const Scan* scan, const Mat3& Rt, const Vec3& pt,
-                         const double* q_ref, const SolveOptions& opt, AllWork& w, PoseResult& res);
+void solve_pose_complete(const Model& m, const Mat3& Rt, const Vec3& pt, const double* q_ref,
+                         const SolveOptions& opt, AllWork& w, PoseResult& res);
 
 }  // namespace offsetik
