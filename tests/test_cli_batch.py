@@ -181,7 +181,7 @@ def test_a_bad_pose_keeps_the_solved_chunks_and_resume_finishes_them(tmp_path, h
     assert not (tmp_path / "sol.npz.parts").exists()
 
 
-def test_resume_refuses_parts_of_another_run(tmp_path, hsr, capsys):
+def test_resume_refuses_parts_of_another_run_and_redoes_changed_poses(tmp_path, hsr, capsys):
     T = _poses(hsr, 20, 6)
     src = tmp_path / "poses.npy"
     bad = T.copy()
@@ -194,11 +194,11 @@ def test_resume_refuses_parts_of_another_run(tmp_path, hsr, capsys):
     assert main(base + ["--tol", "1e-9", "--resume"]) == 1  # other options
     assert "another input or other options" in capsys.readouterr().err
     T2 = T.copy()
-    T2[2, :3, 3] += 0.01  # a pose already solved changed
+    T2[2, :3, 3] += 0.01  # a pose already solved changed: its chunk is solved again
     np.save(src, T2)
-    assert main(base + ["--resume"]) == 1
-    assert "changed" in capsys.readouterr().err
-    assert main(base) == 0  # without --resume: from the start
+    assert main(base + ["--resume"]) == 0
+    assert "poses 0..9: its poses changed in the input since it was solved: recomputed" \
+        in capsys.readouterr().err
     with np.load(out) as d:
         _check_ik_output(hsr, T2, d)
 

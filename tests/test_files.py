@@ -179,9 +179,9 @@ def test_batch_killed_at_random_moments_never_leaves_a_broken_file(tmp_path, hsr
 
 
 def test_batch_killed_while_removing_its_parts_resumes(tmp_path, hsr, monkeypatch):
-    """A run stopped after OUT is written, while ``OUT.parts/`` is being removed (a kill
+    """A run killed after OUT is written, while ``OUT.parts/`` is being removed (a kill
     there once made the next ``--resume`` fail on a half-deleted state): ``--resume``
-    then starts again and writes the same file."""
+    then solves what is missing again and writes the same file."""
     import shutil
 
     poses = tmp_path / "p.npy"
@@ -191,17 +191,55 @@ def test_batch_killed_while_removing_its_parts_resumes(tmp_path, hsr, monkeypatc
     assert main(argv + [str(ref)]) == 0
     real = shutil.rmtree
 
-    def stopped_midway(path, *a, **kw):  # removes one raw file, then the "kill" comes
+    def killed_midway(path, *a, **kw):  # removes one data file, then the kill comes
         path = Path(path)
         if path.name.endswith(".parts") and path.is_dir():
-            next(path.glob("*.raw")).unlink()
-            raise KeyboardInterrupt
+            next(path.glob("chunk-*.bin")).unlink()
+            raise SystemExit(137)
         return real(path, *a, **kw)
 
-    monkeypatch.setattr(shutil, "rmtree", stopped_midway)
-    assert main(argv + [str(out)]) != 0
+    monkeypatch.setattr(shutil, "rmtree", killed_midway)
+    with pytest.raises(SystemExit):
+        main(argv + [str(out)])
     monkeypatch.setattr(shutil, "rmtree", real)
-    assert (tmp_path / "out.npz.parts").is_dir()  # what the stopped run left
+    assert (tmp_path / "out.npz.parts").is_dir()  # what the killed run left
     assert main(argv + [str(out), "--resume"]) == 0
     assert _same(_contents(out), _contents(ref))
     assert not (tmp_path / "out.npz.parts").exists()
+
+
+@pytest.mark.parametrize("how", ["raised", "signal"])
+def test_batch_interrupted_after_its_output_is_renamed_finishes_cleanly(tmp_path, hsr, monkeypatch,
+                                                                        capsys, how):
+    """A Ctrl-C that lands once OUT has been renamed (the output is complete) neither prints
+    "interrupted" nor exits 130 nor leaves ``OUT.parts/``: the run finishes (exit 0).  It
+    lands right after the rename: as a KeyboardInterrupt raised there, and as a real SIGINT
+    sent to this process there."""
+    import offsetik.files as files
+
+    poses = tmp_path / "p.npy"
+    np.save(poses, hsr.fk_batch(hsr.random_q(25, np.random.default_rng(4))))
+    ref, out = tmp_path / "ref.npz", tmp_path / "out.npz"
+    argv = ["batch", "hsr_br606", str(poses), "--chunk", "10", "--no-progress", "--out"]
+    assert main(argv + [str(ref)]) == 0
+    capsys.readouterr()
+    real = files._fsync_dir
+    hits = []
+
+    def interrupted(folder):  # runs right after os.replace(tmp, OUT)
+        if out.exists() and not hits:
+            hits.append(folder)
+            if how == "raised":
+                raise KeyboardInterrupt
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # the handler runs here, if SIGINT is not ignored
+        return real(folder)
+
+    monkeypatch.setattr(files, "_fsync_dir", interrupted)
+    assert main(argv + [str(out)]) == 0
+    err = capsys.readouterr().err
+    assert hits and "interrupted" not in err
+    assert _same(_contents(out), _contents(ref))
+    assert not (tmp_path / "out.npz.parts").exists()
+    # and Ctrl-C works again afterwards: the handler is given back
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

@@ -17,6 +17,7 @@ __all__ = [
     "LinkNotFoundError",
     "MapChunkError",
     "MapMismatchError",
+    "MapStoreError",
     "MissingDependencyError",
     "OffsetIKError",
     "OutputFileError",
@@ -161,3 +162,29 @@ class MapMismatchError(InvalidInputError):
     def __init__(self, message: str, differs=()):
         super().__init__(message)
         self.differs = tuple(differs)
+
+
+class MapStoreError(OffsetIKError, OSError):
+    """A store of computed results fails its integrity check: a capability map's Zarr store
+    (:mod:`offsetik.reach`) or the ``OUT.parts/`` folder of ``offsetik batch`` holds a chunk,
+    an array or an attribute that was deleted, truncated or edited after it was written.
+
+    The message names the store, the chunk (its voxel or pose range) or the array at fault,
+    and the command that recomputes it.
+
+    Attributes
+    ----------
+    path : Path or None
+        The store.
+    chunks : tuple of int
+        The chunks that fail (empty when the fault is in the store's metadata).
+    command : str
+        What to run to recompute them (``offsetik reach ... --resume``, or ``--overwrite``
+        when the store's layout itself is damaged).
+    """
+
+    def __init__(self, message: str, path=None, chunks=(), command: str = ""):
+        super().__init__(message)
+        self.path = path
+        self.chunks = tuple(int(c) for c in chunks)
+        self.command = command

@@ -8,6 +8,10 @@ reader, or a process killed at any moment, sees the previous complete file or th
 complete file, never a part of one; an earlier file of that name is kept until the new one
 is complete.  :func:`check_output` refuses a destination that cannot be written before
 any long work starts.
+
+The rename is the moment a job's output is complete: ``on_replace`` (a callback of
+:func:`atomic_file` and :func:`atomic_dir`) runs right after it with SIGINT held back, so a
+caller can record that its work is done before a Ctrl-C that lands then is delivered.
 """
 
 from __future__ import annotations
@@ -15,7 +19,9 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import signal
 import tempfile
+import threading
 from pathlib import Path
 
 from .errors import OutputFileError
@@ -72,11 +78,35 @@ def _fsync_dir(folder: Path) -> None:
 
 
 @contextlib.contextmanager
-def atomic_file(path, mode: str = "wb"):
+def _sigint_held():
+    """SIGINT is held back (blocked, delivered on exit) in the main thread; elsewhere, or
+    where signals cannot be blocked, nothing changes."""
+    block = getattr(signal, "pthread_sigmask", None)
+    if block is None or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = block(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        block(signal.SIG_SETMASK, old)
+
+
+def _replace(src, dst, on_replace) -> None:
+    """``os.replace(src, dst)``, then ``on_replace()``, with SIGINT held back between them."""
+    with _sigint_held():
+        os.replace(src, dst)
+        if on_replace is not None:
+            on_replace()
+
+
+@contextlib.contextmanager
+def atomic_file(path, mode: str = "wb", *, on_replace=None):
     """Open a temporary file next to ``path``; on a clean exit it replaces ``path``.
 
     Yields the open file object.  On an exception the temporary file is removed and
-    ``path`` is left as it was.
+    ``path`` is left as it was.  ``on_replace()``, if given, is called right after the
+    rename, SIGINT held back until it returns.
 
     Raises
     ------
@@ -97,7 +127,7 @@ def atomic_file(path, mode: str = "wb"):
             os.fsync(fh.fileno())
         with contextlib.suppress(OSError):
             os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, p)
+        _replace(tmp, p, on_replace)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
         raise OutputFileError(f"cannot write {p}: {exc.strerror or exc}") from exc
@@ -108,12 +138,13 @@ def atomic_file(path, mode: str = "wb"):
 
 
 @contextlib.contextmanager
-def atomic_dir(path):
+def atomic_dir(path, *, on_replace=None):
     """A temporary directory next to ``path``; on a clean exit it replaces ``path``.
 
     Yields the temporary directory's :class:`~pathlib.Path`.  An existing ``path`` is
     moved aside, the new one renamed in, then the old one removed: at any moment ``path``
-    is absent, the old directory or the new complete one.
+    is absent, the old directory or the new complete one.  ``on_replace`` as for
+    :func:`atomic_file`.
     """
     p = check_output(path, directory=True)
     folder = p.parent if str(p.parent) else Path(".")
@@ -127,7 +158,7 @@ def atomic_dir(path):
         if p.exists():
             old = Path(tempfile.mkdtemp(prefix=TEMP_PREFIX + p.name + ".old.", dir=folder))
             os.replace(p, old / p.name)
-        os.replace(tmp, p)
+        _replace(tmp, p, on_replace)
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
     except OSError as exc:

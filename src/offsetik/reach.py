@@ -38,29 +38,42 @@ worker process loads the arm once (a cache keyed by the SHA-256 of the URDF, tip
 orientations and scene) and every task then only carries its voxel numbers.  With a scene,
 each chunk's solutions are filtered on its worker, after the kernel call
 (``arm.ik_all_batch(..., scene=)``).  Results come back to the client, which writes them chunk
-by chunk into the Zarr store, and marks each chunk done after its data is written: a map
-whose computation was interrupted (Ctrl-C, a lost client, ``max_chunks``) is completed with
-``resume=True`` without recomputing the chunks already written.  A worker that dies has its
+by chunk into the Zarr store, each chunk's checksum after its data and its done flag last: a
+map whose computation was interrupted (Ctrl-C, a lost client, ``max_chunks``) is completed
+with ``resume=True`` without recomputing the chunks already written.  A worker that dies has its
 chunks recomputed by Dask on another worker; the kernel is deterministic, so the store is
 identical, byte for byte, to that of an uninterrupted run.  A chunk that raises is reported as
 :class:`~offsetik.errors.MapChunkError` naming its voxel range.
 
-Store layout (a Zarr group)
----------------------------
+Store layout (a Zarr group; :mod:`offsetik.mapstore`)
+----------------------------------------------------
 ``stats``  (V, S) float32, chunks (C, S)
     one row per voxel (flat index, x slowest, z fastest), one column per statistic
     (names in the ``columns`` attribute);
+``checksums``  (number of chunks, 32) uint8
+    per chunk the SHA-256 of the map's inputs (arm, grid, orientations, scene, options), the
+    chunk's number and its statistics, written after them;
 ``done``  (number of chunks,) uint8
-    1 when the chunk's row block is written;
+    1 when the chunk's row block and checksum are written;
 ``orientations``  (K, 3, 3) float64
     the rotations of the tool, in the base frame.
+
+Integrity: :func:`load_map` verifies every chunk marked done against its checksum, the
+orientations against their hash and the attributes against theirs (``attrs_sha256``); a
+chunk or array deleted, truncated or edited raises :class:`~offsetik.errors.MapStoreError`
+naming the chunk (its voxel range) and the command that recomputes it, and a map is
+``complete`` only when every chunk verifies.  ``resume=True`` runs the same checks, clears
+and recomputes what fails, restores what it can (done flags, edited attributes and
+orientations) and reports each repair (:attr:`CapabilityMap.repairs`).
 
 The group's attributes hold the grid (``origin``, ``voxel``, ``shape``), the orientation
 set's description, the robot's name, tip and base, the SHA-256 of its URDF, offsetik's
 version, ``tol``, ``max_iter``, the chunk size and, for a collision-aware map, the scene's
 content hash ``scene_sha256``, its obstacles' names and ``collision_margin`` (None, None, 0
-without a scene), and ``locked``: the joints the arm was loaded with locked (name: radians;
-the workers load it with the same locks).  :func:`load_map` reads a store back as a
+without a scene), ``locked``: the joints the arm was loaded with locked (name: radians;
+the workers load it with the same locks), ``command``: the command line that makes it (when
+it was made by one; its errors say to run it with ``--out STORE --resume``), and
+``attrs_sha256``, the hash of all the others.  :func:`load_map` reads a store back as a
 :class:`CapabilityMap`.
 
 Dask and Zarr are in the optional extra ``scale`` (``pip install "offsetik[scale]"``); this
@@ -78,7 +91,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InvalidInputError, MapChunkError, MapMismatchError, MissingDependencyError
+from .errors import InvalidInputError, MapChunkError, MissingDependencyError
+from .mapstore import FORMAT
 
 __all__ = [
     "COLUMNS",
@@ -94,8 +108,6 @@ __all__ = [
     "workspace_box",
 ]
 
-#: The ``format`` attribute of a map store (bumped when the layout changes).
-FORMAT = "offsetik.capability_map/1"
 #: The statistics columns, in order (``manipulability`` only when asked for).
 COLUMNS = ("reachable", "index", "solutions", "solutions_per_reachable", "manipulability")
 #: Poses (voxels × orientations) aimed at per chunk when ``chunk`` is not given: one kernel call
@@ -106,8 +118,6 @@ POSES_PER_CHUNK = 40000
 MIN_CHUNKS = 256
 #: ... but not below this many poses per chunk (about a second of one core).
 MIN_POSES_PER_CHUNK = 2000
-#: Chunk flags per Zarr chunk of the ``done`` array.
-DONE_BLOCK = 4096
 #: Seconds to wait for a local cluster's workers to stop before closing its scheduler.
 SHUTDOWN_WAIT = 10.0
 #: Super-Fibonacci constants (Alexa 2022): φ = √2 and ψ, the real root of ψ⁴ = ψ + 4.
@@ -413,7 +423,7 @@ class CapabilityMap:
     stats : ndarray (V, S) float32
         One row per voxel (flat index); rows of chunks not yet computed are 0.
     done : ndarray (number of chunks,) of bool
-        The chunks written.
+        The chunks written and verified against their checksums.
     chunk : int
         Voxels per chunk.
     attrs : dict
@@ -421,6 +431,10 @@ class CapabilityMap:
     computed_chunks : tuple of int
         Chunks computed by the :func:`capability_map` call that returned this map (empty
         from :func:`load_map`).
+    repairs : tuple of str
+        What the resuming :func:`capability_map` call found failing its checks in the store
+        and what it did (chunk recomputed, done flag restored, attributes rewritten), one
+        line each; empty from :func:`load_map`, which raises instead.
     """
 
     path: Path
@@ -432,10 +446,11 @@ class CapabilityMap:
     chunk: int
     attrs: dict
     computed_chunks: tuple = dataclasses.field(default=(), compare=False)
+    repairs: tuple = dataclasses.field(default=(), compare=False)
 
     @property
     def complete(self) -> bool:
-        """True when every chunk is computed."""
+        """True when every chunk is computed and verifies against its checksum."""
         return bool(self.done.all())
 
     @property
@@ -540,27 +555,14 @@ def _close(cl) -> None:
         cluster.close()
 
 
-def _create_store(zarr, path, attrs, grid, R, chunk, ncol):
-    root = zarr.open_group(str(path), mode="w")
-    make = getattr(root, "create_array", None) or root.create_dataset
-    nchunks = -(-grid.size // chunk)
-    make("stats", shape=(grid.size, ncol), chunks=(chunk, ncol), dtype="float32", fill_value=0.0)
-    # flags in blocks of DONE_BLOCK: the client alone writes them (read-modify-write is safe)
-    make("done", shape=(nchunks,), chunks=(min(nchunks, DONE_BLOCK),), dtype="uint8", fill_value=0)
-    orient = make("orientations", shape=R.shape, chunks=R.shape, dtype="float64", fill_value=0.0)
-    orient[...] = R
-    root.attrs.update(attrs)
-    return root
-
-
 #: Attributes a store written before scenes existed lacks, and what they meant there.
 _ATTR_DEFAULTS = {"scene_sha256": None, "collision_margin": 0.0, "locked": {}}
 
 
 def _same_map(old: dict, new: dict) -> list:
-    keys = ("format", "urdf_sha256", "tip", "base", "grid", "orientation_set", "orientations_sha256",
-            "tol", "max_iter", "chunk", "columns", "scene_sha256", "collision_margin", "locked")
-    return [k for k in keys if old.get(k, _ATTR_DEFAULTS.get(k)) != new.get(k)]
+    from .mapstore import DEFINING
+
+    return [k for k in DEFINING if old.get(k, _ATTR_DEFAULTS.get(k)) != new.get(k)]
 
 
 def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, out,
@@ -568,7 +570,7 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
                    workers: int | None = None, resume: bool = False, overwrite: bool = False,
                    scene=None, margin: float = 0.0, tol: float = 1e-10,
                    max_iter: int = 30, retries: int = 2, max_chunks: int | None = None,
-                   progress=None) -> CapabilityMap:
+                   progress=None, command: str | None = None) -> CapabilityMap:
     """Compute a reachability / capability map of ``arm`` into a Zarr store.
 
     Parameters
@@ -601,7 +603,9 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
     resume : bool
         Continue the map already in ``out``: only the chunks not yet written are computed.
         The store must hold the same map (arm and its locked joints, grid, orientations,
-        scene, tolerance, chunk size).
+        scene, tolerance, chunk size).  Every chunk already written is verified against its
+        checksum first; one that fails (deleted, truncated, edited) is recomputed, and the
+        returned map's ``repairs`` says so.
     overwrite : bool
         Replace an existing store at ``out``.
     scene : Scene, optional
@@ -626,6 +630,11 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         continue it with ``resume=True``).
     progress : callable(done, total), optional
         Called with the chunks written so far and the chunks to compute.
+    command : str, optional
+        The command line that makes this map, without ``--out`` (``offsetik reach`` passes
+        its own), recorded in the store (attribute ``command``): a
+        :class:`~offsetik.errors.MapStoreError` names it, with ``--out STORE --resume``, as
+        what recomputes a damaged chunk.
 
     Returns
     -------
@@ -642,10 +651,13 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         margin, tolerance or chunk size); its ``differs`` names the attributes.
     MapChunkError
         A chunk failed (the message names its voxel range).
+    MapStoreError
+        ``resume`` on a store whose layout is damaged (an array or the group's metadata
+        unreadable or edited): recompute it with ``overwrite=True``.
     MissingDependencyError
         Dask or Zarr is not installed.
     """
-    from . import __version__
+    from . import __version__, mapstore
     from .batch import _check_options
     from .collision import Scene, check_margin
 
@@ -690,33 +702,33 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         # joints the arm was loaded with locked (name: radians); the workers lock them too
         "locked": {k: float(v) for k, v in sorted(getattr(arm, "locked_values", {}).items())},
     }
+    if command is not None:
+        attrs["command"] = str(command)
     path = Path(out)
     exists = path.exists()
+    repairs: list = []
     if exists and resume:
-        root = zarr.open_group(str(path), mode="a")
-        diff = _same_map(dict(root.attrs), attrs)
-        if diff:
-            raise MapMismatchError(f"{path} holds a different map (differs in {', '.join(diff)}); "
-                                    "resume with the same robot, grid, orientations, scene and "
-                                    "options, or write to a new store", differs=diff)
+        root, done, repairs = mapstore.reopen(zarr, path, attrs, grid.size, R, chunk, len(columns),
+                                              _same_map)
     elif exists and not overwrite:
         raise InvalidInputError(f"{path} exists: pass resume=True (--resume) to continue that map, "
                                 "overwrite=True to replace it, or choose another path")
     else:
-        root = _create_store(zarr, path, attrs, grid, R, chunk, len(columns))
-    done = np.asarray(root["done"][:]).astype(bool)
+        root = mapstore.create(zarr, path, attrs, grid.size, R, chunk, len(columns))
+        done = np.zeros(-(-grid.size // chunk), dtype=bool)
     todo = [int(i) for i in np.nonzero(~done)[0]]
     if max_chunks is not None:
         todo = todo[:max_chunks]
     if todo:
         _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max_iter,
                  bool(manipulability), client, workers, retries, progress, scene, margin)
-    return dataclasses.replace(load_map(path), computed_chunks=tuple(todo))
+    return dataclasses.replace(load_map(path), computed_chunks=tuple(todo), repairs=tuple(repairs))
 
 
 def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max_iter, manip,
              client, workers, retries, progress, scene, margin):
     """Run the missing chunks on Dask and write each into the store as it arrives."""
+    from .mapstore import inputs_digest, sealed, write_chunk
     from .viewer import _package_roots
 
     srdf = None if arm.srdf_path is None else Path(arm.srdf_path).read_text(encoding="utf-8")
@@ -736,14 +748,12 @@ def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max
     stats = sel.map_blocks(_block_stats, key=key, grid=grid, tol=float(tol), max_iter=int(max_iter),
                            manipulability=manip, new_axis=1, chunks=(sel.chunks[0], (ncol,)),
                            dtype=np.float32, meta=np.zeros((0, ncol), np.float32))
-    S, D = root["stats"], root["done"]
+    inputs = inputs_digest(sealed(attrs))
     total = len(todo)
 
     def write(j, block):
         c = todo[j]
-        a = c * chunk
-        S[a:a + block.shape[0]] = block
-        D[c:c + 1] = np.ones(1, np.uint8)
+        write_chunk(root, c, c * chunk, block, inputs)
 
     if progress is not None:
         progress(0, total)
@@ -799,25 +809,23 @@ def load_map(path) -> CapabilityMap:
     ------
     InvalidInputError
         ``path`` is not a capability map store.
+    MapStoreError
+        The store fails its checks: a chunk marked done whose statistics do not match its
+        checksum (deleted, truncated or edited), edited attributes or orientations, an array
+        of the wrong shape or whose metadata cannot be read.  The message names the chunk
+        (and its voxel range) or the array, and the command that recomputes it.
     """
+    from . import mapstore
+
     _, zarr = _need_scale()
     p = Path(path)
     if not p.exists():
         raise InvalidInputError(f"no capability map at {p}")
-    try:
-        root = zarr.open_group(str(p), mode="r")
-        attrs = dict(root.attrs)
-    except Exception as exc:
-        raise InvalidInputError(f"{p} is not a Zarr store: {exc}") from exc
-    if attrs.get("format") != FORMAT:
-        raise InvalidInputError(f"{p} is not an offsetik capability map (format {attrs.get('format')!r}, "
-                                f"expected {FORMAT!r})")
+    attrs, R, stats, done = mapstore.read(zarr, p)
     g = attrs["grid"]
     grid = VoxelGrid(tuple(float(v) for v in g["origin"]), float(g["voxel"]), tuple(int(v) for v in g["shape"]))
-    return CapabilityMap(path=p, grid=grid, orientations=np.asarray(root["orientations"][...]),
-                         columns=tuple(attrs["columns"]), stats=np.asarray(root["stats"][...]),
-                         done=np.asarray(root["done"][:]).astype(bool), chunk=int(attrs["chunk"]),
-                         attrs=attrs)
+    return CapabilityMap(path=p, grid=grid, orientations=R, columns=tuple(attrs["columns"]),
+                         stats=stats, done=done, chunk=int(attrs["chunk"]), attrs=attrs)
 
 
 def plot_slice(cmap: CapabilityMap, path, *, z: float = 0.0, column: str = "index") -> Path:

@@ -11,15 +11,18 @@ or ``.json`` pose file is read as ``offsetik track --poses`` reads it
 
 Output
 ------
-Written incrementally: every field goes to a raw file under ``OUT.parts/`` chunk by chunk;
-at the end the fields are streamed into ``OUT`` (an uncompressed ``.npz``, readable by
-``np.load``), or, when ``OUT`` does not end in ``.npz``, into a directory ``OUT/`` holding
-one ``FIELD.npy`` per field.  ``OUT`` is written atomically: under a temporary name in
-its folder, then renamed, so a previous ``OUT`` stays complete until the new one is, and a
-run that stops never leaves a broken ``OUT``.  After every chunk, ``OUT.parts/state.json``
-records the poses done: a run stopped by an error in the input (the message names the
-pose), Ctrl-C or a kill keeps them, and the same command with ``--resume`` continues from
-there (it checks that the input and the options are the same).  Fields:
+Written incrementally: each solved chunk goes to ``OUT.parts/`` with its checksums
+(:mod:`offsetik.parts`); at the end the fields are streamed into ``OUT`` (an uncompressed
+``.npz``, readable by ``np.load``), or, when ``OUT`` does not end in ``.npz``, into a
+directory ``OUT/`` holding one ``FIELD.npy`` per field.  ``OUT`` is written atomically:
+under a temporary name in its folder, then renamed, so a previous ``OUT`` stays complete
+until the new one is, and a run that stops never leaves a broken ``OUT``; a Ctrl-C that
+lands after the rename no longer stops the run (its output is complete): it finishes.  A run
+stopped by an error in the input (the message names the pose), Ctrl-C or a kill keeps its
+solved chunks, and the same command with ``--resume`` continues from there: it refuses
+parts of a run with other options, verifies every chunk kept (its data against its
+checksums, its input poses against the file) and recomputes, with a line on stderr, each
+one that fails (deleted, truncated or edited, or its poses changed).  Fields:
 
 default (``ik``, one row per pose)
     ``q`` (N, 6) radians, ``success`` (N,) bool, ``iterations`` (N,) int32,
@@ -46,22 +49,20 @@ marked in ``success`` / have ``counts == 0``), 1 on an error.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
-import os
 import shutil
 import sys
 import time
-import zipfile
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import InvalidInputError, OutputFileError, PoseFileError
-from ..files import atomic_dir, atomic_file, check_output
+from ..errors import InvalidInputError, PoseFileError
+from ..files import check_output
 from ..paths import quaternion_to_matrix
 from ..trajectory import ProgressBar
+from ..parts import PartsWriter
 from . import add_progress_arguments, add_robot_argument, add_scene_argument, load_robot, load_scene
 
 #: Fields of the default (ik) output: name -> (dtype, trailing shape).
@@ -180,161 +181,6 @@ def xyzq_to_matrix(rows: np.ndarray, offset: int = 0, name: str = "poses") -> np
     return T
 
 
-# ------------------------------------------------------------------------- output
-class StreamWriter:
-    """Fields appended chunk by chunk to raw files under ``OUT.parts/``, packed into an
-    .npz (or a directory of .npy files) by :meth:`close`.  Memory use does not grow with
-    the number of rows.
-
-    Nothing is lost: after every chunk the raw files are flushed to disk and
-    ``OUT.parts/state.json`` records how many poses are done (with a hash of their input
-    rows), so a run that stops (an error in the input, Ctrl-C, a kill) keeps what it has
-    solved and ``resume=True`` continues from there.  :meth:`close` writes ``OUT``
-    atomically (:mod:`offsetik.files`): a previous ``OUT`` stays until the new one is
-    complete.
-
-    Parameters
-    ----------
-    out : path-like
-    fields : dict
-        name -> (dtype, trailing shape) of the streamed fields.
-    signature : dict
-        What the results depend on (input, mode, options): a resumed run must match it.
-    resume : bool
-        Continue the parts left by an earlier run (else they are discarded).
-    """
-
-    def __init__(self, out, fields: dict, signature: dict | None = None, resume: bool = False):
-        self.out = Path(out)
-        self.npz = self.out.suffix.lower() == ".npz"
-        self.parts = self.out.with_name(self.out.name + ".parts")
-        self.state_file = self.parts / "state.json"
-        self.fields = dict(fields)
-        self.signature = dict(signature or {})
-        self.rows = {k: 0 for k in fields}
-        self.done = 0
-        self.digest = ""
-        self.stats: dict = {}
-        self.extra: dict = {}
-        state = self._read_state() if resume else None
-        if state is None:
-            self._remove_parts()
-            self.parts.mkdir(parents=True)
-            mode = "wb"
-        else:
-            self.done = int(state["poses_done"])
-            self.digest = str(state["input_sha256"])
-            self.stats = dict(state.get("stats", {}))
-            self.rows = {k: int(state["rows"][k]) for k in fields}
-            for k, (dtype, tail) in fields.items():  # drop bytes written after the last commit
-                with open(self.parts / f"{k}.raw", "r+b") as fh:
-                    fh.truncate(self.rows[k] * np.dtype(dtype).itemsize * int(np.prod(tail, dtype=int)))
-            mode = "ab"
-        # kept open while the chunks come in, closed by close() / abort()
-        self.files = {k: open(self.parts / f"{k}.raw", mode) for k in fields}  # noqa: SIM115
-
-    def _read_state(self):
-        if not self.state_file.is_file():
-            return None
-        try:
-            state = json.loads(self.state_file.read_text(encoding="utf-8"))
-            ok = state.get("signature") == self.signature and set(state["rows"]) == set(self.fields)
-        except (OSError, ValueError, KeyError, TypeError):
-            ok = False
-        if not ok:
-            raise OutputFileError(
-                f"cannot --resume from {self.parts}: it was written by a run with another input "
-                "or other options; run without --resume to start again")
-        for k in self.fields:
-            if not (self.parts / f"{k}.raw").is_file():
-                raise OutputFileError(f"cannot --resume from {self.parts}: {k}.raw is missing; "
-                                      "run without --resume to start again")
-        return state
-
-    def append(self, name: str, arr) -> None:
-        dtype, tail = self.fields[name]
-        a = np.ascontiguousarray(arr, dtype=np.dtype(dtype))
-        if a.shape[1:] != tail:
-            raise InvalidInputError(f"field {name}: rows of shape {tail} expected, got {a.shape[1:]}")
-        self.files[name].write(a.tobytes())
-        self.rows[name] += a.shape[0]
-
-    def commit(self, done: int, digest: str, stats: dict | None = None) -> None:
-        """Make the chunks appended so far durable: ``done`` poses, their input's hash and
-        the running counts ``stats`` (given back as :attr:`stats` on resume)."""
-        for f in self.files.values():
-            f.flush()
-            os.fsync(f.fileno())
-        self.done, self.digest = int(done), digest
-        self.stats = dict(stats or {})
-        state = {"signature": self.signature, "poses_done": self.done, "input_sha256": digest,
-                 "rows": self.rows, "stats": self.stats}
-        with atomic_file(self.state_file, "w") as fh:
-            json.dump(state, fh)
-
-    def add(self, name: str, arr) -> None:
-        """A small array written as it is at the end (tables, metadata)."""
-        self.extra[name] = np.asarray(arr)
-
-    def close(self) -> Path:
-        for f in self.files.values():
-            f.close()
-        if self.npz:
-            with atomic_file(self.out) as raw, \
-                    zipfile.ZipFile(raw, "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
-                for name, (dtype, tail) in self.fields.items():
-                    with zf.open(f"{name}.npy", "w", force_zip64=True) as fh:
-                        self._write(fh, name, dtype, tail)
-                for name, arr in self.extra.items():
-                    with zf.open(f"{name}.npy", "w", force_zip64=True) as fh:
-                        np.lib.format.write_array(fh, arr, allow_pickle=False)
-        else:
-            with atomic_dir(self.out) as tmp:
-                for name, (dtype, tail) in self.fields.items():
-                    with open(tmp / f"{name}.npy", "wb") as fh:
-                        self._write(fh, name, dtype, tail)
-                        fh.flush()
-                        os.fsync(fh.fileno())
-                for name, arr in self.extra.items():
-                    with open(tmp / f"{name}.npy", "wb") as fh:
-                        np.lib.format.write_array(fh, arr, allow_pickle=False)
-                        fh.flush()
-                        os.fsync(fh.fileno())
-        self._remove_parts()
-        return self.out
-
-    def _remove_parts(self) -> None:
-        """Remove ``OUT.parts/``, ``state.json`` first: a run killed during the removal
-        leaves no state, so the next ``--resume`` starts again instead of finding a
-        state whose raw files are half deleted."""
-        self.state_file.unlink(missing_ok=True)
-        shutil.rmtree(self.parts, ignore_errors=True)
-
-    def abort(self) -> bool:
-        """Close the raw files; keep the parts when some poses are done (for ``--resume``),
-        else remove them.  Returns whether they were kept."""
-        for f in self.files.values():
-            f.close()
-        if self.done > 0:
-            return True
-        self._remove_parts()
-        return False
-
-    def _write(self, fh, name, dtype, tail) -> None:
-        header = {"descr": np.dtype(dtype).str, "fortran_order": False,
-                  "shape": (self.rows[name],) + tuple(tail)}
-        np.lib.format.write_array_header_2_0(fh, header)
-        size = self.rows[name] * np.dtype(dtype).itemsize * int(np.prod(tail, dtype=int))
-        with open(self.parts / f"{name}.raw", "rb") as src:
-            left = size  # only what was committed
-            while left > 0:
-                buf = src.read(min(left, 1 << 22))
-                if not buf:
-                    raise OutputFileError(f"{self.parts / (name + '.raw')} is shorter than recorded")
-                fh.write(buf)
-                left -= len(buf)
-
-
 # ------------------------------------------------------------------------- solving
 def _reader(path, layout: str, loaded):
     """reader(a, b): poses a:b as float (k, 4, 4), from the .npy (mapped per read) or the
@@ -344,51 +190,55 @@ def _reader(path, layout: str, loaded):
     return lambda a, b: read_chunk(path, a, b, layout)
 
 
+def _plan(writer, n: int, size: int) -> list:
+    """(a, b, kept) for every chunk of ``0..n``: the verified chunks kept by ``writer``
+    where they tile the file from the start, new chunks of ``size`` poses between them."""
+    plan, p = [], 0
+    starts = sorted(writer.chunks)
+    for a in starts:  # a kept chunk that overlaps another one (another --chunk) is redone
+        stop = int(writer.chunks[a]["stop"])
+        if a < p or stop > n:
+            writer.discard(a, "it overlaps another chunk")
+            continue
+        while p < a:
+            b = min(a, p + size)
+            plan.append((p, b, False))
+            p = b
+        plan.append((a, stop, True))
+        p = stop
+    while p < n:
+        b = min(n, p + size)
+        plan.append((p, b, False))
+        p = b
+    return plan
+
+
 def _solve_chunks(arm, path, n, read, args, writer, bar, scene=None):
     from .. import batch as B
+    from ..parts import input_digest
 
     kind = "all" if args.all else "ik"
-    stats = {"solved": 0, "failed": 0, "per_pose": 0, "solutions": 0, "reasons": {}}
-    stats.update(writer.stats)
-    start = writer.done
-    digest = hashlib.sha256()
-    for a in range(0, start, args.chunk):  # a resumed run: the poses done are unchanged
-        digest.update(read(a, min(start, a + args.chunk)).tobytes())
-    if start and digest.hexdigest() != writer.digest:
-        raise OutputFileError(
-            f"cannot --resume: poses 0..{start - 1} of {path} changed since {writer.parts} "
-            "was written; run without --resume to start again")
-    if kind == "all" and start == 0:
-        writer.append("offsets", np.zeros(1, np.int64))
-
-    def consume(res):
-        if kind == "ik":
-            for f in IK_FIELDS:
-                writer.append(f, getattr(res, f))
-            stats["solved"] += int(res.success.sum())
-            stats["per_pose"] += int(res.per_pose.sum())
-            for k, v in res.summary()["reasons"].items():
-                stats["reasons"][k] = stats["reasons"].get(k, 0) + v
-        else:
-            for f in ALL_FIELDS:
-                if f != "offsets":
-                    writer.append(f, getattr(res, f))
-            writer.append("offsets", res.offsets[1:] + stats["solutions"])
-            stats["solved"] += int((res.counts > 0).sum())
-            stats["solutions"] += res.total
-
-    if bar is not None and start:
-        bar(start, n)
-    for a in range(start, n, args.chunk):
-        b = min(n, a + args.chunk)
-        T = read(a, b)
+    for a in sorted(writer.chunks):  # a resumed run: the kept chunks' poses are unchanged
+        stop = int(writer.chunks[a]["stop"])
+        if stop <= n and writer.chunks[a]["input_sha256"] != input_digest(read(a, stop)):
+            writer.discard(a, "its poses changed in the input since it was solved")
+    plan = _plan(writer, n, args.chunk)
+    for line in writer.repairs:
+        print(f"offsetik batch: --resume: {line}", file=sys.stderr)
+    if bar is not None and writer.done:
+        bar(writer.done, n)
+    done = writer.done
+    for a, b, kept in plan:
+        if kept:
+            continue
+        raw = read(a, b)
         try:
-            T, repair = B.validate_poses(T, offset=a)
+            T, repair = B.validate_poses(raw, offset=a)
         except InvalidInputError as exc:
-            kept = (f"; the {a} poses before are solved and kept in {writer.parts}: fix the "
-                    "file and run the same command with --resume") if a else ""
-            raise PoseFileError(f"{path}: {exc}{kept}") from exc
-        digest.update(T.tobytes())
+            kept_text = (f"; the {writer.done} poses before are solved and kept in "
+                         f"{writer.parts}: fix the file and run the same command with --resume"
+                         ) if writer.done else ""
+            raise PoseFileError(f"{path}: {exc}{kept_text}") from exc
         if kind == "ik":
             res = B._solve_serial(arm, T, repair, None, args.tol, args.max_iter, args.seed,
                                   False, None, workers=args.workers)
@@ -397,6 +247,9 @@ def _solve_chunks(arm, path, n, read, args, writer, bar, scene=None):
 
                 res = filter_batch_ik(arm, res, T, None, scene, args.margin,
                                       {"tol": args.tol, "max_iter": args.max_iter, "seed": args.seed})
+            stats = {"solved": int(res.success.sum()), "per_pose": int(res.per_pose.sum()),
+                     "reasons": res.summary()["reasons"]}
+            arrays = {f: getattr(res, f) for f in IK_FIELDS}
         else:
             res = B._all_serial(arm, T, None, args.tol, args.max_iter, args.seed, None,
                                 workers=args.workers)
@@ -404,12 +257,21 @@ def _solve_chunks(arm, path, n, read, args, writer, bar, scene=None):
                 from ..collision import filter_batch_all
 
                 res = filter_batch_all(arm, res, scene, args.margin)
-        consume(res)
-        writer.commit(b, digest.hexdigest(), stats)
+            stats = {"solved": int((res.counts > 0).sum()), "solutions": int(res.total)}
+            arrays = {f: getattr(res, f) for f in ALL_FIELDS if f != "offsets"}
+        writer.write(a, b, arrays, input_digest(raw), stats)
+        done += b - a
         if bar is not None:
-            bar(b, n)
-    stats["failed"] = n - stats["solved"]
-    return stats
+            bar(done, n)
+    total = {"solved": 0, "failed": 0, "per_pose": 0, "solutions": 0, "reasons": {}}
+    for man in writer.chunks.values():
+        st = man["stats"]
+        for k in ("solved", "per_pose", "solutions"):
+            total[k] += int(st.get(k, 0))
+        for k, v in st.get("reasons", {}).items():
+            total["reasons"][k] = total["reasons"].get(k, 0) + int(v)
+    total["failed"] = n - total["solved"]
+    return total
 
 
 def _check_args(args) -> None:
@@ -469,25 +331,37 @@ def run(args) -> int:
                  "robot": arm.name, "joints": list(arm.joint_names),
                  "scene_sha256": None if scene is None else scene.sha256(),
                  "margin": float(args.margin) if scene is not None else 0.0}
-    writer = StreamWriter(out, fields, signature, resume=args.resume)
+    writer = PartsWriter(out, fields, signature, resume=args.resume)
     bar = ProgressBar(f"batch {arm.name}", interval=0.2) if want_progress(args, n) else None
     t0 = time.perf_counter()
     try:
-        stats = _solve_chunks(arm, args.poses, n, _reader(args.poses, layout, loaded), args, writer, bar,
-                              scene)
-        writer.add("reasons", np.array([r.value for r in B.REASONS]))
-        writer.add("reason_names", np.array([r.name for r in B.REASONS]))
-        writer.add("branches", np.array(B.BRANCHES))
-        writer.add("joint_names", np.array(arm.joint_names))
-        writer.add("robot", np.array(arm.name))
-        writer.add("tol", np.array(args.tol))
-        out = writer.close()
-    except BaseException as exc:
-        if writer.abort() and isinstance(exc, KeyboardInterrupt):
-            print(f"offsetik batch: {writer.done} of {n} poses solved and kept in {writer.parts}; "
-                  "run the same command with --resume to continue", file=sys.stderr)
-        raise
-    elapsed = time.perf_counter() - t0
+        try:
+            stats = _solve_chunks(arm, args.poses, n, _reader(args.poses, layout, loaded), args,
+                                  writer, bar, scene)
+            writer.add("reasons", np.array([r.value for r in B.REASONS]))
+            writer.add("reason_names", np.array([r.name for r in B.REASONS]))
+            writer.add("branches", np.array(B.BRANCHES))
+            writer.add("joint_names", np.array(arm.joint_names))
+            writer.add("robot", np.array(arm.name))
+            writer.add("tol", np.array(args.tol))
+            out = writer.close()
+        except BaseException as exc:
+            if not (writer.renamed and isinstance(exc, KeyboardInterrupt)):
+                if writer.abort() and isinstance(exc, KeyboardInterrupt):
+                    print(f"offsetik batch: {writer.done} of {n} poses solved and kept in "
+                          f"{writer.parts}; run the same command with --resume to continue",
+                          file=sys.stderr)
+                raise
+            # a Ctrl-C after OUT was renamed: the output is complete, the run finishes
+            writer.remove()
+        return _report(args, arm, n, layout, stats, time.perf_counter() - t0, out, scene,
+                       writer.repairs)
+    finally:
+        writer.release_interrupt()
+
+
+def _report(args, arm, n, layout, stats, elapsed, out, scene, repairs) -> int:
+    """Print the summary (or ``--json``)."""
     summary = {
         "robot": arm.name,
         "poses": n,
@@ -501,6 +375,7 @@ def run(args) -> int:
         "workers": args.workers,
         "scene": None if scene is None else str(args.scene),
         "out": str(out),
+        "repairs": list(repairs),
     }
     if args.all:
         summary["solutions"] = stats["solutions"]

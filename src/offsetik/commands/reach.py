@@ -227,6 +227,35 @@ def _quiet_dask() -> None:
             logging.getLogger(name).setLevel(level)
 
 
+def _map_command(args) -> str:
+    """The command line that defines this map, without ``--out`` (recorded in the store; its
+    errors add ``--out STORE --resume``)."""
+    import shlex
+
+    cmd = ["offsetik", "reach", args.robot]
+    for flag in ("tip", "base"):
+        if getattr(args, flag):
+            cmd += [f"--{flag}", getattr(args, flag)]
+    for name, value in args.lock or ():
+        cmd += ["--lock", f"{name}={value!r}"]
+    cmd += ["--voxel", repr(args.voxel), "--orientations", str(args.orientations)]
+    if args.cone is not None:
+        cmd += ["--cone", *map(repr, args.cone)]
+    if args.box is not None:
+        cmd += ["--box", *map(repr, args.box)]
+    else:
+        cmd += ["--margin", repr(args.margin), "--rng", str(args.rng)]
+    if args.chunk is not None:
+        cmd += ["--chunk", str(args.chunk)]
+    if args.manipulability:
+        cmd.append("--manipulability")
+    if args.tol != 1e-10:
+        cmd += ["--tol", repr(args.tol)]
+    if args.scene is not None:
+        cmd += ["--scene", args.scene, "--collision-margin", repr(args.collision_margin)]
+    return shlex.join(cmd)
+
+
 def run_map(args) -> int:
     """``--voxel``: compute (or resume) a capability map into a Zarr store, print a summary."""
     import math
@@ -257,12 +286,15 @@ def run_map(args) -> int:
                                  manipulability=args.manipulability, client=args.scheduler,
                                  workers=args.workers, chunk=args.chunk, resume=args.resume,
                                  overwrite=args.overwrite, scene=scene,
-                                 margin=args.collision_margin, tol=args.tol, progress=bar)
+                                 margin=args.collision_margin, tol=args.tol, progress=bar,
+                                 command=_map_command(args))
     except KeyboardInterrupt:
         print(f"\ninterrupted: the chunks written so far are kept in {args.out}; "
               "run the same command with --resume to finish the map", file=sys.stderr)
         return 130
     elapsed = time.perf_counter() - t0
+    for line in m.repairs:  # what --resume found failing its checks in the store
+        print(f"offsetik reach: {args.out}: {line}", file=sys.stderr)
     index = m.column("index")
     K = m.orientations.shape[0]
     solved = len(m.computed_chunks) * m.chunk * K
@@ -274,7 +306,7 @@ def run_map(args) -> int:
         "max_index": float(index.max()), "seconds": elapsed,
         "solves_per_second": solved / elapsed if elapsed > 0 else 0.0,
         "scene": args.scene, "scene_sha256": m.attrs.get("scene_sha256"),
-        "collision_margin": args.collision_margin, "out": args.out,
+        "collision_margin": args.collision_margin, "out": args.out, "repairs": list(m.repairs),
     }
     if args.slice:
         z = 0.0 if args.slice_z is None else args.slice_z
