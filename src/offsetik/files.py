@@ -24,7 +24,7 @@ import tempfile
 import threading
 from pathlib import Path
 
-from .errors import OutputFileError
+from .errors import OffsetIKError, OutputFileError
 
 __all__ = ["atomic_dir", "atomic_file", "check_output", "save_npz"]
 
@@ -128,6 +128,9 @@ def atomic_file(path, mode: str = "wb", *, on_replace=None):
         with contextlib.suppress(OSError):
             os.chmod(tmp, 0o666 & ~_umask())
         _replace(tmp, p, on_replace)
+    except OffsetIKError:  # ours already says what is wrong (some are OSErrors)
+        tmp.unlink(missing_ok=True)
+        raise
     except OSError as exc:
         tmp.unlink(missing_ok=True)
         raise OutputFileError(f"cannot write {p}: {exc.strerror or exc}") from exc
@@ -161,6 +164,9 @@ def atomic_dir(path, *, on_replace=None):
         _replace(tmp, p, on_replace)
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
+    except OffsetIKError:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
     except OSError as exc:
         shutil.rmtree(tmp, ignore_errors=True)
         raise OutputFileError(f"cannot write {p}: {exc.strerror or exc}") from exc

@@ -161,11 +161,10 @@ class PartsWriter:
                 continue
             names.setdefault(int(m.group(1)), set()).add(m.group(2))
         for a in sorted(names):
-            why = self._check(a) if "json" in names[a] else None
-            if "json" not in names[a]:  # the run stopped while writing it: nothing to report
-                self._drop(a)
-            elif why is not None:
-                self.discard(a, why)
+            why = self._check(a) if "json" in names[a] else (
+                "its manifest is missing (the run stopped while writing the chunk, or it was deleted)")
+            if why is not None:
+                self.discard(a, why, self._stop_of(a))
 
     def _check(self, a: int):
         """None when chunk ``a`` verifies, else why not (one line)."""
@@ -199,6 +198,15 @@ class PartsWriter:
         self.chunks[a] = man
         return None
 
+    def _stop_of(self, a: int):
+        """The last pose a damaged manifest still names, for the report (None if none)."""
+        try:
+            man = json.loads(self._man(a).read_text(encoding="utf-8"))
+            start, stop = int(man["start"]), int(man["stop"])
+        except (OSError, ValueError, KeyError, TypeError):
+            return None
+        return stop if start == a < stop else None
+
     def _man(self, a: int) -> Path:
         return self.parts / f"chunk-{a:012d}.json"
 
@@ -210,10 +218,11 @@ class PartsWriter:
         self._man(a).unlink(missing_ok=True)  # the manifest first: no manifest, no chunk
         self._data(a).unlink(missing_ok=True)
 
-    def discard(self, a: int, why: str) -> None:
+    def discard(self, a: int, why: str, stop: int | None = None) -> None:
         """Remove chunk ``a`` (it will be recomputed) and report ``why``."""
         man = self.chunks.get(a)
-        stop = f"..{int(man['stop']) - 1}" if man else ""
+        stop = int(man["stop"]) if man else stop
+        stop = f"..{stop - 1}" if stop else ""
         self._drop(a)
         self.repairs.append(f"chunk of poses {a}{stop}: {why}: recomputed")
 
@@ -275,18 +284,21 @@ class PartsWriter:
         f = self.chunks[a]["fields"][name]
         h, left = hashlib.sha256(), int(f["nbytes"])
         buf = bytearray()
-        with open(self._data(a), "rb") as src:
-            src.seek(int(f["offset"]))
-            while left > 0:
-                raw = src.read(min(left, BLOCK))
-                if not raw:
-                    break
-                h.update(raw)
-                left -= len(raw)
-                if transform is None:
-                    dst.write(raw)
-                else:
-                    buf += raw
+        try:
+            with open(self._data(a), "rb") as src:
+                src.seek(int(f["offset"]))
+                while left > 0:
+                    raw = src.read(min(left, BLOCK))
+                    if not raw:
+                        break
+                    h.update(raw)
+                    left -= len(raw)
+                    if transform is None:
+                        dst.write(raw)
+                    else:
+                        buf += raw
+        except FileNotFoundError:
+            left = -1
         if left or h.hexdigest() != f["sha256"]:
             stop = int(self.chunks[a]["stop"]) - 1
             raise MapStoreError(
