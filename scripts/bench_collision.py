@@ -5,6 +5,7 @@ Usage::
     python scripts/bench_collision.py            # prints a Markdown table
     python scripts/bench_collision.py --json     # the same figures as JSON
     python scripts/bench_collision.py --poses 200 --queries 500   # quicker
+    python scripts/bench_collision.py --scale-only  # only the 10 / 1,000 / 10,000 obstacle rows
 
 Figures (medians over many repetitions, in this process):
 
@@ -14,13 +15,19 @@ Figures (medians over many repetitions, in this process):
   cell), as a ratio of the medians, the two run alternately pose by pose;
 * on random poses in the HSR-BR606's demo cell (``robots/scenes/hsr_br606_demo.yaml``),
   with the upright configuration as reference: how often the nearest solution collides, and
-  how often a collision-free one exists when it does.
+  how often a collision-free one exists when it does;
+* scenes of 10, 1,000 and 10,000 obstacles around the UR5 (the 10 near ones above, the rest
+  2 to 50 m away: a hall of boxes, spheres, cylinders and capsules), read from a scene file
+  (JSON; the YAML read is timed too): ``Scene.load`` plus the first query (which builds the
+  obstacles' AABB tree), and the median of later queries of collision-free configurations,
+  the scene sizes interleaved query by query, as a ratio to the 10-obstacle scene's.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import tempfile
 import time
 from pathlib import Path
 
@@ -120,13 +127,87 @@ def demo_figure(n: int) -> dict:
             "ik_scene_median_us": float(np.median(t_scene) * 1e6)}
 
 
+def hall(n: int, seed: int = 0) -> dict:
+    """A scene file's contents: the 10 near obstacles of :func:`ur5_scene` and ``n - 10``
+    more, 2 to 50 m from the base (rpy poses, as a file writes them)."""
+    items = [{"name": o.name, o.shape: list(o.size) if len(o.size) > 1 else o.size[0],
+              "pose": [list(map(float, row)) for row in o.pose]} for o in ur5_scene()]
+    rng = np.random.default_rng(seed)
+    for i in range(max(0, n - len(items))):
+        r, a = rng.uniform(2.0, 50.0), rng.uniform(-np.pi, np.pi)
+        pose = {"xyz": [float(r * np.cos(a)), float(r * np.sin(a)), float(rng.uniform(0, 2))],
+                "rpy": [0.0, 0.0, float(rng.uniform(-np.pi, np.pi))]}
+        kind = ("box", "sphere", "cylinder", "capsule")[i % 4]
+        size = {"box": list(map(float, rng.uniform(0.1, 0.5, 3))), "sphere": float(rng.uniform(0.05, 0.3)),
+                "cylinder": [float(rng.uniform(0.05, 0.2)), float(rng.uniform(0.2, 1.0))],
+                "capsule": [float(rng.uniform(0.05, 0.2)), float(rng.uniform(0.2, 1.0))]}[kind]
+        items.append({"name": f"far{i}", kind: size, "pose": pose})
+    return {"obstacles": items}
+
+
+def time_scale(arm, sizes, queries: int, reps: int = 5) -> dict:
+    """Load + first query, and the later collision-free queries, per scene size."""
+    import yaml
+
+    arm.collides(np.zeros(6))  # the arm's own collision model: built once, before any scene
+    near = ur5_scene()
+    Q = [q for q in arm.random_q(4 * queries, rng=5) if not arm.collides(q, near)][:queries]
+    out, scenes = {}, {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in sizes:
+            doc = hall(n)
+            jpath, ypath = Path(tmp) / f"hall{n}.json", Path(tmp) / f"hall{n}.yaml"
+            jpath.write_text(json.dumps(doc))
+            ypath.write_text(yaml.safe_dump(doc, default_flow_style=None))
+            t0 = time.perf_counter()
+            scene = offsetik.Scene.load(jpath)
+            t1 = time.perf_counter()
+            arm.collides(Q[0], scene)  # builds the obstacles' tree
+            t2 = time.perf_counter()
+            t3 = time.perf_counter()
+            offsetik.Scene.load(ypath)
+            t4 = time.perf_counter()
+            scenes[n] = scene
+            out[n] = {"obstacles": len(scene), "json_bytes": jpath.stat().st_size,
+                      "load_s": t1 - t0, "first_query_s": t2 - t1, "load_first_s": t2 - t0,
+                      "yaml_load_s": t4 - t3}
+    times = {n: [] for n in sizes}
+    for _ in range(reps):  # interleaved, so that the machine's drifts hit every size alike
+        for q in Q:
+            for n in sizes:
+                a = time.perf_counter()
+                hit = arm.collides(q, scenes[n])
+                times[n].append(time.perf_counter() - a)
+                assert not hit, "a far obstacle collides: the scene is not what it should be"
+    base = float(np.median(times[sizes[0]]))
+    for n in sizes:
+        med = float(np.median(times[n]))
+        out[n].update(later_median_us=med * 1e6, ratio_to_smallest=med / base, queries=len(times[n]))
+    return out
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--queries", type=int, default=3000, help="collision queries (default 3000)")
     parser.add_argument("--poses", type=int, default=1000, help="poses per IK figure (default 1000)")
     parser.add_argument("--json", action="store_true", help="print JSON")
+    parser.add_argument("--sizes", default="10,1000,10000",
+                        help="obstacle counts of the scaling rows (default 10,1000,10000)")
+    parser.add_argument("--scale-queries", type=int, default=300,
+                        help="collision-free configurations per scaling row (default 300)")
+    parser.add_argument("--scale-only", action="store_true", help="only the scaling rows")
     args = parser.parse_args(argv)
+    sizes = [int(v) for v in args.sizes.split(",")]
     ur5 = offsetik.load("ur5")
+    if args.scale_only:
+        scale = time_scale(ur5, sizes, args.scale_queries)
+        if args.json:
+            print(json.dumps({"scale": scale}, indent=2))
+        else:
+            print("| figure | value |")
+            print("|---|---|")
+            print_scale(scale)
+        return 0
     hsr = offsetik.load("hsr_br606")
     scene = ur5_scene()
     demo = offsetik.Scene.load(ROBOTS / "scenes" / "hsr_br606_demo.yaml")
@@ -135,6 +216,7 @@ def main(argv=None) -> int:
         "ur5_ik_all": time_ik_all(ur5, scene, args.poses, 2),
         "hsr_ik_all": time_ik_all(hsr, demo, args.poses, 3),
         "hsr_demo": demo_figure(args.poses),
+        "scale": time_scale(ur5, sizes, args.scale_queries),
     }
     if args.json:
         print(json.dumps(out, indent=2))
@@ -157,7 +239,17 @@ def main(argv=None) -> int:
           f"{d['nearest_collides']} ({d['free_alternative_fraction']:.0%}) |")
     print(f"| ik(T, q_ref) with scene / without, median | {d['ik_scene_median_us']:.1f} / "
           f"{d['ik_median_us']:.1f} us |")
+    print_scale(out["scale"])
     return 0
+
+
+def print_scale(scale: dict) -> None:
+    for n, r in scale.items():
+        print(f"| UR5 among {n:,} obstacles: Scene.load (JSON, {r['json_bytes'] / 1e3:,.0f} kB) + first "
+              f"query / later collision-free query, median | {r['load_s']:.3f} s + "
+              f"{r['first_query_s']:.3f} s = {r['load_first_s']:.3f} s / {r['later_median_us']:.1f} us "
+              f"= {r['ratio_to_smallest']:.2f}x the {next(iter(scale)):,}-obstacle query "
+              f"(the same file in YAML: load {r['yaml_load_s']:.2f} s) |")
 
 
 if __name__ == "__main__":

@@ -27,6 +27,12 @@ The scene file format (YAML or JSON)::
       - {name: part, mesh: part.stl, scale: 0.001}   # path relative to the scene file
 
 ``pose`` may also be a 4×4 matrix (a list of 4 rows); it defaults to the identity.
+
+Limits of a scene file (``offsetik.config``): at most SCENE_MAX_BYTES (64 MiB); YAML aliases
+may repeat at most SCENE_MAX_ALIAS_NODES (100,000) nodes beyond the document's own (an alias
+"bomb" is refused at once, before anything is built); positions and sizes at most
+SCENE_MAX_LENGTH (1e4 m), rpy angles at most SCENE_MAX_ANGLE (1e3 rad).  A value quoted in
+an error message is abridged to MESSAGE_VALUE_CHARS characters.
 """
 
 from __future__ import annotations
@@ -34,6 +40,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import reprlib
 import threading
 import warnings
 from dataclasses import dataclass
@@ -41,6 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .checks import real_array
 from .errors import InvalidInputError, SceneError, URDFParseError
 
 __all__ = ["Collision", "CollisionGeometryWarning", "Obstacle", "Scene", "SHAPES"]
@@ -149,6 +157,7 @@ class Scene:
 
     def __init__(self, obstacles=()):
         self._obstacles: list[Obstacle] = []
+        self._names: set = set()
         self.revision = 0
         for o in obstacles:
             self._append(o)
@@ -157,9 +166,10 @@ class Scene:
     def _append(self, obstacle: Obstacle) -> "Scene":
         if not isinstance(obstacle, Obstacle):
             raise InvalidInputError(f"a scene holds Obstacle objects, got {type(obstacle).__name__}")
-        if any(o.name == obstacle.name for o in self._obstacles):
-            raise SceneError(f"two obstacles are named {obstacle.name!r}: names must be unique",
-                             key="name", value=obstacle.name)
+        if obstacle.name in self._names:
+            raise SceneError(f"two obstacles are named {_brief(obstacle.name)}: names must be "
+                             "unique", key="name", value=obstacle.name)
+        self._names.add(obstacle.name)
         self._obstacles.append(obstacle)
         self.revision += 1
         return self
@@ -222,23 +232,29 @@ class Scene:
         Raises
         ------
         SceneError
-            The file is missing or malformed; the message names the file, the obstacle and the
-            key at fault (also as the error's ``key`` and ``value``).
+            The file is missing, malformed or beyond the limits (its size, YAML alias
+            expansion, out-of-range values: see :mod:`offsetik.collision`); the message names
+            the file, the obstacle and the key at fault (also as the error's ``key`` and
+            ``value``).
         """
+        from .config import SCENE_MAX_BYTES
+
         p = Path(path)
         if not p.is_file():
             raise SceneError(f"scene file not found: {p}", key="path", value=str(p), path=p)
+        size = p.stat().st_size
+        if size > SCENE_MAX_BYTES:
+            raise SceneError(f"scene file {p} holds {size} bytes, more than the {SCENE_MAX_BYTES} "
+                             "a scene may (offsetik.config.SCENE_MAX_BYTES)", key="path",
+                             value=str(p), path=p)
         try:
             text = p.read_text()
-            if p.suffix.lower() == ".json":
-                data = json.loads(text)
-            else:
-                import yaml
-
-                data = yaml.safe_load(text)
+            data = json.loads(text) if p.suffix.lower() == ".json" else _load_yaml(text)
+        except SceneError as exc:
+            raise SceneError(f"{p}: {exc}", key="path", value=str(p), path=p) from None
         except Exception as exc:
-            raise SceneError(f"cannot parse scene file {p}: {exc}", key="path", value=str(p),
-                             path=p) from exc
+            raise SceneError(f"cannot parse scene file {p}: {_brief_text(str(exc))}", key="path",
+                             value=str(p), path=p) from exc
         try:
             return cls.from_dict(data, base_dir=p.parent)
         except SceneError as exc:
@@ -260,37 +276,50 @@ class Scene:
                              value=None if not isinstance(data, dict) else sorted(data))
         unknown = sorted(set(data) - {"obstacles", "name", "units"})
         if unknown:
-            raise SceneError(f"unknown top-level key {unknown[0]!r} (known: obstacles, name)",
+            raise SceneError(f"unknown top-level key {_brief(unknown[0])} (known: obstacles, name)",
                              key=unknown[0], value=data[unknown[0]])
         items = data["obstacles"] or []
         if not isinstance(items, list):
             raise SceneError("'obstacles' must be a list", key="obstacles", value=items)
         base = Path(base_dir) if base_dir is not None else Path.cwd()
-        scene = cls()
+        fields, specs = [], []  # checked item by item; the poses made in one pass after
         for i, item in enumerate(items):
             where = f"obstacles[{i}]"
             if not isinstance(item, dict):
-                raise SceneError(f"{where} must be a mapping, got {item!r}", key=where, value=item)
+                raise SceneError(f"{where} must be a mapping, got {_brief(item)}", key=where,
+                                 value=item)
             name = item.get("name", f"obstacle{i}")
-            where = f"obstacle {name!r}"
-            shapes = [k for k in SHAPES if k in item]
-            unknown = sorted(set(item) - set(SHAPES) - {"name", "pose", "scale"})
+            if not isinstance(name, str) or not name:
+                raise SceneError(f"{where}: name must be a non-empty string, got {_brief(name)}",
+                                 key="name", value=name)
+            where = f"obstacle {name!r}" if len(name) <= 80 else f"obstacle {_brief(name)}"
+            keys = item.keys()
+            shapes = keys & _SHAPE_KEYS
+            unknown = keys - _ITEM_KEYS
             if unknown:
+                first = sorted(map(str, unknown))[0]
                 raise SceneError(
-                    f"{where}: unknown key {unknown[0]!r}; a shape is one of "
+                    f"{where}: unknown key {_brief(first)}; a shape is one of "
                     f"{', '.join(SHAPES)}, besides name, pose (and scale for a mesh)",
-                    key=f"{name}.{unknown[0]}", value=item[unknown[0]])
+                    key=f"{name}.{first}", value=first)
             if len(shapes) != 1:
+                shapes = [k for k in SHAPES if k in shapes]
                 raise SceneError(f"{where}: needs exactly one shape key of {', '.join(SHAPES)}, "
                                  f"got {shapes or 'none'}", key=f"{name}.shape", value=shapes)
-            shape = shapes[0]
+            (shape,) = shapes
+            mesh = None
             if shape == "mesh":
-                mesh = Path(str(item["mesh"]))
+                if not isinstance(item["mesh"], str):
+                    raise SceneError(f"{where}: mesh must be a file name, got {_brief(item['mesh'])}",
+                                     key=f"{name}.mesh", value=item["mesh"])
+                mesh = Path(item["mesh"])
                 mesh = mesh if mesh.is_absolute() else base / mesh
-                scene._append(_obstacle(name, "mesh", item.get("scale", 1.0), item.get("pose"),
-                                        mesh, where))
-            else:
-                scene._append(_obstacle(name, shape, item[shape], item.get("pose"), None, where))
+            size = item.get("scale", 1.0) if shape == "mesh" else item[shape]
+            fields.append(_fields(name, shape, size, mesh, where))
+            specs.append(_pose_spec(item.get("pose"), name, where))
+        scene = cls()
+        for (name, shape, size, mesh), T in zip(fields, _poses(specs)):
+            scene._append(Obstacle(name=name, shape=shape, size=size, pose=T, mesh=mesh))
         return scene
 
     # ---------------------------------------------------------------- reading
@@ -342,82 +371,315 @@ class Scene:
         return hashlib.sha256(b"offsetik.scene/1" + b"".join(sorted(parts))).hexdigest()
 
 
+#: The keys of an obstacle in a scene file.
+_SHAPE_KEYS = frozenset(SHAPES)
+_ITEM_KEYS = _SHAPE_KEYS | {"name", "pose", "scale"}
+
+
 def _obstacle(name, shape, size, pose, mesh, where: str) -> Obstacle:
     """Validate one obstacle's fields (SceneError naming ``where`` and the key)."""
+    name, shape, size, mesh = _fields(name, shape, size, mesh, where)
+    return Obstacle(name=name, shape=shape, size=size, pose=_pose(pose, name, where), mesh=mesh)
+
+
+def _limits() -> tuple:
+    """(SCENE_MAX_LENGTH, SCENE_MAX_ANGLE) of offsetik.config, read once."""
+    global _LIMITS
+    if _LIMITS is None:
+        from .config import SCENE_MAX_ANGLE, SCENE_MAX_LENGTH
+
+        _LIMITS = (SCENE_MAX_LENGTH, SCENE_MAX_ANGLE)
+    return _LIMITS
+
+
+_LIMITS = None
+#: The Python number types a scene file's values come as (bool excluded: it is an int).
+_PLAIN = (float, int)
+
+
+def _fields(name, shape, size, mesh, where: str) -> tuple:
+    """(name, shape, size as a tuple of floats, mesh path or None), checked."""
+    SCENE_MAX_LENGTH = _limits()[0]
+
     if not isinstance(name, str) or not name:
-        raise SceneError(f"{where}: name must be a non-empty string, got {name!r}", key="name",
+        raise SceneError(f"{where}: name must be a non-empty string, got {_brief(name)}", key="name",
                          value=name)
-    if shape not in SHAPES:
-        raise SceneError(f"{where}: unknown shape {shape!r}; known: {', '.join(SHAPES)}",
+    if not isinstance(shape, str) or shape not in SHAPES:
+        raise SceneError(f"{where}: unknown shape {_brief(shape)}; known: {', '.join(SHAPES)}",
                          key=f"{name}.shape", value=shape)
     want = SHAPES[shape] or ("scale",)
     key = f"{name}.{'scale' if shape == 'mesh' else shape}"
-    vals = size if isinstance(size, (list, tuple, np.ndarray)) else [size]
-    try:
-        vals = [float(v) for v in vals if not isinstance(v, bool)]
-    except (TypeError, ValueError):
-        vals = []
-    if len(vals) != len(want) or not all(math.isfinite(v) and v > 0 for v in vals):
+    vals = _numbers(size, len(want))
+    if vals is None or not all(0 < v <= SCENE_MAX_LENGTH for v in vals):
         raise SceneError(f"{where}: {shape} takes {len(want)} positive size(s) in metres "
-                         f"({', '.join(want)}), got {size!r}", key=key, value=size)
+                         f"({', '.join(want)}, at most {SCENE_MAX_LENGTH:g}), got {_brief(size)}",
+                         key=key, value=size)
     path = None
     if shape == "mesh":
         path = Path(str(mesh)) if mesh is not None else None
         if path is None or not path.is_file():
             raise SceneError(f"{where}: mesh file not found: {path}", key=f"{name}.mesh",
                              value=None if path is None else str(path))
-    T = _pose(pose, name, where)
-    return Obstacle(name=name, shape=shape, size=tuple(vals), pose=T, mesh=path)
+    return name, shape, tuple(vals), path
+
+
+def _numbers(v, n: int):
+    """``v`` (one number, or a sequence or array of them) as ``n`` finite floats, else None
+    (booleans, strings, complex and other kinds included)."""
+    if type(v) in (list, tuple) and len(v) == n and all(type(x) in (float, int) for x in v):
+        out = [float(x) for x in v]  # the common case, as a scene file gives it
+        return out if all(map(math.isfinite, out)) else None
+    if type(v) in (float, int) and n == 1:
+        return [float(v)] if math.isfinite(v) else None
+    if isinstance(v, (list, tuple)) and any(isinstance(x, (bool, np.bool_)) for x in v):
+        return None
+    try:
+        a = np.atleast_1d(real_array(v, "value", "numbers"))
+    except InvalidInputError:
+        return None
+    if a.shape != (n,) or not np.isfinite(a).all():
+        return None
+    return [float(x) for x in a]
+
+
+def _brief(value) -> str:
+    """``repr(value)``, abridged (nested or long values; a YAML alias bomb stays short)."""
+    r = reprlib.Repr()
+    r.maxlevel, r.maxlist, r.maxtuple, r.maxdict, r.maxset = 3, 8, 8, 8, 8
+    r.maxstring = r.maxother = r.maxlong = 80
+    return _brief_text(r.repr(value))
+
+
+def _brief_text(text: str) -> str:
+    from .config import MESSAGE_VALUE_CHARS
+
+    n = MESSAGE_VALUE_CHARS
+    return text if len(text) <= n else text[: n - 3] + "..."
+
+
+def _load_yaml(text: str):
+    """The YAML document in ``text``, refused (SceneError) when its aliases would repeat
+    more than SCENE_MAX_ALIAS_NODES nodes or refer to themselves.  The node graph is
+    measured before anything is built (aliases share their node: the graph is small even
+    when its expansion is not)."""
+    import yaml
+
+    from .config import SCENE_MAX_ALIAS_NODES
+
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        expanded, distinct = _node_counts(node)
+        if expanded - distinct > SCENE_MAX_ALIAS_NODES:
+            raise SceneError(
+                f"its YAML aliases repeat {expanded - distinct} nodes (the document has {distinct}), "
+                f"more than the {SCENE_MAX_ALIAS_NODES} a scene may "
+                "(offsetik.config.SCENE_MAX_ALIAS_NODES): write the values out", key="path")
+        return loader.construct_document(node)
+    finally:
+        getattr(loader, "dispose", lambda: None)()
+
+
+def _node_counts(root) -> tuple[int, int]:
+    """(nodes once every alias is expanded, distinct nodes) of a YAML node graph; SceneError
+    for an alias that contains itself.  Iterative, each node visited once."""
+    import yaml
+
+    def children(node):
+        if isinstance(node, yaml.SequenceNode):
+            return node.value
+        if isinstance(node, yaml.MappingNode):
+            return [x for pair in node.value for x in pair]
+        return ()
+
+    size: dict = {}
+    open_: set = set()
+    stack = [(root, False)]
+    while stack:
+        node, leaving = stack.pop()
+        key = id(node)
+        if leaving:
+            open_.discard(key)
+            size[key] = 1 + sum(size[id(c)] for c in children(node))
+            continue
+        if key in size:
+            continue
+        open_.add(key)
+        stack.append((node, True))
+        for c in children(node):
+            if id(c) in open_:
+                raise SceneError("a YAML alias refers to a node that contains it (a recursive "
+                                 "structure): refused", key="path")
+            if id(c) not in size:
+                stack.append((c, False))
+    return size[id(root)], len(size)
 
 
 def _pose(pose, name: str, where: str) -> np.ndarray:
-    key = f"{name}.pose"
-    if pose is None:
-        T = np.eye(4)
-    elif isinstance(pose, dict):
-        unknown = sorted(set(pose) - {"xyz", "rpy"})
-        if unknown:
-            raise SceneError(f"{where}: pose takes xyz (metres) and rpy (radians), not "
-                             f"{unknown[0]!r}", key=f"{key}.{unknown[0]}", value=pose[unknown[0]])
-        xyz = _vec3(pose.get("xyz", (0, 0, 0)), f"{key}.xyz", where)
-        rpy = _vec3(pose.get("rpy", (0, 0, 0)), f"{key}.rpy", where)
-        import pinocchio as pin
+    """One pose (4, 4), read-only, made as :func:`_poses` makes those of a file."""
+    return _poses([_pose_spec(pose, name, where)])[0]
 
-        T = np.eye(4)
-        T[:3, :3] = pin.rpy.rpyToMatrix(*rpy)
-        T[:3, 3] = xyz
-    else:
-        try:
-            T = np.array(pose, dtype=float)
-        except (TypeError, ValueError):
-            T = np.zeros(0)
-        if T.shape != (4, 4) or not np.isfinite(T).all():
-            raise SceneError(f"{where}: pose must be {{xyz: [...], rpy: [...]}} or a 4x4 "
-                             f"matrix, got {pose!r}", key=key, value=pose)
-        R = T[:3, :3]
-        dev = float(np.abs(R.T @ R - np.eye(3)).max())
-        if dev > POSE_ORTHO_TOL or np.linalg.det(R) < 0 or np.abs(T[3] - (0, 0, 0, 1)).max() > 1e-9:
-            raise SceneError(f"{where}: pose is not a rigid transform (max |RᵀR − I| = {dev:.3g}, "
-                             f"det R = {np.linalg.det(R):.6g}, last row {T[3].tolist()})",
-                             key=key, value=T.tolist())
+
+def _poses(specs: list) -> np.ndarray:
+    """The poses (n, 4, 4) of checked specs (None: identity; (xyz, rpy); a (4, 4) matrix),
+    in one read-only array."""
+    import pinocchio as pin
+
+    T = np.zeros((len(specs), 4, 4))
+    T[:, [0, 1, 2, 3], [0, 1, 2, 3]] = 1.0
+    for j, spec in enumerate(specs):
+        if spec is None:
+            continue
+        if isinstance(spec, np.ndarray):
+            T[j] = spec
+        else:
+            T[j, :3, :3] = pin.rpy.rpyToMatrix(*spec[1])
+            T[j, :3, 3] = spec[0]
     T.setflags(write=False)
     return T
 
 
-def _vec3(v, key: str, where: str) -> np.ndarray:
-    try:
-        a = np.array(v, dtype=float)
-    except (TypeError, ValueError):
-        a = np.zeros(0)
-    if a.shape != (3,) or not np.isfinite(a).all():
-        raise SceneError(f"{where}: {key.rsplit('.', 1)[-1]} must be 3 numbers, got {v!r}",
+def _pose_spec(pose, name: str, where: str):
+    """``pose`` checked: None (identity), ``(xyz, rpy)`` lists, or a (4, 4) rigid transform."""
+    SCENE_MAX_LENGTH, SCENE_MAX_ANGLE = _limits()
+    if pose is None:
+        return None
+    if isinstance(pose, dict):
+        if pose.keys() - {"xyz", "rpy"}:
+            first = sorted(map(str, pose.keys() - {"xyz", "rpy"}))[0]
+            raise SceneError(f"{where}: pose takes xyz (metres) and rpy (radians), not "
+                             f"{_brief(first)}", key=f"{name}.pose.{first}", value=first)
+        xyz = _vec3(pose.get("xyz", (0, 0, 0)), name, "xyz", where, SCENE_MAX_LENGTH, "m")
+        rpy = _vec3(pose.get("rpy", (0, 0, 0)), name, "rpy", where, SCENE_MAX_ANGLE, "rad")
+        return xyz, rpy
+    key = f"{name}.pose"
+    rows = _numbers(np.ravel(pose) if isinstance(pose, np.ndarray) else
+                    [x for row in pose for x in row] if _is_rows(pose) else None, 16)
+    if rows is None:
+        raise SceneError(f"{where}: pose must be {{xyz: [...], rpy: [...]}} or a 4x4 "
+                         f"matrix, got {_brief(pose)}", key=key, value=pose)
+    T = np.array(rows).reshape(4, 4)
+    if np.abs(T[:3, 3]).max() > SCENE_MAX_LENGTH:
+        raise SceneError(f"{where}: pose translation {T[:3, 3].tolist()} is beyond "
+                         f"{SCENE_MAX_LENGTH:g} m (offsetik.config.SCENE_MAX_LENGTH): the "
+                         "scene is in metres", key=key, value=T.tolist())
+    R = T[:3, :3]
+    dev = float(np.abs(R.T @ R - np.eye(3)).max())
+    if dev > POSE_ORTHO_TOL or np.linalg.det(R) < 0 or np.abs(T[3] - (0, 0, 0, 1)).max() > 1e-9:
+        raise SceneError(f"{where}: pose is not a rigid transform (max |RᵀR − I| = {dev:.3g}, "
+                         f"det R = {np.linalg.det(R):.6g}, last row {T[3].tolist()})",
+                         key=key, value=T.tolist())
+    return T
+
+
+def _is_rows(pose) -> bool:
+    """A list (or tuple) of 4 lists of numbers: a 4x4 matrix written out."""
+    return isinstance(pose, (list, tuple)) and len(pose) == 4 and all(
+        isinstance(r, (list, tuple)) and len(r) == 4 for r in pose)
+
+
+def _vec3(v, name: str, what: str, where: str, bound: float, unit: str) -> list:
+    """``v`` as 3 floats within ±``bound``; SceneError (key ``NAME.pose.WHAT``) otherwise."""
+    if type(v) in (list, tuple) and len(v) == 3:  # the common case, fast
+        a, b, c = v
+        if type(a) in _PLAIN and type(b) in _PLAIN and type(c) in _PLAIN \
+                and -bound <= a <= bound and -bound <= b <= bound and -bound <= c <= bound:
+            return [float(a), float(b), float(c)]
+    key = f"{name}.pose.{what}"
+    a = _numbers(v, 3)
+    if a is None:
+        raise SceneError(f"{where}: {what} must be 3 numbers ({unit}), got {_brief(v)}",
                          key=key, value=v)
+    if max(map(abs, a)) > bound:
+        raise SceneError(f"{where}: {what} {a} is beyond {bound:g} {unit} (offsetik.config."
+                         f"SCENE_MAX_{'LENGTH' if unit == 'm' else 'ANGLE'}): the scene is in "
+                         "metres and radians", key=key, value=v)
     return a
 
 
 # ============================================================================ the arm's side
+class _Obstacles:
+    """A scene's obstacles as coal collision objects, placed once in the URDF root's frame, in
+    one dynamic AABB tree (coal's ``DynamicAABBTreeCollisionManager``), built once.
+
+    The tree is built by inserting the obstacles in a fixed pseudo-random order (the insertion
+    is then balanced in expectation, about n log n, even for obstacles laid out along a line;
+    in file order such a row costs n²).  A query costs the depth of the tree plus the
+    obstacles whose boxes overlap the arm's: distant obstacles cost nothing.
+
+    Attributes
+    ----------
+    names : tuple of str
+    objects : list of coal.CollisionObject
+    lo, hi : ndarray (n, 3)
+        The obstacles' axis-aligned boxes (for the reports, which list every pair; made on
+        first use).
+    manager : coal.DynamicAABBTreeCollisionManager or None
+        None for a scene without obstacles.
+    """
+
+    def __init__(self, scene, world_base: np.ndarray):
+        import coal
+
+        obstacles = scene.obstacles
+        n = len(obstacles)
+        self.names = tuple(o.name for o in obstacles)
+        self.objects = []
+        self._boxes = None
+        self.manager = None
+        # one callback, reused under the arm model's lock (its data are references into it)
+        self.callback = coal.CollisionCallBackDefault()
+        self._data = self.callback.data
+        self._request, self._result = self._data.request, self._data.result
+        self._margin = 0.0
+        if not n:
+            return
+        W = np.einsum("ij,njk->nik", world_base, np.stack([o.pose for o in obstacles]))
+        R = np.ascontiguousarray(W[:, :3, :3])
+        p = np.ascontiguousarray(W[:, :3, 3])
+        for j, o in enumerate(obstacles):
+            obj = coal.CollisionObject(o.geometry())
+            obj.setRotation(R[j])
+            obj.setTranslation(p[j])
+            obj.computeAABB()
+            self.objects.append(obj)
+        self.manager = coal.DynamicAABBTreeCollisionManager()
+        for j in np.random.default_rng(0).permutation(n):
+            self.manager.registerObject(self.objects[j])
+        self.manager.setup()
+
+    @property
+    def lo(self) -> np.ndarray:
+        return self._aabbs()[0]
+
+    @property
+    def hi(self) -> np.ndarray:
+        return self._aabbs()[1]
+
+    def _aabbs(self):
+        if self._boxes is None:
+            boxes = [o.getAABB() for o in self.objects]
+            self._boxes = (np.array([b.min_ for b in boxes]).reshape(-1, 3),
+                           np.array([b.max_ for b in boxes]).reshape(-1, 3))
+        return self._boxes
+
+    def near(self, box, margin: float) -> np.ndarray:
+        """Indices of the obstacles whose boxes come within ``margin`` of ``box`` (a coal AABB)."""
+        lo, hi = np.asarray(box.min_) - margin, np.asarray(box.max_) + margin
+        return np.flatnonzero(((self.lo <= hi) & (self.hi >= lo)).all(axis=1))
+
+
 class ArmCollisionModel:
     """An arm's collision geometry and its workspaces (built once per arm, see ``Arm.collisions``).
+
+    The arm's own bodies are Pinocchio's geometry model with its self pairs and a broad phase of
+    their own (a dynamic AABB tree of the arm's few bodies, refitted at each query); a scene's
+    obstacles are a second, static tree (:class:`_Obstacles`), built once per scene (and
+    rebuilt only when the scene changes).  A query places the arm (forward kinematics), checks
+    the self pairs, then collides the arm's tree with the obstacles' tree in coal: the cost is
+    that of the arm's bodies and of the obstacles near them, whatever the size of the scene.
 
     Parameters
     ----------
@@ -467,8 +729,17 @@ class ArmCollisionModel:
             pin.removeCollisionPairs(model, geom, str(srdf))
         self.self_pairs = tuple((self.links[c.first], self.links[c.second])
                                 for c in geom.collisionPairs)
-        T = pin.SE3(arm._base_inv.inverse())
-        self._world_base = T
+        self.gdata = pin.GeometryData(geom)
+        # the arm's bodies in a broad phase of their own; its collision objects follow the
+        # placements (same order as the geometry objects) and are what the obstacles meet
+        self.bp = None
+        self.bodies = ()
+        if self.has_geometry:
+            self.bp = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(model, geom, self.gdata)
+            self.bodies = self.bp.getCollisionObjects()
+            self._tree = self.bp.getManager()
+        self._world_base = np.asarray(arm._base_inv.inverse().homogeneous)
+        self._margin = None
         self._lock = threading.Lock()
         self._cache: dict = {}
 
@@ -479,100 +750,182 @@ class ArmCollisionModel:
             return q
         return self.arm.check_q(q)
 
-    def _workspace(self, scene):
-        """(geometry model, geometry data, broad phase, names) for ``scene`` (None: self only)."""
-        import pinocchio as pin
-
-        key = None if scene is None else id(scene)
-        rev = None if scene is None else scene.revision
-        hit = self._cache.get(key)
-        if hit is not None and hit[0] is (scene) and hit[1] == rev:
+    def _obstacles(self, scene):
+        """The :class:`_Obstacles` of ``scene`` (None without one), built once per scene."""
+        if scene is None:
+            return None
+        if not isinstance(scene, Scene):
+            raise InvalidInputError(f"scene must be an offsetik.Scene, got {type(scene).__name__}")
+        hit = self._cache.get(id(scene))
+        if hit is not None and hit[0] is scene and hit[1] == scene.revision:
             return hit[2]
-        geom = self.robot.copy()
-        names = list(self.links)
-        nrob = len(names)
-        if scene is not None:
-            if not isinstance(scene, Scene):
-                raise InvalidInputError(f"scene must be an offsetik.Scene, got {type(scene).__name__}")
-            for o in scene:
-                obj = pin.GeometryObject(f"obstacle:{o.name}", 0, 0,
-                                         self._world_base * pin.SE3(np.array(o.pose)), o.geometry())
-                gid = geom.addGeometryObject(obj)
-                names.append(o.name)
-                for r in range(nrob):
-                    geom.addCollisionPair(pin.CollisionPair(r, gid))
-        gdata = pin.GeometryData(geom)
-        bp = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(self.model, geom, gdata)
-        ws = [geom, gdata, bp, tuple(names), 0.0, len(geom.collisionPairs)]
+        built = _Obstacles(scene, self._world_base)
         if len(self._cache) > 8:
             self._cache.clear()
-        self._cache[key] = (scene, rev, ws)
-        return ws
+        self._cache[id(scene)] = (scene, scene.revision, built)
+        return built
 
-    def _place(self, q, ws) -> None:
+    def _set_margin(self, margin: float) -> None:
+        if self._margin != margin:
+            for req in self.gdata.collisionRequests:
+                req.security_margin = margin
+            self._margin = margin
+
+    def _place(self, q) -> None:
+        """Forward kinematics, the bodies' placements and their broad phase, for ``q``."""
         import pinocchio as pin
 
         pin.forwardKinematics(self.model, self.data, self.arm._to_pin(q))
-        pin.updateGeometryPlacements(self.model, self.data, ws[0], ws[1])
+        pin.updateGeometryPlacements(self.model, self.data, self.robot, self.gdata)
+        self.bp.update(False)
 
-    def _set_margin(self, ws, margin: float) -> None:
-        if ws[4] != margin:
-            for req in ws[1].collisionRequests:
-                req.security_margin = margin
-            ws[4] = margin
+    def _inflate(self, margin: float) -> None:
+        """Every body's box grown by ``margin`` (the obstacles' boxes are not), tree refitted."""
+        grow = np.full(3, margin)
+        for body in self.bodies:
+            body.computeAABB()
+            body.getAABB().expand(grow)
+        self._tree.update()
+
+    def _hits_obstacle(self, obst, margin: float) -> bool:
+        """Whether a placed body comes within ``margin`` of an obstacle (the two trees)."""
+        if margin > 0.0:
+            self._inflate(margin)
+        obst._data.clear()
+        if obst._margin != margin:
+            obst._request.security_margin = margin
+            obst._margin = margin
+        obst.manager.collide(self._tree, obst.callback)
+        return obst._result.isCollision()
 
     def collides(self, q, scene=None, margin: float = 0.0) -> bool:
         """Whether ``q`` (checked (6,) radians) collides (or comes within ``margin`` m)."""
         import pinocchio as pin
 
         with self._lock:
-            ws = self._workspace(scene)
-            if not ws[5]:  # nothing to check
+            obst = None if scene is None else self._obstacles(scene)
+            if not self.has_geometry:
                 return False
-            self._set_margin(ws, margin)
-            if margin == 0.0:  # FK, placements, AABB tree and narrow phase in one call
-                return bool(pin.computeCollisions(self.model, self.data, ws[2],
-                                                  self.arm._to_pin(q), True))
-            # the broad phase's boxes do not grow by the margin: every pair, margin inflated
-            self._place(q, ws)
-            return bool(pin.computeCollisions(ws[0], ws[1], True))
+            if self._margin != margin:
+                self._set_margin(margin)
+            if margin == 0.0 and self.self_pairs:  # FK, placements, tree and self pairs: one call
+                if pin.computeCollisions(self.model, self.data, self.bp, self.arm._to_pin(q), True):
+                    return True
+            else:
+                self._place(q)
+                if self.self_pairs and pin.computeCollisions(self.robot, self.gdata, True):
+                    return True  # every self pair, the margin inflating each
+            return obst is not None and obst.manager is not None and self._hits_obstacle(obst, margin)
+
+    def _obstacle_pairs(self, obst, margin: float):
+        """(body index, obstacle index, signed distance) of every body-obstacle pair in
+        collision or within ``margin``, the arm placed."""
+        import coal
+
+        out = []
+        if obst is None or obst.manager is None:
+            return out
+        req = coal.CollisionRequest()
+        req.security_margin = margin
+        for k, body in enumerate(self.bodies):
+            body.computeAABB()
+            for j in obst.near(body.getAABB(), margin):
+                res = coal.CollisionResult()
+                if coal.collide(body, obst.objects[j], req, res) and res.isCollision():
+                    d = coal.distance(body, obst.objects[j], coal.DistanceRequest(),
+                                      coal.DistanceResult())
+                    out.append((k, int(j), float(d)))
+        return out
 
     def collisions(self, q, scene=None, margin: float = 0.0) -> tuple[Collision, ...]:
         """Every pair in collision or within ``margin`` m, with its signed distance, nearest first."""
         import pinocchio as pin
 
         with self._lock:
-            ws = self._workspace(scene)
-            geom, gdata, _, names = ws[:4]
-            if not ws[5]:
+            obst = self._obstacles(scene)
+            if not self.has_geometry:
                 return ()
-            self._set_margin(ws, margin)
-            self._place(q, ws)
-            pin.computeCollisions(geom, gdata, False)
+            self._set_margin(margin)
+            self._place(q)
             deepest: dict = {}  # a link may have several geometries: its deepest one
-            for k, cp in enumerate(geom.collisionPairs):
-                if gdata.collisionResults[k].isCollision():
-                    d = float(pin.computeDistance(geom, gdata, k).min_distance)
-                    key = (names[cp.first], names[cp.second])
-                    if key not in deepest or d < deepest[key]:
-                        deepest[key] = d
+
+            def keep(key, d):
+                if key not in deepest or d < deepest[key]:
+                    deepest[key] = d
+
+            if self.self_pairs:
+                pin.computeCollisions(self.robot, self.gdata, False)
+                for k, cp in enumerate(self.robot.collisionPairs):
+                    if self.gdata.collisionResults[k].isCollision():
+                        d = float(pin.computeDistance(self.robot, self.gdata, k).min_distance)
+                        keep((self.links[cp.first], self.links[cp.second]), d)
+            for k, j, d in self._obstacle_pairs(obst, margin):
+                keep((self.links[k], obst.names[j]), d)
         return tuple(sorted((Collision(a, b, d) for (a, b), d in deepest.items()),
                             key=lambda c: c.distance))
 
     def clearance(self, q, scene=None) -> tuple[float, Collision | None]:
         """The smallest signed distance over all pairs and that pair (inf, None when none)."""
+        import coal
         import pinocchio as pin
 
         with self._lock:
-            ws = self._workspace(scene)
-            geom, gdata, _, names = ws[:4]
-            if not ws[5]:
+            obst = self._obstacles(scene)
+            if not self.has_geometry:
                 return math.inf, None
-            self._place(q, ws)
-            k = int(pin.computeDistances(geom, gdata))
-            cp = geom.collisionPairs[k]
-            d = float(gdata.distanceResults[k].min_distance)
-        return d, Collision(names[cp.first], names[cp.second], d)
+            self._set_margin(0.0)
+            self._place(q)
+            best = (math.inf, None)
+            if self.self_pairs:
+                k = int(pin.computeDistances(self.robot, self.gdata))
+                cp = self.robot.collisionPairs[k]
+                d = float(self.gdata.distanceResults[k].min_distance)
+                best = (d, (self.links[cp.first], self.links[cp.second]))
+            if obst is not None and obst.manager is not None:
+                for k, body in enumerate(self.bodies):
+                    cb = coal.DistanceCallBackDefault()
+                    obst.manager.distance(body, cb)
+                    reach = max(float(cb.data.result.min_distance), 0.0)
+                    # the nearest obstacle (the tree stops at the first that touches: the
+                    # deepest of those is found among the boxes within reach)
+                    body.computeAABB()
+                    for j in obst.near(body.getAABB(), reach + 1e-9):
+                        d = coal.distance(body, obst.objects[j], coal.DistanceRequest(),
+                                          coal.DistanceResult())
+                        if d < best[0]:
+                            best = (float(d), (self.links[k], obst.names[int(j)]))
+        if best[1] is None:
+            return math.inf, None
+        return best[0], Collision(best[1][0], best[1][1], best[0])
+
+    def contact_point(self, q, scene=None):
+        """Where the deepest colliding pair of ``q`` touches: the midpoint of its two nearest
+        points, in the URDF root's frame (metres); None when nothing collides."""
+        import coal
+        import pinocchio as pin
+
+        with self._lock:
+            obst = self._obstacles(scene)
+            if not self.has_geometry:
+                return None
+            self._set_margin(0.0)
+            self._place(q)
+            best = None
+            if self.self_pairs:
+                pin.computeCollisions(self.robot, self.gdata, False)
+                for k in range(len(self.robot.collisionPairs)):
+                    if self.gdata.collisionResults[k].isCollision():
+                        res = pin.computeDistance(self.robot, self.gdata, k)
+                        if best is None or res.min_distance < best.min_distance:
+                            best = res
+            for k, j, d in self._obstacle_pairs(obst, 0.0):
+                if best is None or d < best.min_distance:
+                    res = coal.DistanceResult()
+                    coal.distance(self.bodies[k], obst.objects[j], coal.DistanceRequest(), res)
+                    best = res
+        if best is None:
+            return None
+        return 0.5 * (np.asarray(best.getNearestPoint1()) + np.asarray(best.getNearestPoint2()))
 
 
 def check_margin(margin) -> float:

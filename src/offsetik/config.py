@@ -54,6 +54,21 @@ MAX_WORKERS = 1024
 #: Largest number of points a path builder (``offsetik.paths``) makes, and ``track`` solves.
 MAX_POINTS = 1_000_000
 
+#: Scene files (:meth:`offsetik.Scene.load`): the largest file read, bytes.
+SCENE_MAX_BYTES = 64 * 2**20
+#: ... the most YAML nodes that aliases may add by repetition (``*anchor``), beyond the
+#: document's own: a scene that reuses a size or a pose stays far below; an alias "bomb"
+#: (nested aliases, a few hundred bytes expanding to billions of nodes) is refused at once.
+SCENE_MAX_ALIAS_NODES = 100_000
+#: ... the largest position coordinate and size accepted, metres (as ``offsetik.urdf``'s
+#: MAX_LENGTH: beyond, a units or export bug).
+SCENE_MAX_LENGTH = 1e4
+#: ... the largest rpy angle accepted, radians (as ``offsetik.urdf``'s MAX_ANGLE).
+SCENE_MAX_ANGLE = 1e3
+#: Characters of an offending value quoted in an error message (longer ones are abridged).
+MESSAGE_VALUE_CHARS = 200
+
 __all__ = sorted([*KERNEL, "KERNEL", "MAX_ITER", "MAX_POINTS", "MAX_TOL", "MAX_WORKERS",
-                  "NUMERIC_ITER", "NUMERIC_RETRY_STARTS", "NUMERIC_ROUND", "NUMERIC_STARTS",
-                  "ORTHO_REPAIR_TOL", "ORTHO_TOL"])
+                  "MESSAGE_VALUE_CHARS", "NUMERIC_ITER", "NUMERIC_RETRY_STARTS", "NUMERIC_ROUND",
+                  "NUMERIC_STARTS", "ORTHO_REPAIR_TOL", "ORTHO_TOL", "SCENE_MAX_ALIAS_NODES",
+                  "SCENE_MAX_ANGLE", "SCENE_MAX_BYTES", "SCENE_MAX_LENGTH"])

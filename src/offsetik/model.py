@@ -293,15 +293,9 @@ class Arm:
             a, b, c, d, e, f = q.tolist()  # the common call: x * 0 is 0 only for finite x
             if a * 0.0 + b * 0.0 + c * 0.0 + d * 0.0 + e * 0.0 + f * 0.0 == 0.0:
                 return q
-        try:
-            arr = np.asarray(q)
-        except (TypeError, ValueError) as exc:
-            raise InvalidInputError(f"{name} must be 6 joint angles (radians), got {q!r}") from exc
-        if arr.dtype.kind not in "fiu":
-            raise InvalidInputError(
-                f"{name} must be 6 joint angles (radians) as real numbers, got dtype {arr.dtype}"
-            )
-        arr = arr.astype(float, copy=False)
+        from .checks import real_array
+
+        arr = real_array(q, name, "6 joint angles (radians)")
         if arr.shape != (6,):
             raise InvalidInputError(
                 f"{name} must have shape (6,) (one angle per joint of {self.name}), got shape {arr.shape}"
@@ -351,13 +345,17 @@ class Arm:
         ndarray, shape (N, 4, 4)
             Homogeneous transforms in the ``base`` frame (metres); equal to :meth:`fk` row
             by row to round-off (the tests check 1e-12).
+
+        Raises
+        ------
+        InvalidInputError
+            ``Q`` is not an (N, 6) array of finite real numbers (complex, string, bool,
+            object and datetime arrays are refused, as :meth:`fk` refuses them).
         """
         from . import _core
+        from .checks import real_array
 
-        try:
-            A = np.asarray(Q, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InvalidInputError(f"Q must be an (N, 6) array of joint angles, got {type(Q).__name__}") from exc
+        A = real_array(Q, "Q", "an (N, 6) array of joint angles (radians)")
         if A.ndim != 2 or A.shape[1] != 6:
             raise InvalidInputError(f"Q must have shape (N, 6), got {A.shape}")
         if not np.isfinite(A).all():

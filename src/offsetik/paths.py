@@ -48,6 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from .caller import keyword_options, warn
+from .checks import real_array, real_scalar
 from .errors import InvalidInputError, PoseFileError
 
 __all__ = [
@@ -105,30 +106,21 @@ def _count(n, name: str, minimum: int) -> int:
 
 
 def _positive(x, name: str, unit: str = "m") -> float:
-    try:
-        v = float(x)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be a positive number ({unit}), got {x!r}") from exc
+    v = real_scalar(x, name, f"a positive number ({unit})")
     if not math.isfinite(v) or v <= 0.0:
         raise InvalidInputError(f"{name} must be a positive finite number ({unit}), got {x!r}")
     return v
 
 
 def _finite(x, name: str, unit: str = "rad") -> float:
-    try:
-        v = float(x)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be a number ({unit}), got {x!r}") from exc
+    v = real_scalar(x, name, f"a number ({unit})")
     if not math.isfinite(v):
         raise InvalidInputError(f"{name} must be finite ({unit}), got {x!r}")
     return v
 
 
 def _vector(v, name: str, size: int = 3, unit: bool = False) -> np.ndarray:
-    try:
-        arr = np.asarray(v, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be {size} numbers, got {v!r}") from exc
+    arr = real_array(v, name, f"{size} numbers")
     if arr.shape != (size,):
         raise InvalidInputError(f"{name} must have shape ({size},), got shape {arr.shape}")
     if not np.isfinite(arr).all():
@@ -154,10 +146,7 @@ def _project_rotations(R: np.ndarray) -> np.ndarray:
 
 
 def _rotation(R, name: str) -> np.ndarray:
-    try:
-        arr = np.array(R, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be a 3x3 rotation matrix, got {R!r}") from exc
+    arr = np.array(real_array(R, name, "a 3x3 rotation matrix"))
     if arr.shape != (3, 3):
         raise InvalidInputError(f"{name} must be a 3x3 rotation matrix, got shape {arr.shape}")
     if not np.isfinite(arr).all():
@@ -174,10 +163,7 @@ def _rotation(R, name: str) -> np.ndarray:
 
 
 def _pose(T, name: str) -> np.ndarray:
-    try:
-        arr = np.array(T, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be a (4, 4) homogeneous pose, got {T!r}") from exc
+    arr = np.array(real_array(T, name, "a (4, 4) homogeneous pose"))
     if arr.shape != (4, 4):
         raise InvalidInputError(f"{name} must be a (4, 4) homogeneous pose, got shape {arr.shape}")
     if not np.isfinite(arr).all():
@@ -211,10 +197,7 @@ def as_poses(poses, name: str = "poses") -> np.ndarray:
         Wrong shape, no poses, NaN/inf, a last row other than ``[0, 0, 0, 1]`` or a rotation
         part that is not a rotation.
     """
-    try:
-        arr = np.array(poses, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be an (N, 4, 4) array of poses") from exc
+    arr = np.array(real_array(poses, name, "an (N, 4, 4) array of poses"))
     if arr.shape == (4, 4):
         arr = arr[None]
     if arr.ndim != 3 or arr.shape[1:] != (4, 4):
@@ -315,10 +298,7 @@ def slerp(R0, R1, s):
     R0 = _rotation(R0, "R0")
     R1 = _rotation(R1, "R1")
     scalar = np.ndim(s) == 0
-    try:
-        sv = np.atleast_1d(np.asarray(s, dtype=float))
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"s must be a number or an array of numbers in [0, 1], got {s!r}") from exc
+    sv = np.atleast_1d(real_array(s, "s", "a number or an array of numbers in [0, 1]"))
     if sv.ndim != 1:
         raise InvalidInputError(f"s must be a scalar or a 1-D array, got shape {sv.shape}")
     if not np.isfinite(sv).all() or (sv < 0).any() or (sv > 1).any():
@@ -352,7 +332,7 @@ def quaternion_to_matrix(q) -> np.ndarray:
     InvalidInputError
         Wrong shape, NaN/inf or a zero quaternion.
     """
-    arr = np.asarray(q, dtype=float)
+    arr = real_array(q, "quaternions", "(4,) or (M, 4) quaternions (qw, qx, qy, qz)")
     single = arr.ndim == 1
     arr = np.atleast_2d(arr)
     if arr.ndim != 2 or arr.shape[1] != 4:
@@ -387,8 +367,17 @@ def matrix_to_quaternion(R) -> np.ndarray:
     Returns
     -------
     ndarray, shape (4,) or (M, 4)
+
+    Raises
+    ------
+    InvalidInputError
+        Not real numbers, a wrong shape, NaN or inf.
     """
-    arr = np.asarray(R, dtype=float)
+    arr = real_array(R, "R", "(3, 3) or (M, 3, 3) rotation matrices")
+    if arr.shape[-2:] != (3, 3) or arr.ndim not in (2, 3):
+        raise InvalidInputError(f"R must have shape (3, 3) or (M, 3, 3), got {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise InvalidInputError("R contains NaN or inf")
     single = arr.ndim == 2
     arr = arr.reshape(-1, 3, 3)
     q = np.empty((len(arr), 4))
@@ -422,7 +411,7 @@ def poses_from_xyzq(rows) -> np.ndarray:
     -------
     ndarray, shape (N, 4, 4)
     """
-    arr = np.atleast_2d(np.asarray(rows, dtype=float))
+    arr = np.atleast_2d(real_array(rows, "rows", "(N, 7) rows x y z qw qx qy qz"))
     if arr.ndim != 2 or arr.shape[1] != 7:
         raise InvalidInputError(f"rows must have shape (N, 7) (x y z qw qx qy qz), got {np.shape(rows)}")
     T = np.zeros((len(arr), 4, 4))
@@ -765,11 +754,8 @@ def quintic(q_start, q_end, n: int) -> np.ndarray:
     -------
     ndarray, shape (n, D)
     """
-    try:
-        a = np.asarray(q_start, dtype=float)
-        b = np.asarray(q_end, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError("q_start and q_end must be joint vectors (radians)") from exc
+    a = real_array(q_start, "q_start", "a joint vector (radians)")
+    b = real_array(q_end, "q_end", "a joint vector (radians)")
     if a.ndim != 1 or a.size == 0 or a.shape != b.shape:
         raise InvalidInputError(
             f"q_start and q_end must be 1-D joint vectors of the same length, got shapes "

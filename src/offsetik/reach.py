@@ -227,8 +227,10 @@ def cone_orientations(n: int, axis=(0.0, 0.0, -1.0), half_angle: float = math.pi
     -------
     ndarray (n, 3, 3)
     """
+    from .checks import real_array
+
     n = _check_count(n, "the number of orientations")
-    a = np.asarray(axis, dtype=float)
+    a = real_array(axis, "the cone axis", "a non-zero 3-vector")
     if a.shape != (3,) or not np.isfinite(a).all() or np.linalg.norm(a) < 1e-12:
         raise InvalidInputError(f"the cone axis must be a non-zero 3-vector, got {axis!r}")
     if not (0.0 < half_angle <= math.pi):
@@ -279,7 +281,9 @@ class VoxelGrid:
     @classmethod
     def from_box(cls, box, voxel: float) -> "VoxelGrid":
         """The grid of ``voxel``-sized cells covering ``box`` ((2, 3), metres), centred on it."""
-        b = np.asarray(box, dtype=float)
+        from .checks import real_array
+
+        b = real_array(box, "the region", "a (2, 3) box [lower, upper] in metres")
         if b.shape != (2, 3) or not np.isfinite(b).all() or (b[1] < b[0]).any():
             raise InvalidInputError(f"the region must be a (2, 3) box [lower, upper] with lower <= upper, got {box!r}")
         if not (isinstance(voxel, (int, float, np.floating)) and math.isfinite(voxel) and voxel > 0):
@@ -491,7 +495,9 @@ def _rotations(orientations, cone) -> tuple[np.ndarray, dict]:
                    "axis": [float(v) for v in np.asarray(axis, float)], "half_angle": float(half)}
     if cone is not None:
         raise InvalidInputError("cone= needs orientations given as a count, not as rotations")
-    R = np.asarray(orientations, dtype=float)
+    from .checks import real_array
+
+    R = real_array(orientations, "orientations", "a count or (K, 3, 3) rotations")
     if R.ndim != 3 or R.shape[1:] != (3, 3) or R.shape[0] < 1 or not np.isfinite(R).all():
         raise InvalidInputError(f"orientations must be a count or (K, 3, 3) rotations, got shape {np.shape(orientations)}")
     dev = np.abs(np.einsum("kji,kjl->kil", R, R) - np.eye(3)).max()

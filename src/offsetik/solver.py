@@ -163,13 +163,9 @@ def parse_pose(T) -> tuple[np.ndarray, np.ndarray]:
 def _real_array(x, name: str, what: str) -> np.ndarray:
     """``x`` as a float array, or :class:`InvalidInputError` for anything that is not real
     numbers (complex, object, str, bytes, ragged)."""
-    try:
-        A = np.asarray(x)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be {what}, got {type(x).__name__}") from exc
-    if A.dtype.kind not in "fiu":
-        raise InvalidInputError(f"{name} must hold real numbers ({what}), got dtype {A.dtype}")
-    return A.astype(float, copy=False)
+    from .checks import real_array
+
+    return real_array(x, name, what)
 
 
 def check_poses(T: np.ndarray, name: str = "poses", offset: int = 0) -> tuple[np.ndarray, np.ndarray]:

@@ -902,23 +902,9 @@ class Viewer:
     def _collision_marker(self, path: str, q, scene) -> None:
         """A red sphere where the deepest colliding pair of ``q`` touches."""
         import meshcat.geometry as mg
-        import pinocchio as pin
 
-        cm = self.arm._collision_model()
-        with cm._lock:
-            ws = cm._workspace(scene)
-            geom, gdata = ws[0], ws[1]
-            cm._set_margin(ws, 0.0)
-            cm._place(q, ws)
-            pin.computeCollisions(geom, gdata, False)
-            best = None
-            for k in range(len(geom.collisionPairs)):
-                if gdata.collisionResults[k].isCollision():
-                    res = pin.computeDistance(geom, gdata, k)
-                    if best is None or res.min_distance < best.min_distance:
-                        best = res
-        p = np.zeros(3) if best is None else 0.5 * (np.asarray(best.getNearestPoint1())
-                                                    + np.asarray(best.getNearestPoint2()))
+        p = self.arm._collision_model().contact_point(q, scene)
+        p = np.zeros(3) if p is None else p
         self.vis[path].set_object(mg.Sphere(0.03 * self._reach),
                                   mg.MeshLambertMaterial(color=_hex(_COLLIDING_RGBA)))
         M = np.eye(4)
