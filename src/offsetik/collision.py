@@ -454,6 +454,7 @@ def _brief_text(text: str) -> str:
     from .config import MESSAGE_VALUE_CHARS
 
     n = MESSAGE_VALUE_CHARS
+    text = " ".join(text[: 4 * n].split())  # one line
     return text if len(text) <= n else text[: n - 3] + "..."
 
 

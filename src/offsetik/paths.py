@@ -601,8 +601,8 @@ def _circle_basis(normal: np.ndarray, x_axis) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _centre_and_rotation(center, orientation) -> tuple[np.ndarray, np.ndarray]:
-    arr = np.asarray(center, dtype=float) if not isinstance(center, str) else None
-    if arr is not None and arr.shape == (4, 4):
+    arr = real_array(center, "center", "a point (3,) or a (4, 4) pose")
+    if arr.shape == (4, 4):
         T = _pose(arr, "center")
         R = T[:3, :3] if orientation is None else _rotation(orientation, "orientation")
         return T[:3, 3], R

@@ -227,10 +227,11 @@ def cone_orientations(n: int, axis=(0.0, 0.0, -1.0), half_angle: float = math.pi
     -------
     ndarray (n, 3, 3)
     """
-    from .checks import real_array
+    from .checks import real_array, real_scalar
 
     n = _check_count(n, "the number of orientations")
     a = real_array(axis, "the cone axis", "a non-zero 3-vector")
+    half_angle = real_scalar(half_angle, "the cone half-angle", "radians in (0, pi]")
     if a.shape != (3,) or not np.isfinite(a).all() or np.linalg.norm(a) < 1e-12:
         raise InvalidInputError(f"the cone axis must be a non-zero 3-vector, got {axis!r}")
     if not (0.0 < half_angle <= math.pi):

@@ -503,10 +503,9 @@ def _reach(model, tip_frame: int) -> float:
 
 # ============================================================================ inputs
 def _as_q_array(q, name="q") -> np.ndarray:
-    try:
-        Q = np.asarray(q, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be an (N, 6) array of joint angles (radians)") from exc
+    from .checks import real_array
+
+    Q = real_array(q, name, "an (N, 6) array of joint angles (radians)")
     if Q.ndim == 1 and Q.shape == (6,):
         Q = Q[None]
     if Q.ndim != 2 or Q.shape[1] != 6 or Q.shape[0] == 0:
@@ -517,10 +516,9 @@ def _as_q_array(q, name="q") -> np.ndarray:
 
 
 def _as_poses(T, name="T") -> np.ndarray:
-    try:
-        P = np.asarray(getattr(T, "homogeneous", T), dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be 4x4 homogeneous pose(s)") from exc
+    from .checks import real_array
+
+    P = real_array(getattr(T, "homogeneous", T), name, "4x4 homogeneous pose(s)")
     if P.shape[-2:] != (4, 4) or not np.isfinite(P).all():
         raise InvalidInputError(f"{name} must be finite 4x4 pose(s), got shape {P.shape}")
     return P
@@ -566,10 +564,9 @@ def load_trajectory(source):
         success = getattr(source, "success", None)
     else:
         q, poses, success = source, None, None
-    try:
-        q = np.asarray(q, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError("trajectory q must be an (N, 6) array of radians") from exc
+    from .checks import real_array
+
+    q = real_array(q, "trajectory q", "an (N, 6) array of radians")
     if q.ndim != 2 or q.shape[1] != 6 or q.shape[0] == 0:
         raise InvalidInputError(f"trajectory q must have shape (N, 6), N >= 1; got {q.shape}")
     n = q.shape[0]
@@ -737,7 +734,11 @@ class Viewer:
         """
         if position is None:
             position = self._reach * _CAMERA_DIRECTION
-        p = np.asarray(position, dtype=float).reshape(3)
+        from .checks import real_array
+
+        p = real_array(position, "position", "3 coordinates (metres)")
+        if p.shape != (3,) or not np.isfinite(p).all():
+            raise InvalidInputError(f"position must be 3 finite coordinates (metres), got {position!r}")
         # the camera lives in a Y-up frame: world (x, y, z) is (x, z, -y) there
         self.vis["/Cameras/default/rotated/<object>"].set_property(
             "position", [float(p[0]), float(p[2]), float(-p[1])])

@@ -44,8 +44,20 @@ def line_distance(p1, w1, p2, w2) -> tuple[float, np.ndarray | None]:
         Shortest distance between the lines (metres).
     midpoint : ndarray or None
         Midpoint of the common perpendicular; None for parallel lines.
+
+    Raises
+    ------
+    InvalidInputError
+        An argument is not 3 finite real numbers.
     """
-    p1, w1, p2, w2 = (np.asarray(x, float) for x in (p1, w1, p2, w2))
+    from .checks import real_array
+    from .errors import InvalidInputError
+
+    p1, w1, p2, w2 = (real_array(x, k, "a 3-vector") for x, k in
+                      ((p1, "p1"), (w1, "w1"), (p2, "p2"), (w2, "w2")))
+    for k, x in (("p1", p1), ("w1", w1), ("p2", p2), ("w2", w2)):
+        if x.shape != (3,) or not np.isfinite(x).all():
+            raise InvalidInputError(f"{k} must be 3 finite numbers, got shape {x.shape}")
     n = np.cross(w1, w2)
     nn = float(np.linalg.norm(n))
     d = p2 - p1
