@@ -540,3 +540,210 @@ def test_scene_hash_follows_the_geometry_not_names_order_or_mesh_paths(tmp_path)
     assert a.sha256() == b.sha256() != Scene().add_mesh("m", copy, scale=0.5).sha256()
     copy.write_bytes(stl.read_bytes()[:-50] + b"\0" * 50)
     assert b.sha256() != a.sha256()
+
+
+# ----------------------------------------------------------------------------- scenes at scale
+def _coal_obstacles(arm, scene):
+    """(name, coal object) of every obstacle, placed as the arm's collision model sees them."""
+    import coal
+
+    base = np.asarray(arm._base_inv.inverse().homogeneous)
+    out = []
+    for o in scene:
+        T = base @ o.pose
+        obj = coal.CollisionObject(o.geometry())
+        obj.setTransform(coal.Transform3s(np.ascontiguousarray(T[:3, :3]), T[:3, 3].copy()))
+        out.append((o.name, obj))
+    return out
+
+
+def _coal_bodies(arm, q):
+    """(link, coal object) of every collision body of ``arm`` at ``q`` (Pinocchio's placements)."""
+    import coal
+    import pinocchio as pin
+
+    cm = arm._collision_model()
+    gdata = pin.GeometryData(cm.robot)
+    pin.forwardKinematics(cm.model, cm.data, arm._to_pin(q))
+    pin.updateGeometryPlacements(cm.model, cm.data, cm.robot, gdata)
+    out = []
+    for k, g in enumerate(cm.robot.geometryObjects):
+        body = coal.CollisionObject(g.geometry)
+        M = gdata.oMg[k]
+        body.setTransform(coal.Transform3s(M.rotation, M.translation))
+        out.append((cm.links[k], body))
+    return out
+
+
+def _brute_force(bodies, obstacles, margin):
+    """{(link, obstacle)} in collision or within ``margin``, pair by pair with coal: no broad
+    phase, every body against every obstacle."""
+    import coal
+
+    req = coal.CollisionRequest()
+    req.security_margin = margin
+    return {(link, name) for link, body in bodies for name, obj in obstacles
+            if coal.collide(body, obj, req, coal.CollisionResult())}
+
+
+@pytest.fixture(scope="module")
+def hall(ur5):
+    """The benchmark's hall: its 10 obstacles near the UR5 and 990 more 2 to 50 m away, and a
+    wall of 300 thin boxes in one row beside the arm (a row is the worst insertion order of
+    an AABB tree); with the obstacles as coal objects for the brute force."""
+    import sys
+
+    sys.path.insert(0, str(ROBOTS.parent / "scripts"))
+    try:
+        from bench_collision import hall as make_hall
+    finally:
+        sys.path.pop(0)
+    scene = Scene.from_dict(make_hall(1000))
+    for i in range(300):  # x from -0.75 to 0.75 m, 0.5 m in front of the base
+        scene.add_box(f"row{i}", [0.004, 0.05, 0.3], {"xyz": [-0.75 + 0.005 * i, 0.5, 0.3]})
+    return scene, _coal_obstacles(ur5, scene)
+
+
+def test_a_large_scene_answers_pair_for_pair_as_the_brute_force(ur5, hall):
+    """1,300 obstacles: collides, and collisions (the pairs) with and without a margin, as
+    checking every body against every obstacle says; the far ones never count."""
+    scene, obstacles = hall
+    names = {o.name for o in scene}
+    counts = {0.0: 0, 0.03: 0}
+    for q in ur5.random_q(24, rng=11):
+        bodies = _coal_bodies(ur5, q)
+        for margin in counts:
+            want = _brute_force(bodies, obstacles, margin)
+            got = {p for p in _pairs(ur5.collisions(q, scene, margin)) if p[1] in names}
+            assert got == want, (q, margin)
+            self_hit = bool(ur5.collisions(q, margin=margin))
+            assert ur5.collides(q, scene, margin) == (bool(want) or self_hit)
+            assert not any(name.startswith("far") for _, name in got)
+            counts[margin] += bool(want)
+    assert 0 < counts[0.0] < counts[0.03] < 24  # the margin catches more, not all
+
+
+def test_a_large_scene_clearance_is_the_nearest_pair(ur5, hall):
+    """clearance: the smallest signed distance over every pair (each body against each
+    obstacle with coal, no tree) and the pair that has it."""
+    import coal
+
+    scene, obstacles = hall
+    for q in ur5.random_q(2, rng=12):
+        best = ur5.clearance(q)  # self pairs only
+        best = (best[0], None if best[1] is None else (best[1].first, best[1].second))
+        for link, body in _coal_bodies(ur5, q):
+            for name, obj in obstacles:
+                d = coal.distance(body, obj, coal.DistanceRequest(), coal.DistanceResult())
+                if d < best[0]:
+                    best = (d, (link, name))
+        d, pair = ur5.clearance(q, scene)
+        assert d == pytest.approx(best[0], abs=1e-9)
+        assert (pair.first, pair.second) == best[1]
+
+
+def test_the_obstacles_tree_is_built_once_per_scene(ur5, monkeypatch):
+    import offsetik.collision as col
+
+    builds = []
+    real = col._Obstacles.__init__
+
+    def counting(self, scene, base):
+        builds.append(len(scene))
+        real(self, scene, base)
+
+    monkeypatch.setattr(col._Obstacles, "__init__", counting)
+    scene = Scene().add_box("a", [0.1, 0.1, 0.1], {"xyz": [5, 0, 0]})
+    for q in ur5.random_q(30, rng=3):
+        ur5.collides(q, scene)
+        ur5.collisions(q, scene, margin=0.01)
+    assert builds == [1]
+    scene.add_sphere("b", 0.2, {"xyz": [0, 5, 0]})  # a changed scene is rebuilt, once
+    for q in ur5.random_q(5, rng=4):
+        ur5.collides(q, scene)
+    assert builds == [1, 2]
+
+
+# ----------------------------------------------------------------------------- hostile scene files
+def _bomb(levels: int, where: str) -> str:
+    """A scene whose ``where`` (box, pose, name) is a YAML alias bomb: 9 aliases per level."""
+    defs = ["&a0 [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]"]
+    defs += [f"&a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(1, levels)]
+    value = "[" + ", ".join(defs) + "]"
+    return {"box": f"obstacles:\n  - name: b\n    box: {value}\n",
+            "pose": f"obstacles:\n  - name: b\n    box: [0.1, 0.1, 0.1]\n    pose: {{xyz: {value}}}\n",
+            "name": f"obstacles:\n  - name: {value}\n    box: [0.1, 0.1, 0.1]\n"}[where]
+
+
+@pytest.mark.parametrize("levels, where", [(6, "box"), (9, "box"), (9, "pose"), (9, "name")])
+def test_an_alias_bomb_is_refused_at_once_with_a_short_message(tmp_path, levels, where):
+    """The 340-byte bomb (it made a 3 MB message) and the 0.5 KB ones (they hung
+    Scene.load): a SceneError naming the limit, in a child process given 60 s."""
+    import subprocess
+    import sys
+
+    p = tmp_path / "bomb.yaml"
+    p.write_text(_bomb(levels, where))
+    assert p.stat().st_size < 600
+    code = ("import offsetik, sys\n"
+            "try:\n    offsetik.Scene.load(sys.argv[1])\n"
+            "except offsetik.SceneError as e:\n    print(e.key, len(str(e)), str(e))\n")
+    out = subprocess.run([sys.executable, "-c", code, str(p)], capture_output=True, text=True,
+                         timeout=60)
+    key, n, msg = out.stdout.split(" ", 2)
+    assert out.returncode == 0 and key == "path" and int(n) < 400, out
+    assert "SCENE_MAX_ALIAS_NODES" in msg and "\n" not in msg.strip()
+
+
+def test_aliases_within_the_bound_load_and_long_values_are_abridged(tmp_path):
+    p = tmp_path / "reuse.yaml"
+    lines = ["obstacles:", "  - {name: b0, box: &size [0.1, 0.2, 0.3], pose: &at {xyz: [2, 0, 0]}}"]
+    lines += [f"  - {{name: b{i}, box: *size, pose: *at}}" for i in range(1, 500)]
+    p.write_text("\n".join(lines) + "\n")
+    s = Scene.load(p)
+    assert len(s) == 500 and all(o.size == (0.1, 0.2, 0.3) for o in s)
+    assert all(o.pose[:3, 3].tolist() == [2.0, 0.0, 0.0] for o in s)
+    p.write_text(_bomb(5, "name"))  # 59,049 repeated nodes: within the bound, a bad name
+    with pytest.raises(SceneError, match="name must be a non-empty string") as err:
+        Scene.load(p)
+    assert len(str(err.value)) < 400
+    p.write_text("obstacles:\n  - &o [*o]\n")  # an alias inside itself
+    with pytest.raises(SceneError, match="recursive"):
+        Scene.load(p)
+
+
+@pytest.mark.parametrize("entry, key, match", [
+    ({"name": "x", "box": [0.1, 0.1, 0.1], "pose": {"xyz": [1.0e308, 0.0, 0.0]}}, "x.pose.xyz",
+     "beyond 10000 m"),
+    ({"name": "x", "box": [0.1, 0.1, 0.1], "pose": {"rpy": [0.0, 1.0e5, 0.0]}}, "x.pose.rpy",
+     "beyond 1000 rad"),
+    ({"name": "x", "box": [0.1, 0.1, 0.1],
+      "pose": [[1, 0, 0, 1.0e308], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}, "x.pose", "beyond 10000 m"),
+    ({"name": "x", "box": [1.0e300, 0.1, 0.1]}, "x.box", "at most 10000"),
+    ({"name": "x", "sphere": True}, "x.sphere", "positive"),
+    ({"name": "x", "sphere": "0.1"}, "x.sphere", "positive"),
+    ({"name": "x", "box": [0.1, 0.1, 0.1], "pose": {"xyz": ["1", 0, 0]}}, "x.pose.xyz", "3 numbers"),
+    ({"name": ["not", "a", "name"], "sphere": 0.1}, "name", "non-empty string"),
+])
+def test_out_of_range_scene_values_are_scene_errors(tmp_path, entry, key, match):
+    """Values out of range (a pose at 1e308 m once reached coal's broad phase and came back
+    as its generic ValueError) or of the wrong type: SceneError naming the key."""
+    for suffix in (".json", ".yaml"):
+        p = tmp_path / f"s{suffix}"
+        import yaml
+
+        p.write_text(json.dumps({"obstacles": [entry]}) if suffix == ".json"
+                     else yaml.safe_dump({"obstacles": [entry]}))
+        with pytest.raises(SceneError, match=match) as err:
+            Scene.load(p)
+        assert err.value.key == key
+
+
+def test_a_scene_file_beyond_the_size_limit_is_refused_unread(tmp_path):
+    from offsetik.config import SCENE_MAX_BYTES
+
+    p = tmp_path / "huge.yaml"
+    with open(p, "wb") as fh:  # sparse: nothing is written, the size is what counts
+        fh.truncate(SCENE_MAX_BYTES + 1)
+    with pytest.raises(SceneError, match="SCENE_MAX_BYTES"):
+        Scene.load(p)
