@@ -88,3 +88,10 @@ def test_robots_dir_holds_the_hsr_files():
 def test_resolve_unknown():
     with pytest.raises(offsetik.RobotNotFoundError, match="ur5"):
         resolve_robot("ur7")
+
+
+def test_an_empty_tip_is_no_link():
+    """tip="" names no link (it once fell back to the bundled robot's default tip)."""
+    with pytest.raises(offsetik.LinkNotFoundError, match="tip link '' is not in the URDF") as err:
+        offsetik.load("hsr_br606", tip="")
+    assert err.value.link == "" and "tool0" in err.value.available

@@ -176,6 +176,29 @@ BAD_CALLS = {
     "view-port-huge": (["view", "hsr_br606", "--port", "99999", "--once"], "--port"),
     "view-fps-nan": (["view", "hsr_br606", "--fps", "nan", "--once"], "--fps"),
     "view-pose-inf": (["view", "hsr_br606", "--pose", "inf", "0", "0", "0", "0", "0", "--once"], "finite"),
+    # a collision margin without a scene checks nothing: refused, whatever its value
+    "solve-margin-negative-no-scene": (["solve", "hsr_br606", "--xyz", "0.9", "0", "0.9", "--margin", "-1"],
+                                       "--margin needs --scene FILE: -1 m is a collision margin"),
+    "solve-margin-no-scene": (["solve", "hsr_br606", "--xyz", "0.9", "0", "0.9", "--margin", "0.01"],
+                              "needs --scene"),
+    "track-margin-no-scene": (["track", "hsr_br606", "--path", "line", "--points", "3", "--margin", "0.02"],
+                              "needs --scene"),
+    "batch-margin-no-scene": (["batch", "hsr_br606", "{tmp}/p.npy", "--out", "{tmp}/o.npz", "--margin", "-1"],
+                              "needs --scene"),
+    "view-margin-no-scene": (["view", "hsr_br606", "--margin", "0.1", "--once"], "needs --scene"),
+    "reach-margin-no-scene": (["reach", "hsr_br606", "--grid", "2", "--collision-margin", "-1"],
+                              "--collision-margin needs --scene FILE: -1 m"),
+    "solve-margin-negative": (["solve", "hsr_br606", "--xyz", "0.9", "0", "0.9", "--margin", "-1",
+                               "--scene", str(Path(__file__).resolve().parents[1] / "robots" / "scenes"
+                                              / "hsr_br606_demo.yaml")], "--margin must be a distance >= 0"),
+    # an empty --tip is no link (it once fell back to the default tip)
+    "info-tip-empty": (["info", "hsr_br606", "--tip", ""], "tip link '' is not in the URDF"),
+    "solve-tip-empty": (["solve", "ur5", "--tip", "", "--xyz", "0.4", "0.1", "0.4"], "tip link ''"),
+    # an address that is not this machine's: one line at once, not 1,000 ports and a traceback
+    "view-host-foreign": (["view", "hsr_br606", "--host", "203.0.113.7", "--once"],
+                          "--host 203.0.113.7: not an address of this machine"),
+    "view-host-unknown": (["view", "hsr_br606", "--host", "no-such-host.invalid", "--once"],
+                          "not an address or a name this machine resolves"),
 }
 
 

@@ -579,8 +579,8 @@ def test_cli_view_host_option_reaches_the_server(monkeypatch):
     monkeypatch.setattr(viewer_mod, "start_server", fake_start)
     from offsetik.cli import main
 
-    assert main(["view", "hsr_br606", "--once", "--host", "192.0.2.7"]) == 1
-    assert seen == {"host": "192.0.2.7"}
+    assert main(["view", "hsr_br606", "--once", "--host", "0.0.0.0"]) == 1  # every interface
+    assert seen == {"host": "0.0.0.0"}
     assert main(["view", "hsr_br606", "--once"]) == 1
     assert seen == {"host": "127.0.0.1"}
 

@@ -121,5 +121,5 @@ def load(name: str, tip: str | None = None, base: str | None = None, locked: dic
     if p.suffix.lower() == ".urdf" or p.exists():
         return Arm.from_urdf(p, tip=tip, base=base, locked=locked)
     path, default_tip, pkg = resolve_robot(name)
-    return Arm.from_urdf(path, tip=tip or default_tip, base=base, package_dirs=pkg, locked=locked,
+    return Arm.from_urdf(path, tip=default_tip if tip is None else tip, base=base, package_dirs=pkg, locked=locked,
                          srdf=bundled_srdf(name))

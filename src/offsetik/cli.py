@@ -86,6 +86,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
+        from .commands import check_scene_margin
+
+        check_scene_margin(args)
         return int(args._module.run(args) or 0)
     except OffsetIKError as exc:
         print(f"offsetik {args.command}: error: {_one_line(exc)}", file=sys.stderr)

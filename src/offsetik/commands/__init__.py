@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 
 __all__ = ["add_pose_arguments", "add_progress_arguments", "add_robot_argument",
-           "add_scene_argument", "load_robot", "load_scene", "pose_from_args"]
+           "add_scene_argument", "check_scene_margin", "load_robot", "load_scene", "pose_from_args"]
 
 
 def add_robot_argument(parser: argparse.ArgumentParser) -> None:
@@ -53,8 +53,34 @@ def add_scene_argument(parser, margin: str = "--margin") -> None:
     parser.add_argument("--scene", metavar="FILE", default=None,
                         help="obstacles (YAML/JSON scene file, base frame): keep to solutions "
                              "that collide neither with the arm itself nor with them")
-    parser.add_argument(margin, type=float, default=0.0, metavar="M",
-                        help="with --scene: closer than this (metres) counts as a collision")
+    parser.add_argument(margin, type=float, default=None, metavar="M",
+                        help="with --scene: closer than this (metres) counts as a collision "
+                             "(default 0)")
+    parser.set_defaults(_scene_margin=margin.lstrip("-").replace("-", "_"))
+
+
+def check_scene_margin(args: argparse.Namespace) -> None:
+    """Refuse a collision margin given without ``--scene`` (nothing would be checked) or out of
+    range; without one, the margin is 0.  Run before the command, for every command."""
+    from ..errors import InvalidInputError
+
+    dest = getattr(args, "_scene_margin", None)
+    if dest is None:
+        return
+    value = getattr(args, dest)
+    flag = "--" + dest.replace("_", "-")
+    if value is None:
+        setattr(args, dest, 0.0)
+        return
+    if getattr(args, "scene", None) is None:
+        raise InvalidInputError(f"{flag} needs --scene FILE: {value:g} m is a collision margin, "
+                                "and without a scene no collision is checked")
+    from ..collision import check_margin
+
+    try:
+        setattr(args, dest, check_margin(value))
+    except InvalidInputError:
+        raise InvalidInputError(f"{flag} must be a distance >= 0 in metres, got {value:g}") from None
 
 
 def load_scene(args: argparse.Namespace):

@@ -178,6 +178,8 @@ def _check_args(args, arm) -> None:
         raise InvalidInputError(f"give one of --trajectory, --pose, --xyz and --q, not {', '.join('--' + g for g in given)}")
     if args.port is not None and not 1 <= args.port <= 65535:
         raise InvalidInputError(f"--port must be in [1, 65535], got {args.port}")
+    if args.zmq_url is None:
+        _check_host(args.host)
     if not (math.isfinite(args.fps) and 0 < args.fps <= 1000):
         raise InvalidInputError(f"--fps must be a number in (0, 1000] (samples per second), got {args.fps}")
     if args.q is not None and not np.isfinite(args.q).all():
@@ -186,6 +188,32 @@ def _check_args(args, arm) -> None:
         raise InvalidInputError("--all needs --pose X Y Z R P Y (or --xyz X Y Z --rpy R P Y)")
     if args.trajectory is not None:
         _check_trajectory(args.trajectory, arm)
+
+
+def _check_host(host: str) -> None:
+    """``--host`` names this machine (an address it can listen on), or every interface; else
+    a one-line error now, instead of a server that tries port after port and fails."""
+    import socket
+
+    if host in ("0.0.0.0", "::", ""):
+        return
+    try:
+        infos = socket.getaddrinfo(host, None, type=socket.SOCK_STREAM)
+    except (socket.gaierror, UnicodeError) as exc:
+        raise InvalidInputError(f"--host {host}: not an address or a name this machine resolves "
+                                f"({getattr(exc, 'strerror', None) or exc}); use 127.0.0.1 (this "
+                                "machine only) or 0.0.0.0 (every interface)") from None
+    why = "no address"
+    for family, kind, proto, _, addr in infos:
+        try:
+            with socket.socket(family, kind, proto) as s:
+                s.bind((addr[0], 0))
+            return
+        except OSError as exc:
+            why = exc.strerror or str(exc)
+    raise InvalidInputError(f"--host {host}: not an address of this machine ({why}); the page can "
+                            "only be served on one of its own addresses: 127.0.0.1 (this machine "
+                            "only), 0.0.0.0 (every interface) or the address of one interface")
 
 
 def _check_trajectory(path, arm) -> None:
