@@ -6,8 +6,12 @@ The arm's collision geometry is Pinocchio's ``GeometryModel`` built from the URD
 links except those on the same or adjacent joints and those an SRDF disables
 (``Arm.from_urdf(..., srdf=PATH)``).  A :class:`Scene` adds obstacles (boxes, spheres,
 cylinders, capsules, meshes) placed in the arm's base frame; every link is checked against
-every obstacle.  The narrow phase is coal's (exact on primitives and on the meshes' triangles);
-Pinocchio's AABB-tree broad phase skips the pairs that are far apart.
+every obstacle.  The narrow phase is coal's (exact on primitives and on the meshes' triangles).
+The broad phase is two dynamic AABB trees (coal's ``DynamicAABBTreeCollisionManager``): the
+arm's few bodies (Pinocchio's broad-phase manager, refitted at each configuration) and the
+scene's obstacles (built once per scene, at its first query, in about n log n); a query
+collides one tree with the other, so its cost depends on the obstacles near the arm, not on
+how many there are.
 
 The IK solvers use this as a filter on the solutions the kernel returns
 (``arm.ik(T, q_ref, scene=...)``, ``arm.ik_all(T, scene=...)``): the kernel stays the only
