@@ -31,6 +31,7 @@ from .errors import (
     PoseFileError,
     RobotNotFoundError,
     SceneError,
+    TimingError,
     URDFParseError,
     UnknownOptionError,
     UnsupportedGeometryError,
@@ -41,6 +42,7 @@ from .model import Arm, JointInfo
 from .paths import PoseNormalizationWarning, load_poses, save_poses
 from .results import IKResult, Reason
 from .solver import OrthonormalizationWarning, ReferenceWarning
+from .timing import TimedTrajectory
 from .trajectory import TrajectoryResult
 from .viewer import MeshNotFoundWarning, Viewer, view_trajectory
 from .wrist import SolverClass, WristGeometry
@@ -74,6 +76,8 @@ __all__ = [
     "Scene",
     "SceneError",
     "SolverClass",
+    "TimedTrajectory",
+    "TimingError",
     "TrajectoryResult",
     "URDFParseError",
     "UnknownOptionError",

@@ -54,6 +54,34 @@ MAX_WORKERS = 1024
 #: Largest number of points a path builder (``offsetik.paths``) makes, and ``track`` solves.
 MAX_POINTS = 1_000_000
 
+# ---- timed trajectories (offsetik.timing)
+#: Default control period of a timed trajectory, seconds.
+TIMING_DT = 0.008
+#: Default acceleration limit of a joint: its velocity limit reached in this many seconds
+#: (a_max = v_max / TIMING_ACCELERATION_TIME, rad/s²), when neither ``acceleration=`` nor a
+#: joint_limits YAML gives one.
+TIMING_ACCELERATION_TIME = 0.5
+#: Time-optimal grid: at least this many grid points per stretch of path between two stops.
+TIMING_GRID_MIN = 100
+#: Time-optimal grid: spacing h where 0.5·|q''(s)|·h² stays below this (rad), as toppra's
+#: propose_gridpoints measures it.
+TIMING_GRID_ERROR = 1e-5
+#: Time-optimal grid: at most this many grid points per stretch.
+TIMING_GRID_MAX = 5000
+#: A corner of the Cartesian path (the arm stops there): consecutive steps whose directions
+#: (translation in m, rotation in rad, as one 6-vector) turn by more than this (rad).
+TIMING_CORNER_ANGLE = 0.35
+#: Where the FK of the joint spline's midpoint between two path points is farther than this
+#: (m) from the Cartesian path, the midpoint's pose is solved and added (at most
+#: TIMING_REFINE_ROUNDS halvings).
+TIMING_PATH_TOL = 1e-7
+TIMING_REFINE_ROUNDS = 4
+#: Consecutive path points whose joints differ by less than this (rad) are one point.
+TIMING_SAME_POINT = 1e-9
+
 __all__ = sorted([*KERNEL, "KERNEL", "MAX_ITER", "MAX_POINTS", "MAX_TOL", "MAX_WORKERS",
                   "NUMERIC_ITER", "NUMERIC_RETRY_STARTS", "NUMERIC_ROUND", "NUMERIC_STARTS",
-                  "ORTHO_REPAIR_TOL", "ORTHO_TOL"])
+                  "ORTHO_REPAIR_TOL", "ORTHO_TOL", "TIMING_ACCELERATION_TIME",
+                  "TIMING_CORNER_ANGLE", "TIMING_DT", "TIMING_GRID_ERROR", "TIMING_GRID_MAX",
+                  "TIMING_GRID_MIN", "TIMING_PATH_TOL", "TIMING_REFINE_ROUNDS",
+                  "TIMING_SAME_POINT"])

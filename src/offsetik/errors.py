@@ -23,6 +23,7 @@ __all__ = [
     "PoseFileError",
     "RobotNotFoundError",
     "SceneError",
+    "TimingError",
     "URDFParseError",
     "UnknownOptionError",
     "UnsupportedGeometryError",
@@ -161,3 +162,18 @@ class MapMismatchError(InvalidInputError):
     def __init__(self, message: str, differs=()):
         super().__init__(message)
         self.differs = tuple(differs)
+
+
+class TimingError(InvalidInputError):
+    """A path cannot be timed (:meth:`offsetik.TrajectoryResult.timed`): a point was not
+    solved, the path changes branch (restarts) at a point, or a limit is malformed.
+
+    Attributes
+    ----------
+    point : int or None
+        Index of the path point at fault, when there is one.
+    """
+
+    def __init__(self, message: str, point: int | None = None):
+        super().__init__(message)
+        self.point = point

@@ -236,6 +236,45 @@ class TrajectoryResult:
             "start": self.start,
         }
 
+    # ------------------------------------------------------------------ timing
+    def timed(self, arm, *, dt: float | None = None, velocity_scale: float = 1.0, velocity=None,
+              acceleration=None, jerk=None, tool_speed=None, tool_angular_speed=None,
+              joint_limits=None):
+        """The time-optimal joint trajectory along this path within the arm's limits, sampled
+        at ``dt`` (:func:`offsetik.timing.time_parameterize`; needs the ``timing`` extra).
+
+        Parameters
+        ----------
+        arm : Arm
+            The arm the path was solved for.
+        dt : float, optional
+            Control period (s); default 0.008.
+        velocity_scale : float
+            Factor on the velocity limits (the URDF's ``<limit velocity>`` by default).
+        velocity, acceleration, jerk : float or array_like (6,), optional
+            Joint limits in rad/s, rad/s², rad/s³ (acceleration default: v_max / 0.5 s;
+            jerk: none).
+        tool_speed, tool_angular_speed : float, optional
+            Tool speed limits along the path (m/s, rad/s).
+        joint_limits : str or Path, optional
+            A MoveIt-style ``joint_limits.yaml`` giving velocity/acceleration/jerk limits.
+
+        Returns
+        -------
+        TimedTrajectory
+
+        Raises
+        ------
+        TimingError
+            A point is unsolved or the path changes branch there (``.point``).
+        """
+        from .timing import time_parameterize
+
+        return time_parameterize(self, arm, dt=dt, velocity_scale=velocity_scale,
+                                 velocity=velocity, acceleration=acceleration, jerk=jerk,
+                                 tool_speed=tool_speed, tool_angular_speed=tool_angular_speed,
+                                 joint_limits=joint_limits)
+
     # ------------------------------------------------------------------ files
     def save(self, path) -> Path:
         """Write the result to a NumPy ``.npz`` file (``.npz`` is appended if missing).

@@ -987,7 +987,60 @@ class Viewer:
         self._animate(np.arange(len(Q), dtype=float), frames, fps=float(fps), play=play,
                       repetitions=repetitions, tool_path=f"{base}/tool")
 
-    def _animate(self, times, frames, fps, play, repetitions, tool_path=None) -> None:
+    @keyword_options
+    def play(self, timed, *, rate: float = 1.0, play: bool = True, repetitions: int = 1,
+             readout: bool = True) -> None:
+        """Play a timed trajectory at real speed (times ``rate``), with a time readout.
+
+        Parameters
+        ----------
+        timed : TimedTrajectory, or a path to one (``.csv``, ``.json``, ``.npz``)
+            From :meth:`offsetik.TrajectoryResult.timed` or ``offsetik track --timed --out``.
+        rate : float
+            Playback speed: 1 is real time, 0.5 half speed, 2 twice as fast.
+        play : bool
+            Start playing at once (the page's Animations controls play, pause and scrub).
+        repetitions : int
+            How many times the animation plays.
+        readout : bool
+            Show the trajectory's time (seconds, two decimals) as a seven-segment display
+            above the arm, animated with it (it follows the scrubber too).
+
+        Raises
+        ------
+        InvalidInputError
+            ``rate`` is not positive, or the trajectory's joints are not this arm's.
+        """
+        import meshcat.geometry as mg
+
+        from .timing import TimedTrajectory
+
+        traj = timed if isinstance(timed, TimedTrajectory) else TimedTrajectory.load(timed)
+        if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
+            raise InvalidInputError(f"rate must be a positive number (1 = real time), got {rate!r}")
+        if tuple(traj.joint_names) != tuple(self.arm.joint_names):
+            raise InvalidInputError(f"the trajectory's joints {list(traj.joint_names)} are not "
+                                    f"{self.arm.name}'s {list(self.arm.joint_names)}")
+        step = max(1, int(round(PLAY_FRAME / traj.dt)))  # keyframes at most every PLAY_FRAME s
+        idx = np.unique(np.append(np.arange(0, len(traj.t), step), len(traj.t) - 1))
+        frames, times = np.asarray(traj.q)[idx], np.asarray(traj.t)[idx]
+        base = f"{ROOT}/trajectory"
+        self.vis[base].delete()
+        tool = np.array([self._world(T)[:3, 3] for T in self.arm.fk_batch(frames)])
+        self.vis[f"{base}/planned"].set_object(mg.Line(
+            mg.PointsGeometry(np.ascontiguousarray(tool.T, dtype=np.float32)),
+            mg.LineBasicMaterial(color=_PLANNED_COLOR, linewidth=2)))
+        self._triad(f"{base}/tool", 0.08 * self._reach)
+        self.vis[f"{base}/tool"].set_transform(self._world(self.arm.fk(frames[0])))
+        extra = {}
+        if readout:
+            extra = _clock(self.vis[f"{base}/clock"], traj.duration, self._reach, float(rate))
+        self._animation = None
+        self.show(frames[0])
+        self._animate(times, frames, fps=float(rate), play=play, repetitions=repetitions,
+                      tool_path=f"{base}/tool", extra=extra)
+
+    def _animate(self, times, frames, fps, play, repetitions, tool_path=None, extra=None) -> None:
         """Send an animation of the robot (and a tool triad) through ``frames`` at ``times``."""
         import pinocchio as pin
         from meshcat.animation import Animation, AnimationClip, AnimationTrack
@@ -1022,6 +1075,8 @@ class Viewer:
             anim.clips[path] = clip(p, qt)
         if tool_path is not None:
             anim.clips[self.vis[tool_path].path] = clip(tool_pos, tool_quat)
+        for path, c in (extra or {}).items():
+            anim.clips[path] = c
         self.vis.set_animation(anim, play=play, repetitions=repetitions)
         self._animation = (anim, repetitions)
         self._playing = bool(play)
@@ -1200,6 +1255,65 @@ def _legend_png(column: str, top: float) -> bytes | None:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", facecolor="white")
     return buf.getvalue()
+
+
+#: Viewer.play: keyframes of the arm at most this often (s); three.js interpolates between.
+PLAY_FRAME = 0.01
+#: The time readout's resolution (s) and segments of each digit 0-9 (a top, b top right,
+#: c bottom right, d bottom, e bottom left, f top left, g middle).
+CLOCK_STEP = 0.01
+SEVEN_SEGMENTS = ("abcdef", "bc", "abdeg", "abcdg", "bcfg", "acdfg", "acdefg", "abc", "abcdefg",
+                  "abcdfg")
+
+
+def _clock(node, duration: float, reach: float, fps: float) -> dict:
+    """A seven-segment time readout under ``node`` (boxes facing the default camera, above the
+    arm) and its animation: {path: AnimationClip} toggling each segment's ``visible``."""
+    import meshcat.geometry as mg
+    from meshcat.animation import AnimationClip, AnimationTrack
+
+    k = np.arange(int(math.floor(duration / CLOCK_STEP + 1e-9)) + 1)
+    hundredths = k * int(round(CLOCK_STEP * 100))
+    n_int = max(1, len(str(int(hundredths[-1]) // 100)))
+    h = 0.08 * reach  # digit height
+    w, th = 0.55 * h, 0.12 * h
+    seg = {"a": (0, h / 2, w, th), "d": (0, -h / 2, w, th), "g": (0, 0, w, th),
+           "b": (w / 2, h / 4, th, h / 2), "c": (w / 2, -h / 4, th, h / 2),
+           "f": (-w / 2, h / 4, th, h / 2), "e": (-w / 2, -h / 4, th, h / 2)}
+    phi = math.atan2(_CAMERA_DIRECTION[1], _CAMERA_DIRECTION[0])
+    T = np.eye(4)
+    T[:3, 0] = (-math.sin(phi), math.cos(phi), 0.0)
+    T[:3, 1] = (0.0, 0.0, 1.0)
+    T[:3, 2] = (math.cos(phi), math.sin(phi), 0.0)
+    T[:3, 3] = (0.0, 0.0, 1.25 * reach)
+    node.set_transform(T)
+    mat = mg.MeshLambertMaterial(color=0x202020)
+    clips = {}
+    digits = [(f"i{p}", 10 ** (p + 2)) for p in range(n_int - 1, -1, -1)] + [("f0", 10), ("f1", 1)]
+    pitch = 1.6 * w
+    for col, (name, div) in enumerate(digits):
+        x0 = (col + (0.5 if name.startswith("f") else 0.0)) * pitch
+        value = (hundredths // div) % 10
+        # leading zeros of the integer part are blank, except the units digit
+        blank = (hundredths < div) & (div > 100) if name.startswith("i") else np.zeros(len(k), bool)
+        for letter, (x, y, sx, sy) in seg.items():
+            on = np.isin(value, [d for d in range(10) if letter in SEVEN_SEGMENTS[d]]) & ~blank
+            part = node[f"{name}/{letter}"]
+            part.set_object(mg.Box([sx, sy, th / 2]), mat)
+            part.set_transform(_translation(x0 + x, y, 0.0))
+            change = np.flatnonzero(np.diff(on.astype(int))) + 1
+            keys = np.concatenate([[0], change])
+            times = (k[keys] * CLOCK_STEP).tolist()
+            values = [bool(v) for v in on[keys]]
+            if times[-1] < duration:
+                times.append(float(duration))
+                values.append(values[-1])
+            clips[part.path] = AnimationClip(
+                tracks={"visible": AnimationTrack("visible", "boolean", times, values)}, fps=fps)
+    point = node["point"]
+    point.set_object(mg.Box([th, th, th / 2]), mat)
+    point.set_transform(_translation((n_int - 0.5 + 0.25) * pitch, -h / 2, 0.0))
+    return clips
 
 
 def _hex(rgb) -> int:

@@ -5,6 +5,17 @@ The path is either built here (``--path rectangle|line|circle``, starting at the
 :func:`offsetik.paths.load_poses`).  Prints a summary table (or ``--json``), optionally saves
 the :class:`~offsetik.trajectory.TrajectoryResult` to ``--out result.npz`` for
 ``offsetik view``.  Exit code 0 when every point was solved, 1 when some failed.
+
+Without ``--q-start`` the start is the best-conditioned configuration (largest smallest
+singular value of the Jacobian, linear rows divided by the arm's reach, times the distance
+from the joint limits up to 0.5 rad) of a small deterministic candidate set whose path
+solves every point: for ``--path``, the middle of the joint ranges and
+:data:`START_CANDIDATES` configurations drawn within the limits; for ``--poses``, the
+solutions of the first pose (``arm.ik_all``).  It is printed.
+
+``--timed`` times the solved path (:meth:`~offsetik.trajectory.TrajectoryResult.timed`, the
+``timing`` extra): ``--out`` then writes the timed trajectory (``.csv``, ``.json`` in the ROS
+JointTrajectory layout, or ``.npz``), ``--plot FILE.png`` draws q, qd, qdd against time.
 """
 
 from __future__ import annotations
@@ -20,6 +31,12 @@ from . import add_progress_arguments, add_robot_argument, add_scene_argument, lo
 
 #: default points: per side for a rectangle, in total for a line or circle
 _DEFAULT_POINTS = {"rectangle": 20, "line": 100, "circle": 100}
+#: --path without --q-start: configurations drawn within the limits (fixed seed) besides the
+#: middle of the ranges, and how many of the best-conditioned are tracked before giving up
+START_CANDIDATES = 32
+START_TRIES = 12
+#: the distance from a joint limit (rad) beyond which it no longer lowers a start's score
+START_MARGIN = 0.5
 
 
 def register(parser) -> None:
@@ -59,9 +76,28 @@ def register(parser) -> None:
                      help="largest joint change between consecutive points, radians (default 0.5)")
     sol.add_argument("--max-iter", type=int, default=None, help="Newton iterations per solve")
     add_scene_argument(sol)
+    tim = parser.add_argument_group("timed trajectory (--timed; the timing extra)")
+    tim.add_argument("--timed", action="store_true",
+                     help="time the path within the joint limits (toppra); --out then writes it")
+    tim.add_argument("--dt", type=float, default=None, help="control period, s (default 0.008)")
+    tim.add_argument("--vel-scale", type=float, default=1.0,
+                     help="factor on the URDF's velocity limits (default 1)")
+    tim.add_argument("--acc", nargs="+", type=float, default=None, metavar="A",
+                     help="acceleration limit, rad/s^2: one for all joints or 6 "
+                          "(default: the velocity limit reached in 0.5 s)")
+    tim.add_argument("--jerk", nargs="+", type=float, default=None, metavar="J",
+                     help="jerk limit, rad/s^3: one or 6 (default none)")
+    tim.add_argument("--tool-speed", type=float, default=None, help="tool speed limit, m/s")
+    tim.add_argument("--tool-angular-speed", type=float, default=None,
+                     help="tool angular speed limit, rad/s")
+    tim.add_argument("--joint-limits", metavar="YAML", default=None,
+                     help="MoveIt-style joint_limits.yaml (max_velocity, max_acceleration, max_jerk)")
+    tim.add_argument("--plot", metavar="FILE.png", default=None,
+                     help="plot q, qd, qdd against time with the limits (the plots extra)")
     out = parser.add_argument_group("output")
-    out.add_argument("--out", metavar="FILE.npz", default=None,
-                     help="save the result (.npz, read by `offsetik view`)")
+    out.add_argument("--out", metavar="FILE", default=None,
+                     help="save the result (.npz, read by `offsetik view --trajectory`); with "
+                          "--timed the timed trajectory (.csv, .json or .npz; `offsetik view --traj`)")
     out.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_progress_arguments(out)
 
@@ -73,6 +109,46 @@ def _q_start(arm, args):
     if args.deg:
         q = np.radians(q)
     return arm.check_q(q, "--q-start")
+
+
+def _score(arm, q, reach: float) -> float:
+    """σ_min of the Jacobian (linear rows / reach), times the distance from the limits up to
+    START_MARGIN (as a fraction of it)."""
+    J = arm.jacobian(q)
+    sigma = float(np.linalg.svd(np.vstack([J[:3] / reach, J[3:]]), compute_uv=False)[-1])
+    margin = float(np.min(np.minimum(q - arm.lower, arm.upper - q)))
+    return sigma * min(1.0, max(margin, 0.0) / START_MARGIN)
+
+
+def _default_start(arm, args):
+    """The start without --q-start: (q, description), q None when no candidate solves the
+    whole path (the library's default start is used)."""
+    if args.poses is not None:
+        from ..paths import load_poses
+
+        poses = load_poses(args.poses)
+        cands = [s.q for s in arm.ik_all(poses[0])]
+        what = "solutions of the first pose"
+        build = lambda q: poses  # noqa: E731
+    else:
+        mid = 0.5 * (np.asarray(arm.lower) + np.asarray(arm.upper))
+        drawn = arm.random_q(START_CANDIDATES, rng=np.random.default_rng(0))
+        wrapped = (drawn + np.pi) % (2 * np.pi) - np.pi  # the same poses, nearer the middle
+        inside = (wrapped >= arm.lower) & (wrapped <= arm.upper)
+        cands = [mid, *np.where(inside, wrapped, drawn)]
+        what = "candidate configurations (the middle of the ranges and random ones)"
+        build = lambda q: _build_path(arm, args, q)[0]  # noqa: E731
+    if not cands:
+        return None, ""
+    reach = max(float(np.linalg.norm(arm.fk(q)[:3, 3])) for q in cands) or 1.0
+    scored = sorted(((_score(arm, q, reach), i) for i, q in enumerate(cands)), reverse=True)
+    for score, i in scored[:START_TRIES]:
+        q = cands[i]
+        if arm.track(build(q), q).all_solved:
+            deg = ", ".join(f"{x:.1f}" for x in np.degrees(q))
+            return q, (f"({deg})° = q_start {' '.join(f'{x:.6g}' for x in q)}: the best-conditioned "
+                       f"(score {score:.3f}) of {len(cands)} {what} that solves the whole path")
+    return None, ""
 
 
 def _build_path(arm, args, q_start):
@@ -132,9 +208,20 @@ def run(args) -> int:
     if args.out:  # refuse an unwritable --out before solving
         from ..files import check_output
 
-        check_output(args.out if args.out.endswith(".npz") else args.out + ".npz")
+        if args.timed:
+            if not args.out.lower().endswith((".csv", ".json", ".npz")):
+                raise InvalidInputError(f"--out {args.out}: a timed trajectory is written as "
+                                        ".csv, .json or .npz")
+            check_output(args.out)
+        else:
+            check_output(args.out if args.out.endswith(".npz") else args.out + ".npz")
+    if args.plot and not args.timed:
+        raise InvalidInputError("--plot draws the timed trajectory: add --timed")
     arm = load_robot(args)
     q_start = _q_start(arm, args)
+    chosen = ""
+    if q_start is None and args.scene is None:
+        q_start, chosen = _default_start(arm, args)
     if args.poses is not None:
         poses = load_poses(args.poses)
         desc = f"{len(poses)} poses from {args.poses}"
@@ -154,7 +241,25 @@ def run(args) -> int:
         options.update(scene=load_scene(args), margin=args.margin)
     result = arm.track(poses, q_ref, tol=args.tol, max_step=args.max_step, progress=progress,
                        **options)
-    saved = str(result.save(args.out)) if args.out else None
+    timed, timing_error = None, None
+    if args.timed:
+        from ..errors import TimingError
+
+        try:
+            timed = result.timed(arm, dt=args.dt, velocity_scale=args.vel_scale,
+                                 acceleration=_limit(args.acc, "--acc"),
+                                 jerk=_limit(args.jerk, "--jerk"), tool_speed=args.tool_speed,
+                                 tool_angular_speed=args.tool_angular_speed,
+                                 joint_limits=args.joint_limits)
+        except TimingError as exc:
+            timing_error = exc
+    if timed is not None:
+        saved = str(timed.save(args.out)) if args.out else None
+        if args.plot:
+            timed.plot(args.plot)
+    else:
+        saved = str(result.save(args.out)) if args.out and not args.timed else None
+    ok = result.all_solved and timing_error is None
 
     summary = result.summary()
     if args.json:
@@ -166,8 +271,12 @@ def run(args) -> int:
             ],
             "out": saved,
         }
+        if chosen:
+            doc["start"] = chosen
+        if args.timed:
+            doc["timed"] = timed.summary() if timed is not None else {"error": str(timing_error)}
         print(json.dumps(doc, indent=2, default=float))
-        return 0 if result.all_solved else 1
+        return 0 if ok else 1
 
     s = summary
     nan = float("nan")
@@ -188,6 +297,15 @@ def run(args) -> int:
     ]
     if result.start and result.start != "q_start":
         rows.insert(2, ("start", result.start))
+    elif chosen:
+        rows.insert(2, ("start", chosen))
+    if timed is not None:
+        sm = timed.summary()
+        rows.append(("timed", f"{sm['duration']:.3f} s (time-optimal {sm['optimal_duration']:.3f} s), "
+                              f"{sm['samples']} samples at dt {1e3 * sm['dt']:g} ms; peak |qd|/v_max "
+                              f"{sm['peak_velocity_ratio']:.3f}, |qdd|/a_max {sm['peak_acceleration_ratio']:.3f}"))
+        if args.plot:
+            rows.append(("plot", str(args.plot)))
     if saved:
         rows.append(("saved", saved))
     width = max(len(k) for k, _ in rows)
@@ -199,4 +317,15 @@ def run(args) -> int:
         print(f"failed points ({len(failed)}; first {min(len(failed), 10)} shown):")
         for i in failed[:10]:
             print(f"  {int(i):>6}  {result.reasons[i]}")
-    return 0 if result.all_solved else 1
+    if timing_error is not None:
+        print(f"offsetik track: error: not timed: {timing_error}", file=sys.stderr)
+    return 0 if ok else 1
+
+
+def _limit(values, name):
+    """One value for all joints or six, from --acc/--jerk."""
+    if values is None:
+        return None
+    if len(values) not in (1, 6):
+        raise InvalidInputError(f"{name} takes one value for all joints or 6, got {len(values)}")
+    return values[0] if len(values) == 1 else values

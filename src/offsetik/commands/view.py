@@ -9,6 +9,9 @@ command prints that server's URL and returns after drawing, the scene staying on
 
 * ``--trajectory result.npz``: a :class:`~offsetik.trajectory.TrajectoryResult` saved by
   ``offsetik track --out``: target path, tool points reached and the animated arm.
+* ``--traj traj.json``: a timed trajectory (``offsetik track --timed --out``, ``.csv``,
+  ``.json`` or ``.npz``), played at real speed (``--rate R``: R times faster) with a time
+  readout.
 * ``--pose X Y Z R P Y``: a target pose (metres; roll, pitch, yaw about fixed x, y, z,
   ``R = Rz(Y)·Ry(P)·Rx(R)`` as in URDF); the arm is shown at its IK solution, or with
   ``--all`` at every solution side by side.
@@ -43,6 +46,9 @@ def register(parser) -> None:
     what = parser.add_mutually_exclusive_group()
     what.add_argument("--trajectory", metavar="RESULT.npz", default=None,
                       help="a solved trajectory saved by `offsetik track --out`")
+    what.add_argument("--traj", metavar="TRAJ", default=None,
+                      help="a timed trajectory (`offsetik track --timed --out`: .csv, .json, .npz), "
+                           "played at real speed with a time readout")
     what.add_argument("--pose", nargs=6, type=float, metavar=("X", "Y", "Z", "R", "P", "Y"),
                       default=None, help="a target pose: metres, then roll pitch yaw (the same "
                                          "as --xyz X Y Z --rpy R P Y)")
@@ -57,6 +63,8 @@ def register(parser) -> None:
                         help="with --pose: every IK solution, side by side")
     parser.add_argument("--fps", type=float, default=30.0,
                         help="trajectory animation: samples per second (default 30)")
+    parser.add_argument("--rate", type=float, default=1.0,
+                        help="--traj: playback speed, 1 = real time (default 1)")
     add_scene_argument(parser)
     parser.add_argument("--skeleton", action="store_true",
                         help="also draw the kinematic skeleton (always drawn when meshes are missing)")
@@ -96,6 +104,12 @@ def _draw(viewer, arm, args, out) -> None:
         viewer.show_trajectory(q, poses, success, fps=args.fps)
         solved = f", {int(success.sum())} solved" if success is not None else ""
         print(f"trajectory: {len(q)} points{solved}", file=out)
+        return
+    if args.traj is not None:
+        viewer.play(args.traj_loaded, rate=args.rate)
+        t = args.traj_loaded
+        print(f"timed trajectory: {len(t)} samples, {t.duration:.3f} s at dt {1e3 * t.dt:g} ms, "
+              f"played at {args.rate:g}x", file=out)
         return
     if args.map is not None:
         from ..reach import load_map
@@ -169,13 +183,13 @@ def _target(args):
 
 def _check_args(args, arm) -> None:
     """Everything the command can refuse before a server starts or a URL is printed."""
-    given = [f for f in ("trajectory", "pose", "q") if getattr(args, f) is not None]
+    given = [f for f in ("trajectory", "traj", "pose", "q") if getattr(args, f) is not None]
     if args.xyz is not None:
         given.append("xyz")
     elif args.rpy is not None or args.quat is not None:
         raise InvalidInputError("--rpy/--quat need --xyz X Y Z")
     if len(given) > 1:
-        raise InvalidInputError(f"give one of --trajectory, --pose, --xyz and --q, not {', '.join('--' + g for g in given)}")
+        raise InvalidInputError(f"give one of --trajectory, --traj, --pose, --xyz and --q, not {', '.join('--' + g for g in given)}")
     if args.port is not None and not 1 <= args.port <= 65535:
         raise InvalidInputError(f"--port must be in [1, 65535], got {args.port}")
     if not (math.isfinite(args.fps) and 0 < args.fps <= 1000):
@@ -186,6 +200,17 @@ def _check_args(args, arm) -> None:
         raise InvalidInputError("--all needs --pose X Y Z R P Y (or --xyz X Y Z --rpy R P Y)")
     if args.trajectory is not None:
         _check_trajectory(args.trajectory, arm)
+    args.traj_loaded = None
+    if args.traj is not None:
+        from ..timing import TimedTrajectory
+
+        if not (math.isfinite(args.rate) and args.rate > 0):
+            raise InvalidInputError(f"--rate must be a positive number (1 = real time), got {args.rate}")
+        args.traj_loaded = TimedTrajectory.load(args.traj)
+        names = tuple(args.traj_loaded.joint_names)
+        if names != tuple(arm.joint_names):
+            raise InvalidInputError(f"{args.traj} holds joints {', '.join(names)}, not "
+                                    f"{arm.name}'s: view it with its own robot")
 
 
 def _check_trajectory(path, arm) -> None:
