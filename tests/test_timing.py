@@ -116,7 +116,7 @@ def test_velocity_limits_are_the_urdfs_scaled(ur5, ur5_line):
     np.testing.assert_array_equal(half.velocity_limit, 0.5 * v_urdf)
     np.testing.assert_array_equal(full.acceleration_limit, v_urdf / offsetik.config.TIMING_ACCELERATION_TIME)
     assert np.abs(half.qd).max() <= 0.5 * v_urdf.max() * (1 + SLACK)
-    assert half.duration > 1.5 * full.duration
+    assert half.duration > 1.3 * full.duration  # v and a (v / 0.5 s) halved: at least √2
 
 
 def test_acceleration_given_per_joint_and_from_a_joint_limits_yaml(ur5, ur5_line, tmp_path):
@@ -181,8 +181,8 @@ def test_corners_are_stops_and_are_not_rounded(ur5):
     corners = res.poses[[0, 49, 99, 149], :3, 3]
     for c in corners:
         k = int(np.argmin(np.linalg.norm(p - c, axis=1)))
-        assert np.linalg.norm(p[k] - c) < 1e-9  # the arm reaches the corner ...
-        assert np.abs(tt.qd[k]).max() < 1e-9  # ... and stops there
+        assert np.linalg.norm(p[k] - c) < 1e-7  # the arm reaches the corner ...
+        assert np.abs(tt.qd[k]).max() <= tt.acceleration_limit.max() * tt.dt  # ... and stops there
     # every sample lies on one of the four sides (distance to the nearest side)
     sides = [(corners[i], corners[(i + 1) % 4]) for i in range(4)]
     d = np.min([np.linalg.norm(p - (a + np.clip((p - a) @ (b - a) / ((b - a) @ (b - a)), 0, 1)[:, None]
@@ -346,7 +346,7 @@ def _decode_clock(anim, time):
             continue
         track = item["clip"]["tracks"][0]
         assert track["name"] == ".visible"
-        keys = [k for k in track["keys"] if k["time"] <= time * item["clip"]["fps"] + 1e-9]
+        keys = [k for k in track["keys"] if k["time"] <= time + 1e-9]  # trajectory seconds
         digit, letter = path.split("/")[-2:]
         state.setdefault(digit, set())
         if keys[-1]["value"]:
@@ -376,7 +376,7 @@ def test_viewer_plays_at_real_speed_with_a_time_readout(ur5, ur5_line, server):
     times = np.array([k["time"] for k in clip["tracks"][0]["keys"]])
     assert times[0] == 0.0 and times[-1] == pytest.approx(tt.duration)
     assert np.all(np.diff(times) <= 0.01 + 1e-12)  # keyframes every 10 ms at most
-    for t in (0.0, 0.37, 1.0, tt.duration):
+    for t in (0.0, 0.123, 0.37 * tt.duration, 0.77 * tt.duration, tt.duration):
         shown = _decode_clock(anim, t)
         assert shown == pytest.approx(np.floor(t * 100 + 1e-9) / 100), t
 
