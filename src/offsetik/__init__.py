@@ -32,6 +32,7 @@ from .errors import (
     PoseFileError,
     RobotNotFoundError,
     SceneError,
+    TimingError,
     URDFParseError,
     UnknownOptionError,
     UnsupportedGeometryError,
@@ -42,6 +43,7 @@ from .model import Arm, JointInfo
 from .paths import PoseNormalizationWarning, load_poses, save_poses
 from .results import IKResult, Reason
 from .solver import OrthonormalizationWarning, ReferenceWarning
+from .timing import TimedTrajectory
 from .trajectory import TrajectoryResult
 from .viewer import MeshNotFoundWarning, Viewer, view_trajectory
 from .wrist import SolverClass, WristGeometry
@@ -76,6 +78,8 @@ __all__ = [
     "Scene",
     "SceneError",
     "SolverClass",
+    "TimedTrajectory",
+    "TimingError",
     "TrajectoryResult",
     "URDFParseError",
     "UnknownOptionError",

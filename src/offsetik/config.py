@@ -60,7 +60,35 @@ SCENE_MAX_ANGLE = 1e3
 #: Characters of an offending value quoted in an error message (longer ones are abridged).
 MESSAGE_VALUE_CHARS = 200
 
+# ---- timed trajectories (offsetik.timing)
+#: Default control period of a timed trajectory, seconds.
+TIMING_DT = 0.008
+#: Default acceleration limit of a joint: its velocity limit reached in this many seconds
+#: (a_max = v_max / TIMING_ACCELERATION_TIME, rad/s²), when neither ``acceleration=`` nor a
+#: joint_limits YAML gives one.
+TIMING_ACCELERATION_TIME = 0.5
+#: Time-optimal grid: at least this many grid points per stretch of path between two stops.
+TIMING_GRID_MIN = 100
+#: Time-optimal grid: spacing h where 0.5·|q''(s)|·h² stays below this (rad), as toppra's
+#: propose_gridpoints measures it.
+TIMING_GRID_ERROR = 1e-5
+#: Time-optimal grid: at most this many grid points per stretch.
+TIMING_GRID_MAX = 5000
+#: A corner of the Cartesian path (the arm stops there): consecutive steps whose directions
+#: (translation in m, rotation in rad, as one 6-vector) turn by more than this (rad).
+TIMING_CORNER_ANGLE = 0.35
+#: Where the FK of the joint spline's midpoint between two path points is farther than this
+#: (m) from the Cartesian path, the midpoint's pose is solved and added (at most
+#: TIMING_REFINE_ROUNDS halvings).
+TIMING_PATH_TOL = 1e-7
+TIMING_REFINE_ROUNDS = 4
+#: Consecutive path points whose joints differ by less than this (rad) are one point.
+TIMING_SAME_POINT = 1e-9
+
 __all__ = sorted([*KERNEL, "KERNEL", "KERNEL_DOCS", "MAX_ITER", "MAX_POINTS", "MAX_TOL", "MAX_WORKERS",
                   "MESSAGE_VALUE_CHARS", "NUMERIC_ITER", "NUMERIC_RETRY_STARTS", "NUMERIC_ROUND",
                   "NUMERIC_STARTS", "ORTHO_REPAIR_TOL", "ORTHO_TOL", "SCENE_MAX_ALIAS_NODES",
-                  "SCENE_MAX_ANGLE", "SCENE_MAX_BYTES", "SCENE_MAX_LENGTH"])
+                  "SCENE_MAX_ANGLE", "SCENE_MAX_BYTES", "SCENE_MAX_LENGTH", "TIMING_ACCELERATION_TIME",
+                  "TIMING_CORNER_ANGLE", "TIMING_DT", "TIMING_GRID_ERROR", "TIMING_GRID_MAX",
+                  "TIMING_GRID_MIN", "TIMING_PATH_TOL", "TIMING_REFINE_ROUNDS",
+                  "TIMING_SAME_POINT"])
