@@ -189,6 +189,8 @@ NO_ARRAYS = {
     "reach.so3_orientations": "a count",
     "reach.workspace_box": "an arm, a count, a fraction and a seed",
     "wrist.classify_wrist": "an arm",
+    "wrist.near_structure": "an arm",
+    "Viewer.play": "a timed trajectory and a rate (its checks: test_timing)",
     "wrist.classify_solver": "a WristGeometry and a message",
     "Viewer.open": "no argument",
     "Viewer.show_scene": "a Scene",

@@ -234,3 +234,32 @@ def test_absurd_urdf_origins_are_refused_at_load(tmp_path, value):
     with pytest.raises(URDFParseError, match="exceeds") as info:
         offsetik.Arm(bad)
     assert "'joint1'" in str(info.value) and value in str(info.value)  # names where and what
+
+
+@pytest.mark.parametrize("which", ["ik", "ik_all", "ik_batch", "ik_all_batch", "nearest=False"])
+def test_far_reference_never_certifies_a_wrong_answer(hsr, which):
+    """A finite q_ref as far out as 1e308 rad (accepted with a ReferenceWarning): every answer
+    that says success reproduces the pose by the test's own FK (the angles returned, not
+    the ones the error was measured at), and is within the limits."""
+    rng = np.random.default_rng(23)
+    for k, mag in enumerate(np.logspace(0, 308, 40)):
+        q = hsr.random_q(rng=rng)
+        T = HSR_CHAIN.fk(q)
+        ref = q.copy()
+        ref[k % 6] = mag * (1 if k % 2 else -1)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if which == "ik":
+                rs = [hsr.ik(T, q_ref=ref)]
+            elif which == "nearest=False":
+                rs = [hsr.ik(T, q_ref=ref, nearest=False)]
+            elif which == "ik_all":
+                rs = hsr.ik_all(T, q_ref=ref)
+            elif which == "ik_batch":
+                rs = [hsr.ik_batch(T[None], q_ref=ref[None]).result(0)]
+            else:
+                rs = list(hsr.ik_all_batch(T[None], q_ref=ref[None]).results_for(0))
+        assert rs and all(r.success for r in rs), (mag, rs)
+        for r in rs:
+            pe, oe = O.pose_errors(HSR_CHAIN.fk(r.q), T)
+            assert pe + oe < 1e-9 and hsr.within_limits(r.q), (mag, r.q, pe, oe)

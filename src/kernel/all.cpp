@@ -249,9 +249,15 @@ void family_minima(const ArmConstants& arm, const Scan& scan, const Mat3& R, con
 
 }  // namespace
 
-void solve_all(const Model& model, const Mat3& R, const Vec3& p, const double* qr, const AllOptions& opt,
+void solve_all(const Model& model, const Mat3& R, const Vec3& p, const double* qr_in, const AllOptions& opt,
                const double* window, const double* known, AllWork& w) {
     model.require_complete();
+    double qr_buf[6];
+    const double* qr = nullptr;
+    if (qr_in) {
+        effective_reference(model.arm(), qr_in, qr_buf);
+        qr = qr_buf;
+    }
     const ArmConstants& arm = model.arm();
     const Scan* scan = model.scan();
     w.incomplete = false;

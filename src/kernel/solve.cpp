@@ -183,10 +183,21 @@ void warm(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double*
 }
 }  // namespace
 
-void solve_pose(const Model& m, const Mat3& Rt, const Vec3& pt, const double* q_ref, const SolveOptions& opt,
+void effective_reference(const ArmConstants& arm, const double* q_ref, double* out) {
+    for (int i = 0; i < 6; ++i)
+        out[i] = std::min(std::max(q_ref[i], arm.lower[i] - kTwoPi), arm.upper[i] + kTwoPi);
+}
+
+void solve_pose(const Model& m, const Mat3& Rt, const Vec3& pt, const double* q_ref_in, const SolveOptions& opt,
                 PoseResult& res) {
     m.require_complete();
     res = PoseResult{};
+    double qr[6];
+    const double* q_ref = nullptr;
+    if (q_ref_in) {
+        effective_reference(m.arm(), q_ref_in, qr);
+        q_ref = qr;
+    }
     if (q_ref) warm(m.arm(), Rt, pt, q_ref, opt, res);
     else if (m.has_seeds()) cold(m.arm(), Rt, pt, opt, res);
 }
@@ -227,9 +238,11 @@ int nearest_found(const Model& m, const Mat3& Rt, const Vec3& pt, const double* 
 }
 }  // namespace
 
-bool follow(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_prev, double max_step,
+bool follow(const ArmConstants& arm, const Mat3& Rt, const Vec3& pt, const double* q_prev_in, double max_step,
             double tol, int max_iter, PoseResult& res, bool flag_singular) {
     res = PoseResult{};
+    double q_prev[6];
+    effective_reference(arm, q_prev_in, q_prev);
     const NewtonResult n = newton(arm, q_prev, Rt, pt, tol, max_iter);
     if (!(n.err() < tol)) return false;
     double qw[6];
@@ -303,9 +316,15 @@ int follow_path(const ArmConstants& arm, const double* T, int k0, int k_end, con
     return k_end;
 }
 
-void solve_pose_complete(const Model& m, const Mat3& Rt, const Vec3& pt, const double* q_ref,
+void solve_pose_complete(const Model& m, const Mat3& Rt, const Vec3& pt, const double* q_ref_in,
                          const SolveOptions& opt, AllWork& w, PoseResult& res) {
     const Scan* scan = m.scan();
+    double qr[6];
+    const double* q_ref = nullptr;
+    if (q_ref_in) {
+        effective_reference(m.arm(), q_ref_in, qr);
+        q_ref = qr;
+    }
     solve_pose(m, Rt, pt, q_ref, opt, res);
     if (res.status == Status::Solved) return;
     AllOptions ao;

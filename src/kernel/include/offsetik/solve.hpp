@@ -46,6 +46,13 @@ struct SolveOptions {
 double wrap_into_limits(const ArmConstants& arm, const double* q, const double* ref, double* out);
 
 // Without q_ref on an arm without analytic seeds, status NeedSearch at once.
+// A reference configuration as the solvers use it: each angle clamped into [lower − 2π,
+// upper + 2π].  The in-limit solution nearest the reference is the same (the distance to a
+// reference farther out only grows with it), and no angle of a huge magnitude reaches Newton
+// or the whole-turn shifts, where its rounding (1e-8 rad at 1e8 rad) would make a reported
+// pose error that is not the error of the angles returned.
+void effective_reference(const ArmConstants& arm, const double* q_ref, double* out);
+
 void solve_pose(const Model& m, const Mat3& Rt, const Vec3& pt, const double* q_ref, const SolveOptions& opt,
                 PoseResult& res);
 
