@@ -189,3 +189,27 @@ def test_deficient_arm_falls_back_to_the_multistart():
     assert r.success and not r.complete
     pe, oe = chain.errors(r.q, T)
     assert pe < 1e-9 and oe < 1e-9
+
+
+BAND_ARMS = {  # (arm, joint index moved onto its singular value)
+    "ur5 wrist": ("ur5", 4), "ur5 elbow": ("ur5", 2), "srs7_lock3 wrist": ("srs7_lock3", 4),
+    "xarm_like shoulder": ("xarm_like", 1), "hsr_br606 wrist": ("hsr_br606", 4),
+}
+
+
+@pytest.mark.parametrize("band", sorted(BAND_ARMS))
+def test_near_singular_bands_keep_the_generating_configuration(band):
+    """Configurations 1e-10 … 1e-7 rad from a singular one (σ_min down to ~1e-11): ik_all
+    returns one within 1e-3 rad of the configuration the pose came from (two solutions
+    closer than the tolerance tells apart are one).  The singular value of the joint is found
+    by minimising σ_min of the oracle's Jacobian (numpy), not by offsetik."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("check_classes", Path(__file__).resolve().parents[1]
+                                                  / "scripts" / "check_classes.py")
+    cc = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cc)
+    name, joint = BAND_ARMS[band]
+    out = cc.check_band(name, joint, 12, seed=31 + joint)
+    assert out["poses"] == 12 and out["far"] == 0 and out["empty"] == 0, out
+    assert out["sigma_min"][0] < 1e-8

@@ -180,30 +180,10 @@ void sample_branch(const Scan& scan, const Mat3& R, const Vec3& p, int branch, A
 // in `iters` steps; the argmin's configuration goes to q_best, its value is returned.
 template <class Fn>
 double golden_min(double a, double b, int iters, Fn f, double* q_best) {
-    constexpr double g = 0.6180339887498949;
-    double q1[6], q2[6];
-    double x1 = b - g * (b - a), x2 = a + g * (b - a);
-    double f1 = f(x1, q1), f2 = f(x2, q2);
-    for (int it = 0; it < iters; ++it) {
-        if (f1 <= f2) {
-            b = x2;
-            x2 = x1;
-            f2 = f1;
-            for (int c = 0; c < 6; ++c) q2[c] = q1[c];
-            x1 = b - g * (b - a);
-            f1 = f(x1, q1);
-        } else {
-            a = x1;
-            x1 = x2;
-            f1 = f2;
-            for (int c = 0; c < 6; ++c) q1[c] = q2[c];
-            x2 = a + g * (b - a);
-            f2 = f(x2, q2);
-        }
-    }
-    const double* best = f1 <= f2 ? q1 : q2;
-    for (int c = 0; c < 6; ++c) q_best[c] = best[c];
-    return std::min(f1, f2);
+    double q[6], fb;
+    const double t = golden_section(a, b, iters, [&](double x) { return f(x, q); }, fb);
+    f(t, q_best);
+    return fb;
 }
 
 // A branch of the θ6 search flagged a family: when the pose is only near a family pose

@@ -109,6 +109,55 @@ Pieper::Pieper(const ArmConstants& arm, double tol) : arm_(arm) {
     ok_ = found == tests;
 }
 
+namespace {
+// The wrist angles for a given θ4: θ5 turns w6 onto R4ᵀ Rw w6 about w5, θ6 closes the
+// rotation; returns the closure error (rad) and writes θ5, θ6.
+double wrist_for(const Vec3* w, const Mat3& Rw, double t4, double& t5, double& t6) {
+    const Mat3 R4 = rot(w[3], t4);
+    const Vec3 u = matTvec(R4, matvec(Rw, w[5]));
+    double size;
+    t5 = rotate_onto(w[4], w[5], u, size);
+    const Mat3 R45 = matmul(R4, rot(w[4], t5));
+    const Mat3 R6 = matTmul(R45, Rw);
+    const Vec3 hlp = std::fabs(w[5][0]) < 0.9 ? Vec3{1.0, 0.0, 0.0} : Vec3{0.0, 1.0, 0.0};
+    const Vec3 x = cross(w[5], hlp);
+    t6 = rotate_onto(w[5], x, matvec(R6, x), size);
+    return angle_of(matTmul(matmul(R45, rot(w[5], t6)), Rw));
+}
+}  // namespace
+
+int Pieper::near_singular_wrist(const Mat3& Rw, double th1, double th2, double th3, PieperCandidate* out,
+                                int n) const {
+    constexpr int kSamples = 64;
+    const double h = kTwoPi / kSamples;
+    double err[kSamples];
+    double emax = 0.0;
+    for (int i = 0; i < kSamples; ++i) {
+        double t5, t6;
+        err[i] = wrist_for(w_, Rw, -kPi + h * i, t5, t6);
+        emax = std::max(emax, err[i]);
+    }
+    auto push = [&](double t4) {
+        double t5, t6;
+        wrist_for(w_, Rw, t4, t5, t6);
+        const double q[6] = {th1, th2, th3, t4, t5, t6};
+        for (int c = 0; c < 6; ++c) out[n].q[rev_ ? 5 - c : c] = wrap(q[c]);
+        ++n;
+    };
+    if (emax < config::FAMILY_FLAT_ERR) {  // exactly singular: any θ4 (θ6 follows) solves
+        push(0.0);
+        return n;
+    }
+    for (int i = 0; i < kSamples && n < 16; ++i) {
+        const double el = err[(i + kSamples - 1) % kSamples], e = err[i], er = err[(i + 1) % kSamples];
+        if (!(e <= el && e <= er && std::min(el, er) > config::FAMILY_FLAT_ERR)) continue;
+        double t5, t6, fb;
+        push(golden_section(-kPi + h * (i - 1), -kPi + h * (i + 1), config::FAMILY_NEAREST_ITERS,
+                            [&](double t4) { return wrist_for(w_, Rw, t4, t5, t6); }, fb));
+    }
+    return n;
+}
+
 int Pieper::candidates(const Mat3& R, const Vec3& p, PieperCandidate* out) const { return solve(R, p, out); }
 
 int Pieper::solve(const Mat3& R_in, const Vec3& p_in, PieperCandidate* out) const {
@@ -238,6 +287,14 @@ int Pieper::solve(const Mat3& R_in, const Vec3& p_in, PieperCandidate* out) cons
             const Mat3 Rw = matTmul(R123, RtRM);
             const Vec3 &w4 = w_[3], &w5 = w_[4], &w6 = w_[5];
             const Vec3 t6 = matvec(Rw, w6);
+            if (norm(perp(t6, w4)) < config::PIEPER_NEAR_WRIST) {
+                // the wrist near its singularity (axis 6 turned onto axis 4): θ5 from the dot
+                // product and θ4 from vectors of length ~|θ5| are lost in rounding, and the
+                // solutions lie where the wrist's closure error along θ4 dips
+                n = near_singular_wrist(Rw, th1, th2[j], th3[k], out, n);
+                if (n >= 16) return n;
+                continue;
+            }
             double ta, tb, excess;
             angles_for_dot(w5, w6, w4, dot(w4, t6), ta, tb, excess);
             if (excess > config::PIEPER_EXCESS) continue;  // the wrist cannot take this orientation

@@ -97,6 +97,32 @@ inline double max_angle_diff(const double* a, const double* b) {
     return m;
 }
 
+// Golden-section minimum of f over [a, b] in `iters` steps: returns the argmin, its value
+// into f_best.
+template <class F>
+double golden_section(double a, double b, int iters, F f, double& f_best) {
+    constexpr double g = 0.6180339887498949;
+    double x1 = b - g * (b - a), x2 = a + g * (b - a);
+    double f1 = f(x1), f2 = f(x2);
+    for (int it = 0; it < iters; ++it) {
+        if (f1 <= f2) {
+            b = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = b - g * (b - a);
+            f1 = f(x1);
+        } else {
+            a = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = a + g * (b - a);
+            f2 = f(x2);
+        }
+    }
+    f_best = f1 <= f2 ? f1 : f2;
+    return f1 <= f2 ? x1 : x2;
+}
+
 // Rotation angle of R (radians, [0, π]).
 inline double angle_of(const Mat3& R) {
     const double c = (R[0] + R[4] + R[8] - 1.0) * 0.5;

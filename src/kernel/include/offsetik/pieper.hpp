@@ -35,6 +35,9 @@ public:
 
 private:
     int solve(const Mat3& R, const Vec3& p, PieperCandidate* out) const;
+    // the wrist's candidates for joints 1-3 near its singularity (dips of the closure error
+    // along θ4), appended to out[n..]; returns the new count
+    int near_singular_wrist(const Mat3& Rw, double th1, double th2, double th3, PieperCandidate* out, int n) const;
 
     const ArmConstants& arm_;
     bool ok_ = false, rev_ = false;
