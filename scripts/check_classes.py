@@ -58,6 +58,7 @@ ARMS = {
     "srs7_lock3": (MODELS / "srs7.urdf", "tool0", ("joint3", 2, 0.3)),
     "panda_lock7": (ERD / "panda_description/urdf/panda.urdf", "panda_hand_tcp", ("panda_joint7", 6, 0.3)),
     "xarm_like": (MODELS / "xarm_like.urdf", "tool0", None),
+    "gofa_like": (MODELS / "gofa_like.urdf", "tool0", None),
     "hsr_rounded": (MODELS / "hsr_rounded.urdf", "tool0", None),
     "random_dh": (MODELS / "random_dh.urdf", "tool0", None),
     "panda_lock3": (ERD / "panda_description/urdf/panda.urdf", "panda_hand_tcp", ("panda_joint3", 2, 0.4)),

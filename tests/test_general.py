@@ -34,6 +34,7 @@ ERD = example_robot_data_dir() / "robots"
 # name: (URDF, tip, locked joint (name, chain index in the file's chain, value), method)
 ARMS = {
     "xarm_like": (MODELS / "xarm_like.urdf", "tool0", None, "general"),
+    "gofa_like": (MODELS / "gofa_like.urdf", "tool0", None, "general"),
     "hsr_rounded": (MODELS / "hsr_rounded.urdf", "tool0", None, "general"),
     "random_dh": (MODELS / "random_dh.urdf", "tool0", None, "general"),
     "srs7_lock3": (MODELS / "srs7.urdf", "tool0", ("joint3", 2, 0.3), "pieper"),

@@ -6,6 +6,9 @@ Each is an arm of its own geometry class, like the vendors' files the solver mus
     axes 2 and 3 parallel, axis 4 meeting 5, axes 5 and 6 skew (76 mm apart), written as a
     vendor writes it (``rpy="-1.5708 0 0"``, four decimals): the class of the UFactory
     xArm6 and the ABB GoFa.
+``gofa_like.urdf``
+    axes 2, 3 and (at q = 0) 5 parallel, 4 meeting 5, axes 5 and 6 skew (80 mm apart),
+    from modified-DH rows of an ABB GoFa-sized cobot.
 ``hsr_rounded.urdf``
     the HSR-BR606 of the paper with every joint axis tilted by up to 1e-3° and every
     offset moved by up to 0.1 mm (fixed seed): nearly special geometry, as rounded files are.
@@ -60,6 +63,12 @@ def main() -> None:
     ], tool=("0 0 0.02", "0 0 0"))
     (HERE / "xarm_like.urdf").write_text(xarm)
 
+    half = math.pi / 2
+    rows = [(0, 0, 0.265), (0, -half, 0), (0.444, 0, 0), (0.110, -half, 0.470), (0, half, 0), (0.080, -half, 0.101)]
+    lim = np.radians([180, 180, 225, 180, 180, 270])
+    chain = O.Chain.from_mdh(rows, -lim, lim, tool=O.homog(p=(0, 0, 0.02)))
+    (HERE / "gofa_like.urdf").write_text(O.chain_urdf(chain, "gofa_like"))
+
     rng = np.random.default_rng(20261219)
     dang, dlen = math.radians(1e-3), 1e-4
     rows = [(a + rng.uniform(-dlen, dlen), al + rng.uniform(-dang, dang), d + rng.uniform(-dlen, dlen))
@@ -74,7 +83,6 @@ def main() -> None:
     chain = O.Chain.from_mdh(rows, np.full(6, -math.pi), np.full(6, math.pi), tool=tool)
     (HERE / "random_dh.urdf").write_text(O.chain_urdf(chain, "random_dh"))
 
-    half = math.pi / 2
     rows7 = [(0, 0, 0.36), (0, -half, 0), (0, half, 0.42), (0, half, 0), (0, -half, 0.40), (0, -half, 0),
              (0, half, 0)]
     lim = np.radians([170, 120, 170, 120, 170, 120, 175])
