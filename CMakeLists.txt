@@ -31,6 +31,8 @@ add_library(offsetik_kernel STATIC
   src/kernel/general.cpp
   src/kernel/model.cpp
   src/kernel/pieper.cpp
+  src/kernel/diagnose.cpp
+  src/kernel/three_parallel.cpp
 )
 target_include_directories(offsetik_kernel PUBLIC src/kernel/include)
 set_target_properties(offsetik_kernel PROPERTIES POSITION_INDEPENDENT_CODE ON)

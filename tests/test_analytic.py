@@ -43,7 +43,7 @@ class VirtualArm:
         return T
 
     def _sols(self, out):
-        q, exc, sing, br = out
+        q, exc, sing, br = out["q"], out["excess"], out["singular"], out["branch"]
         return [AnalyticSolution(tuple(q[k].tolist()), int(br[k]), float(exc[k]), bool(sing[k]))
                 for k in range(len(br))]
 

@@ -68,7 +68,7 @@ def test_foundation_exceptions_are_exported_at_the_root(name):
 
 @pytest.mark.parametrize("module", ["offsetik.errors", "offsetik.description", "offsetik.model",
                                     "offsetik.bundled", "offsetik.cli", "offsetik.urdf",
-                                    "offsetik.multistart"])
+                                    "offsetik.solver", "offsetik.wrist"])
 def test_module_all_names_exist_and_are_documented(module):
     mod = importlib.import_module(module)
     assert inspect.getdoc(mod), f"{module} has no module docstring"

@@ -60,7 +60,8 @@ def _worst(a, b):
 
 def test_kernel_fk_equals_pinocchio(case):
     name, _, k, Q, T_ref, _ = case
-    T, J = core.fk_many(k, np.ascontiguousarray(Q), False)
+    d = core.fk_many(k, np.ascontiguousarray(Q), False)
+    T, J = d["poses"], d["jacobians"]
     assert T.shape == (N, 4, 4)
     assert J.size == 0
     worst, i = _worst(T, T_ref)
@@ -70,7 +71,8 @@ def test_kernel_fk_equals_pinocchio(case):
 
 def test_kernel_jacobian_equals_pinocchio(case):
     name, _, k, Q, T_ref, J_ref = case
-    T, J = core.fk_many(k, np.ascontiguousarray(Q), True)
+    d = core.fk_many(k, np.ascontiguousarray(Q), True)
+    T, J = d["poses"], d["jacobians"]
     assert J.shape == (N, 6, 6)
     worst, i = _worst(J, J_ref)
     assert worst < 1e-12, f"{name}: kernel Jacobian differs from Pinocchio's by {worst:.3g} at q = {Q[i].tolist()}"
@@ -83,5 +85,6 @@ def test_kernel_fk_many_rejects_wrong_shapes():
     k = kernel_of(offsetik.load("ur5"))
     with pytest.raises(offsetik.OffsetIKError, match="wrong shape"):
         core.fk_many(k, np.zeros((3, 5)), False)
-    T, J = core.fk_many(k, np.zeros((0, 6)), True)
+    d = core.fk_many(k, np.zeros((0, 6)), True)
+    T, J = d["poses"], d["jacobians"]
     assert T.shape == (0, 4, 4) and J.shape == (0, 6, 6)

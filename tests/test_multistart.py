@@ -1,4 +1,4 @@
-"""offsetik.multistart and the solver class: an arm no complete method takes.
+"""The kernel's multi-start Newton (all.cpp) and the solver class: an arm no complete method takes.
 
 Every legitimate 6R chain has a complete method (spherical and offset wrists, Pieper's
 three meeting axes, the general 6R elimination: tests/test_general.py).  What is left is a

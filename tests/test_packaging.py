@@ -141,7 +141,7 @@ def test_installed_wheel_runs_outside_the_repo(installed):
         k = core.Kernel(np.ascontiguousarray(a.screw_axes), a.fk(np.zeros(6)), np.asarray(a.lower),
                         np.asarray(a.upper), {"spherical": 0, "offset": 1, "general": 2}[w.kind], w.center,
                         np.array([np.zeros(3), -w.offset, -w.offset]), 3.0)
-        Tk, _ = core.fk_many(k, np.ascontiguousarray(Q), False)
+        Tk = core.fk_many(k, np.ascontiguousarray(Q), False)["poses"]
         u = offsetik.load('ur5')
         print(json.dumps({
             "file": offsetik.__file__,

@@ -241,7 +241,7 @@ def test_ik_with_q_ref_not_nearest(robot, hsr, ur5, ur5_chain):
     """nearest=False returns Newton's solution from q_ref when it converges within limits
     and within WARM_RADIUS: verified by the test's own FK, within limits, near q_ref, and
     never nearer than the certified nearest (which it equals most of the time)."""
-    from offsetik.solver import WARM_RADIUS
+    from offsetik.config import WARM_RADIUS
 
     arm, chain = (hsr, HSR_CHAIN) if robot == "hsr" else (ur5, ur5_chain)
     rng = np.random.default_rng(97 if robot == "hsr" else 98)

@@ -227,11 +227,145 @@ void family_minima(const ArmConstants& arm, const Scan& scan, const Mat3& R, con
     }
 }
 
+// Newton on the arm from starts k0.. of w.starts (max_iter iterations each), the θ6 scan's
+// second pass where it applies, then each converged result put into the limits (whole
+// turns, nearest qr), onto them when just outside, and kept once: into w.found (in-limit,
+// distinct) or w.outside; w.best tracks the best result, converged or not.
+void polish_collect(const Model& model, const Mat3& R, const Vec3& p, const double* qr, const AllOptions& opt,
+                    int max_iter, size_t k0, bool any_bracket, AllWork& w) {
+    const ArmConstants& arm = model.arm();
+    const Scan* scan = model.scan();
+    const double tol = opt.tol;
+    std::vector<Start>& starts = w.starts;
+    std::vector<int>& scan_pos = w.scan_pos;
+    ScanWork& sw = w.scan;
+    std::vector<NewtonResult>& polished = w.polished;
+    polished.resize(starts.size());
+    for (size_t k = k0; k < starts.size(); ++k) polished[k] = newton(arm, starts[k].q, R, p, tol, max_iter);
+    if (scan && any_bracket) repolish(arm, *scan, R, p, opt, starts, polished, scan_pos, sw, w.ibuf, w.ibuf2, w.buf, w);
+    for (size_t k = k0; k < polished.size(); ++k) {
+        NewtonResult& r = polished[k];
+        // converged, but not deeply: at an ill-conditioned root two more steps reach it
+        if (config::POLISH_BELOW * tol <= r.err() && r.err() < tol) {
+            const NewtonResult r2 = newton(arm, r.q, R, p, config::POLISH_BELOW * tol, 2);
+            if (r2.err() < r.err()) {
+                const int it = r.iterations + r2.iterations;
+                r = r2;
+                r.iterations = it;
+            }
+        }
+    }
+    for (size_t k = k0; k < starts.size(); ++k) {
+        const NewtonResult& r = polished[k];
+        if (!w.best.valid || r.err() < w.best.err) {
+            w.best.valid = true;
+            w.best.err = r.err();
+            for (int c = 0; c < 6; ++c) w.best.q[c] = r.q[c];
+            w.best.iterations = r.iterations;
+            w.best.pe = r.pe;
+            w.best.oe = r.oe;
+            w.best.branch = starts[k].branch;
+            w.best.origin = starts[k].origin;
+        }
+        if (r.err() >= tol) continue;
+        double qw[6];
+        double viol = wrap_into_limits(arm, r.q, qr, qw);
+        double pe = r.pe, oe = r.oe;
+        if (0.0 < viol && viol <= config::CLIP_TOL) {
+            double qc[6], pc, oc;
+            onto_limits(arm, qw, R, p, tol, qc, pc, oc);
+            if (pc + oc < tol) {
+                for (int c = 0; c < 6; ++c) qw[c] = qc[c];
+                viol = 0.0;
+                pe = pc;
+                oe = oc;
+            }
+        }
+        if (viol > 0.0) {
+            OutsideSolution o;
+            o.violation = viol;
+            for (int c = 0; c < 6; ++c) o.q[c] = qw[c];
+            o.iterations = r.iterations;
+            o.pe = pe;
+            o.oe = oe;
+            o.origin = starts[k].origin;
+            o.branch = starts[k].branch;
+            w.outside.push_back(o);
+            continue;
+        }
+        int dup = -1;
+        for (int j = 0; j < static_cast<int>(w.found.size()); ++j) {
+            const double d = max_angle_diff(w.found[j].q, qw);
+            if (d <= config::NEAR_TOL && (d < config::DEDUP_TOL || same_solution(arm, qw, w.found[j].q, R, p, tol))) {
+                dup = j;
+                break;
+            }
+        }
+        Solution s;
+        for (int c = 0; c < 6; ++c) s.q[c] = qw[c];
+        s.iterations = r.iterations;
+        s.pe = pe;
+        s.oe = oe;
+        s.origin = starts[k].origin;
+        s.branch = starts[k].branch;
+        s.singular = starts[k].singular;
+        if (dup < 0) w.found.push_back(s);
+        else if (pe + oe < w.found[dup].err() - config::REPLACE_MARGIN) w.found[dup] = s;
+    }
+}
+
+// w.found sorted by Euclidean distance to qr (stable; nothing without qr).
+void sort_by_reference(const double* qr, AllWork& w) {
+    if (!qr) return;
+    auto d2 = [&](const Solution& s) {
+        double d = 0.0;
+        for (int c = 0; c < 6; ++c) d += (s.q[c] - qr[c]) * (s.q[c] - qr[c]);
+        return d;
+    };
+    std::stable_sort(w.found.begin(), w.found.end(), [&](const Solution& a, const Solution& b) { return d2(a) < d2(b); });
+}
+
+// A numeric-only arm: Newton from q_ref (max_iter), then from the model's fixed starts
+// (NUMERIC_ITER at least), in rounds of NUMERIC_ROUND when opt.first_only (ik without q_ref
+// stops at the first in-limit solution), and from the retry starts when nothing was found
+// and opt.retry.  Not proven complete (w.incomplete).
+void solve_numeric(const Model& model, const Mat3& R, const Vec3& p, const double* qr, const AllOptions& opt,
+                   AllWork& w) {
+    w.incomplete = true;
+    const int iters = std::max(opt.max_iter, config::NUMERIC_ITER);
+    const double* S = model.numeric_starts();
+    auto push = [&](const double* q, int branch) {
+        Start st;
+        for (int c = 0; c < 6; ++c) st.q[c] = q[c];
+        st.origin = Origin::Numeric;
+        st.branch = branch;
+        st.singular = false;
+        w.starts.push_back(st);
+    };
+    if (qr) {
+        push(qr, -1);
+        polish_collect(model, R, p, qr, opt, opt.max_iter, 0, false, w);
+    }
+    const int n = config::NUMERIC_STARTS;
+    const int round = opt.first_only ? config::NUMERIC_ROUND : n;
+    for (int a = 0; a < n; a += round) {
+        const size_t k0 = w.starts.size();
+        for (int k = a; k < std::min(n, a + round); ++k) push(S + 6 * k, k);
+        polish_collect(model, R, p, qr, opt, iters, k0, false, w);
+        if (opt.first_only && !w.found.empty()) break;
+    }
+    if (w.found.empty() && opt.retry) {
+        const size_t k0 = w.starts.size();
+        for (int k = n; k < n + config::NUMERIC_RETRY_STARTS; ++k) push(S + 6 * k, k);
+        polish_collect(model, R, p, qr, opt, iters, k0, false, w);
+    }
+    sort_by_reference(qr, w);
+}
+
 }  // namespace
 
 void solve_all(const Model& model, const Mat3& R, const Vec3& p, const double* qr_in, const AllOptions& opt,
                const double* window, const double* known, AllWork& w) {
-    model.require_complete();
     double qr_buf[6];
     const double* qr = nullptr;
     if (qr_in) {
@@ -242,16 +376,37 @@ void solve_all(const Model& model, const Mat3& R, const Vec3& p, const double* q
     const Scan* scan = model.scan();
     w.incomplete = false;
     w.best = Attempt{};
-    const double tol = opt.tol;
     w.found.clear();
     w.outside.clear();
     std::vector<Start>& starts = w.starts;
     std::vector<int>& scan_pos = w.scan_pos;
     starts.clear();
     scan_pos.clear();
+    if (model.kind() == SolverKind::Numeric) {
+        solve_numeric(model, R, p, qr, opt, w);
+        return;
+    }
     bool extra_seeds = opt.extra_seeds;
     ScanWork& sw = w.scan;
     bool any_bracket = false;
+    bool closed = false;  // the closed form of a three-parallel arm gave every solution
+    if (const ThreeParallel* tp = model.three_parallel()) {
+        // complete away from its singularities; there, and for a pose it cannot place (for
+        // the scan's measure of how far out of reach), the θ6 search
+        const int n = tp->candidates(R, p, w.tcand);
+        if (n > 0) {
+            closed = true;
+            scan = nullptr;
+            for (int k = 0; k < n; ++k) {
+                Start st;
+                for (int c = 0; c < 6; ++c) st.q[c] = w.tcand[k].q[c];
+                st.origin = Origin::Closed;
+                st.branch = k;
+                st.singular = false;
+                starts.push_back(st);
+            }
+        }
+    }
     if (scan) {
         bool ok = false;
         if (window) {
@@ -356,8 +511,8 @@ void solve_all(const Model& model, const Mat3& R, const Vec3& p, const double* q
         add_candidates(pp->candidates(R, p, w.pcand), Origin::Pieper, [&](int k) { return w.pcand[k].q; });
     const int families = scan ? sw.families : 0;
     if (scan && sw.unreachable) return;  // no θ6 places the wrist centre: nothing to polish
-    const bool seeded = (model.general() || model.pieper()) ? (extra_seeds || w.incomplete)
-                                                            : (!scan || extra_seeds || starts.empty());
+    const bool seeded = (model.general() || model.pieper() || closed) ? (extra_seeds || w.incomplete)
+                                                                      : (!scan || extra_seeds || starts.empty());
     if (model.has_seeds() && seeded) {
         AnalyticSolution s[8];
         seeds(arm, R, p, opt.seed, qr, s);
@@ -371,87 +526,8 @@ void solve_all(const Model& model, const Mat3& R, const Vec3& p, const double* q
             starts.push_back(st);
         }
     }
-    std::vector<NewtonResult>& polished = w.polished;
-    polished.resize(starts.size());
-    for (size_t k = 0; k < starts.size(); ++k) polished[k] = newton(arm, starts[k].q, R, p, tol, opt.max_iter);
-    if (scan && any_bracket) repolish(arm, *scan, R, p, opt, starts, polished, scan_pos, sw, w.ibuf, w.ibuf2, w.buf, w);
-    for (NewtonResult& r : polished) {
-        // converged, but not deeply: at an ill-conditioned root two more steps reach it
-        if (config::POLISH_BELOW * tol <= r.err() && r.err() < tol) {
-            const NewtonResult r2 = newton(arm, r.q, R, p, config::POLISH_BELOW * tol, 2);
-            if (r2.err() < r.err()) {
-                const int it = r.iterations + r2.iterations;
-                r = r2;
-                r.iterations = it;
-            }
-        }
-    }
-    for (size_t k = 0; k < starts.size(); ++k) {
-        const NewtonResult& r = polished[k];
-        if (!w.best.valid || r.err() < w.best.err) {
-            w.best.valid = true;
-            w.best.err = r.err();
-            for (int c = 0; c < 6; ++c) w.best.q[c] = r.q[c];
-            w.best.iterations = r.iterations;
-            w.best.pe = r.pe;
-            w.best.oe = r.oe;
-            w.best.branch = starts[k].branch;
-            w.best.origin = starts[k].origin;
-        }
-        if (r.err() >= tol) continue;
-        double qw[6];
-        double viol = wrap_into_limits(arm, r.q, qr, qw);
-        double pe = r.pe, oe = r.oe;
-        if (0.0 < viol && viol <= config::CLIP_TOL) {
-            double qc[6], pc, oc;
-            onto_limits(arm, qw, R, p, tol, qc, pc, oc);
-            if (pc + oc < tol) {
-                for (int c = 0; c < 6; ++c) qw[c] = qc[c];
-                viol = 0.0;
-                pe = pc;
-                oe = oc;
-            }
-        }
-        if (viol > 0.0) {
-            OutsideSolution o;
-            o.violation = viol;
-            for (int c = 0; c < 6; ++c) o.q[c] = qw[c];
-            o.iterations = r.iterations;
-            o.pe = pe;
-            o.oe = oe;
-            o.origin = starts[k].origin;
-            o.branch = starts[k].branch;
-            w.outside.push_back(o);
-            continue;
-        }
-        int dup = -1;
-        for (int j = 0; j < static_cast<int>(w.found.size()); ++j) {
-            const double d = max_angle_diff(w.found[j].q, qw);
-            if (d <= config::NEAR_TOL && (d < config::DEDUP_TOL || same_solution(arm, qw, w.found[j].q, R, p, tol))) {
-                dup = j;
-                break;
-            }
-        }
-        Solution s;
-        for (int c = 0; c < 6; ++c) s.q[c] = qw[c];
-        s.iterations = r.iterations;
-        s.pe = pe;
-        s.oe = oe;
-        s.origin = starts[k].origin;
-        s.branch = starts[k].branch;
-        s.singular = starts[k].singular;
-        if (dup < 0) w.found.push_back(s);
-        else if (pe + oe < w.found[dup].err() - config::REPLACE_MARGIN) w.found[dup] = s;
-    }
-    if (qr) {
-        auto d2 = [&](const Solution& s) {
-            double d = 0.0;
-            for (int c = 0; c < 6; ++c) d += (s.q[c] - qr[c]) * (s.q[c] - qr[c]);
-            return d;
-        };
-        std::stable_sort(w.found.begin(), w.found.end(),
-                         [&](const Solution& a, const Solution& b) { return d2(a) < d2(b); });
-    }
+    polish_collect(model, R, p, qr, opt, opt.max_iter, 0, any_bracket, w);
+    sort_by_reference(qr, w);
 }
 
 void family_nearest(const ArmConstants& arm, const Scan& scan, const Mat3& R, const Vec3& p, const double* qr,

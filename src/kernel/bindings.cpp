@@ -3,10 +3,10 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>
-#include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -82,8 +82,6 @@ nb::ndarray<nb::numpy, const double> readonly6(const double* x) {
     return nb::ndarray<nb::numpy, const double>(d, {6}, owner);
 }
 
-nb::tuple vec6(const double* x) { return nb::make_tuple(x[0], x[1], x[2], x[3], x[4], x[5]); }
-
 // optional (6,) argument: a copy in buf, or null for None
 const double* read_vec6(nb::object o, double* buf, const char* name) {
     if (o.is_none()) return nullptr;
@@ -154,21 +152,6 @@ nb::dict solver_info(const Kernel& k) {
     return d;
 }
 
-// Pieper's method built on this arm (whatever its class) and its candidates for one pose:
-// (applies, reversed, q (n, 6)) -- for the tests of pieper.cpp.
-nb::tuple pieper_candidates(const Kernel& k, In T) {
-    check_shape(T, {4, 4}, "pose");
-    Mat3 R;
-    Vec3 p;
-    to_pose(T.data(), R, p);
-    const Pieper pp(k.arm(), config::PIEPER_MEET_TOL);
-    PieperCandidate c[16];
-    const int n = pp.candidates(R, p, c);
-    auto q = empty<double>({static_cast<size_t>(n), 6});
-    for (int i = 0; i < n; ++i) std::memcpy(q.data() + 6 * i, c[i].q, sizeof(double) * 6);
-    return nb::make_tuple(pp.ok(), pp.reversed(), q);
-}
-
 nb::list branch_labels() {
     nb::list out;
     char buf[24];
@@ -179,29 +162,39 @@ nb::list branch_labels() {
     return out;
 }
 
-nb::tuple general_candidates(const Kernel& k, In T) {
-    check_shape(T, {4, 4}, "pose");
-    Mat3 R;
-    Vec3 p;
-    to_pose(T.data(), R, p);
-    GeneralWork w;
-    GeneralCandidate c[24];
-    int n;
-    {
-        nb::gil_scoped_release release;
-        n = k.require_general().candidates(R, p, c, w);
-    }
-    const size_t m = n < 0 ? 0 : static_cast<size_t>(n);
-    auto q = empty<double>({m, 6});
-    auto im = empty<double>({m});
-    for (size_t i = 0; i < m; ++i) {
-        std::memcpy(q.data() + 6 * i, c[i].q, sizeof(double) * 6);
-        im.data()[i] = c[i].imag;
-    }
-    return nb::make_tuple(n, q, im);
-}
+// ---- a long loop over poses can be interrupted ----
 
-nb::tuple fk_many(const Kernel& k, In Q, bool with_jacobian) {
+// A loop over poses (the GIL released) asks every INTERRUPT_POSES poses, at most every
+// INTERRUPT_SECONDS, whether Python has a pending signal (Ctrl-C) or the caller's StopToken
+// was set: the call then ends with KeyboardInterrupt, the kernel untouched (its model is
+// read-only; each call's workspace is its own).
+struct StopToken {
+    std::atomic<bool> stop{false};
+};
+struct StopRequested {};
+class Interrupt {
+public:
+    explicit Interrupt(const StopToken* token) : token_(token), last_(std::chrono::steady_clock::now()) {}
+    // call with the GIL released
+    void poll(size_t i) {
+        if (i % config::INTERRUPT_POSES != 0) return;
+        if (token_ && token_->stop.load(std::memory_order_relaxed)) throw StopRequested{};
+        const auto now = std::chrono::steady_clock::now();
+        if (std::chrono::duration<double>(now - last_).count() < config::INTERRUPT_SECONDS) return;
+        last_ = now;
+        nb::gil_scoped_acquire acquire;
+        if (PyErr_CheckSignals() != 0) throw nb::python_error();
+    }
+
+private:
+    const StopToken* token_;
+    std::chrono::steady_clock::time_point last_;
+};
+const StopToken* read_token(nb::object o) { return o.is_none() ? nullptr : nb::cast<const StopToken*>(o); }
+
+// ---- kernel pieces, for the tests and the Python layer's own needs ----
+
+nb::dict fk_many(const Kernel& k, In Q, bool with_jacobian) {
     check_shape(Q, {-1, 6}, "q");
     const size_t n = Q.shape(0);
     auto T = empty<double>({n, 4, 4});
@@ -225,10 +218,13 @@ nb::tuple fk_many(const Kernel& k, In Q, bool with_jacobian) {
             from_pose(R, p, t + 16 * i);
         }
     }
-    return nb::make_tuple(T, J);
+    nb::dict d;
+    d["poses"] = T;
+    d["jacobians"] = J;
+    return d;
 }
 
-nb::tuple solutions_tuple(const AnalyticSolution* s, int n) {
+nb::dict solutions_dict(const AnalyticSolution* s, int n) {
     auto q = empty<double>({static_cast<size_t>(n), 6});
     auto exc = empty<double>({static_cast<size_t>(n)});
     auto sing = empty<bool>({static_cast<size_t>(n)});
@@ -239,7 +235,12 @@ nb::tuple solutions_tuple(const AnalyticSolution* s, int n) {
         sing.data()[b] = s[b].singular;
         br.data()[b] = s[b].branch;
     }
-    return nb::make_tuple(q, exc, sing, br);
+    nb::dict d;
+    d["q"] = q;
+    d["excess"] = exc;
+    d["singular"] = sing;
+    d["branch"] = br;
+    return d;
 }
 
 const double* read_hint(nb::object hint, double* h) {
@@ -251,7 +252,7 @@ const double* read_hint(nb::object hint, double* h) {
 }
 
 // The virtual arm's closed form for a tool pose of the virtual arm (all 8 branches, or one).
-nb::tuple virtual_solve(const Kernel& k, In T, int branch, nb::object hint) {
+nb::dict virtual_solve(const Kernel& k, In T, int branch, nb::object hint) {
     check_shape(T, {4, 4}, "pose");
     Mat3 R;
     Vec3 p;
@@ -262,42 +263,29 @@ nb::tuple virtual_solve(const Kernel& k, In T, int branch, nb::object hint) {
     AnalyticSolution s[8];
     if (branch < 0) {
         solve_virtual(k.arm().va, R, p, hp, s);
-        return solutions_tuple(s, 8);
+        return solutions_dict(s, 8);
     }
     if (branch > 7) throw std::invalid_argument("kernel: branch must be 0-7");
     s[0] = solve_virtual_branch(k.arm().va, R, p, branch, hp);
-    return solutions_tuple(s, 1);
+    return solutions_dict(s, 1);
 }
 
-nb::tuple seeds_of(const Kernel& k, In T, int seed, nb::object hint) {
+// The 8 analytic seeds of the real arm for a base-frame target.
+nb::dict seeds_of(const Kernel& k, In T, int seed, nb::object hint) {
     check_shape(T, {4, 4}, "pose");
     Mat3 R;
     Vec3 p;
     to_pose(T.data(), R, p);
     double h[6];
-    const double* hp = nullptr;
-    if (!hint.is_none()) {
-        In H = nb::cast<In>(hint);
-        check_shape(H, {6}, "hint");
-        std::memcpy(h, H.data(), sizeof h);
-        hp = h;
-    }
+    const double* hp = read_hint(hint, h);
     k.arm().require_analytic();
     AnalyticSolution s[8];
     seeds(k.arm(), R, p, static_cast<SeedKind>(seed), hp, s);
-    auto q = empty<double>({8, 6});
-    auto exc = empty<double>({8});
-    auto sing = empty<bool>({8});
-    for (int b = 0; b < 8; ++b) {
-        std::memcpy(q.data() + 6 * b, s[b].q, sizeof(double) * 6);
-        exc.data()[b] = s[b].excess;
-        sing.data()[b] = s[b].singular;
-    }
-    return nb::make_tuple(q, exc, sing);
+    return solutions_dict(s, 8);
 }
 
 // Newton from each start (K, 6) towards one target pose.
-nb::tuple newton_many(const Kernel& k, In Q0, In T, double tol, int max_iter) {
+nb::dict newton_many(const Kernel& k, In Q0, In T, double tol, int max_iter) {
     check_shape(Q0, {-1, 6}, "q0");
     check_shape(T, {4, 4}, "pose");
     const size_t n = Q0.shape(0);
@@ -318,80 +306,115 @@ nb::tuple newton_many(const Kernel& k, In Q0, In T, double tol, int max_iter) {
             oe.data()[i] = r.oe;
         }
     }
-    return nb::make_tuple(q, it, pe, oe);
+    nb::dict d;
+    d["q"] = q;
+    d["iterations"] = it;
+    d["position_error"] = pe;
+    d["orientation_error"] = oe;
+    return d;
 }
 
-// ---- every solution, and the whole of ik (first stage + complete search) ----
-// (err, q, iterations, pe, oe, branch code)
-nb::tuple attempt_tuple(const Attempt& a) {
-    return nb::make_tuple(a.err, vec6(a.q), a.iterations, a.pe, a.oe, branch_code(a.origin, a.branch));
-}
-
-nb::list found_list(const AllWork& w) {
-    nb::list out;
-    for (const Solution& s : w.found)
-        out.append(nb::make_tuple(vec6(s.q), s.iterations, s.pe, s.oe, branch_code(s.origin, s.branch), s.singular));
-    return out;
-}
-nb::list outside_list(const AllWork& w) {
-    nb::list out;
-    for (const OutsideSolution& s : w.outside)
-        out.append(nb::make_tuple(s.violation, vec6(s.q), s.iterations, s.pe, s.oe, branch_code(s.origin, s.branch)));
-    return out;
-}
-
-// ik of one pose, complete: (status, q, it, pe, oe, branch code, reason, singular, complete,
-// best, near, min_excess, outside).  status 2: no in-limit solution (best/near/outside
-// and min_excess feed the failure diagnosis); status 3: the pose is not a clean rigid
-// transform (nothing solved: the caller checks it in full).  q is a read-only array.
-nb::tuple ik_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool nearest) {
+// Pieper's method built on this arm (whatever its class) and its candidates for one pose.
+nb::dict pieper_candidates(const Kernel& k, In T) {
     check_shape(T, {4, 4}, "pose");
-    if (!pose_is_clean(T.data())) return nb::make_tuple(3);
+    Mat3 R;
+    Vec3 p;
+    to_pose(T.data(), R, p);
+    const Pieper pp(k.arm(), config::PIEPER_MEET_TOL);
+    PieperCandidate c[16];
+    const int n = pp.candidates(R, p, c);
+    auto q = empty<double>({static_cast<size_t>(n), 6});
+    for (int i = 0; i < n; ++i) std::memcpy(q.data() + 6 * i, c[i].q, sizeof(double) * 6);
+    nb::dict d;
+    d["applies"] = pp.ok();
+    d["reversed"] = pp.reversed();
+    d["q"] = q;
+    return d;
+}
+
+// The general elimination's candidates for one pose (n < 0: it failed numerically).
+nb::dict general_candidates(const Kernel& k, In T) {
+    check_shape(T, {4, 4}, "pose");
+    Mat3 R;
+    Vec3 p;
+    to_pose(T.data(), R, p);
+    GeneralWork w;
+    GeneralCandidate c[24];
+    int n;
+    {
+        nb::gil_scoped_release release;
+        n = k.require_general().candidates(R, p, c, w);
+    }
+    const size_t m = n < 0 ? 0 : static_cast<size_t>(n);
+    auto q = empty<double>({m, 6});
+    auto im = empty<double>({m});
+    for (size_t i = 0; i < m; ++i) {
+        std::memcpy(q.data() + 6 * i, c[i].q, sizeof(double) * 6);
+        im.data()[i] = c[i].imag;
+    }
+    nb::dict d;
+    d["n"] = n;
+    d["q"] = q;
+    d["imag"] = im;
+    return d;
+}
+
+// ---- the whole of ik, and every solution ----
+
+// ik of one pose, complete: the kernel's PoseResult (offsetik._core.PoseResult, named
+// read-only fields); status NotClean when the pose is not a clean rigid transform (nothing
+// solved: the caller checks it in full).
+PoseResult ik_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool nearest,
+                  bool best_effort) {
+    check_shape(T, {4, 4}, "pose");
+    PoseResult r;
+    if (!pose_is_clean(T.data())) {
+        r.status = Status::NotClean;
+        return r;
+    }
     Mat3 R;
     Vec3 p;
     to_pose(T.data(), R, p);
     double qr[6];
     const double* qp = read_vec6(q_ref, qr, "q_ref");
-    PoseResult r;
-    AllWork w;
+    thread_local AllWork w;  // one workspace per thread, reused from call to call
     {
         nb::gil_scoped_release release;
-        solve_pose_complete(k.model(), R, p, qp, options(tol, max_iter, seed, nearest), w, r);
+        SolveOptions opt = options(tol, max_iter, seed, nearest);
+        opt.best_effort = best_effort;
+        solve_pose_complete(k.model(), R, p, qp, opt, w, r);
     }
-    nb::object best = r.best.valid ? nb::object(attempt_tuple(r.best)) : nb::none();
-    nb::object near = r.near.valid ? nb::object(attempt_tuple(r.near)) : nb::none();
-    const bool failed = r.status == Status::Failed;
-    auto qa = readonly6(r.q);
-    return nb::make_tuple(static_cast<int>(r.status), qa, r.iterations, r.pe, r.oe, branch_code(r.origin, r.branch),
-                          static_cast<int>(r.reason), r.singular, r.complete, best, near,
-                          k.scan() && failed ? w.scan.min_excess : 0.0, failed ? outside_list(w) : nb::list());
+    return r;
 }
 
-// Continuation (Solver.follow): None, or (q read-only, iterations, pe, oe, singular); 3 when
-// the pose is not a clean rigid transform (the caller checks it in full).
-nb::object follow_one(const Kernel& k, In T, In q_prev, double max_step, double tol, int max_iter) {
+// Continuation (Solver.follow): status Solved (converged within max_step of q_prev),
+// Failed, or NotClean for a pose that is not a clean rigid transform.
+PoseResult follow_one(const Kernel& k, In T, In q_prev, double max_step, double tol, int max_iter) {
     check_shape(T, {4, 4}, "pose");
     check_shape(q_prev, {6}, "q_prev");
-    if (!pose_is_clean(T.data())) return nb::int_(3);
+    PoseResult r;
+    if (!pose_is_clean(T.data())) {
+        r.status = Status::NotClean;
+        return r;
+    }
     Mat3 R;
     Vec3 p;
     to_pose(T.data(), R, p);
-    PoseResult r;
     bool ok;
     {
         nb::gil_scoped_release release;
         ok = follow(k.arm(), R, p, q_prev.data(), max_step, tol, max_iter, r);
     }
-    if (!ok) return nb::none();
-    auto qa = readonly6(r.q);
-    return nb::make_tuple(qa, r.iterations, r.pe, r.oe, r.singular);
+    if (!ok) r.status = Status::Failed;
+    return r;
 }
 
 // trajectory.track's continuation from point k0 (solve.hpp follow_path), up to the first
-// point it does not accept or that is not a clean pose: (k1, q, iterations, pe, oe, step,
-// time) of points k0..k1−1.
-nb::tuple follow_path_many(const Kernel& k, In T, int k0, In q_good, nb::object q_last, double max_step,
-                           double tol, int max_iter) {
+// point it does not accept or that is not a clean pose: "end" (that point's index, N when
+// all are accepted) and the arrays q, iterations, position_error, orientation_error, step,
+// time of points k0 .. end − 1.  Run in pieces of INTERRUPT_POSES points, so Ctrl-C ends it.
+nb::dict follow_path_many(const Kernel& k, In T, int k0, In q_good, nb::object q_last, double max_step,
+                          double tol, int max_iter, nb::object stop) {
     check_shape(T, {-1, 4, 4}, "poses");
     check_shape(q_good, {6}, "q_good");
     const int n = static_cast<int>(T.shape(0));
@@ -405,18 +428,51 @@ nb::tuple follow_path_many(const Kernel& k, In T, int k0, In q_good, nb::object 
     auto oe = empty<double>({m});
     auto step = empty<double>({m});
     auto tm = empty<double>({m});
-    int k1;
+    int k1 = k0;
     {
         nb::gil_scoped_release release;
-        k1 = follow_path(k.arm(), T.data(), k0, n, q_good.data(), qlp, max_step, tol, max_iter, q.data(), it.data(),
-                         pe.data(), oe.data(), step.data(), tm.data());
+        Interrupt interrupt(read_token(stop));
+        double good[6], last[6];
+        std::memcpy(good, q_good.data(), sizeof good);
+        bool have_last = qlp != nullptr;
+        if (have_last) std::memcpy(last, qlp, sizeof last);
+        const int piece = config::INTERRUPT_POSES;
+        while (k1 < n) {
+            const int end = std::min(n, k1 + piece);
+            const size_t j = static_cast<size_t>(k1 - k0);
+            const int got = follow_path(k.arm(), T.data(), k1, end, good, have_last ? last : nullptr, max_step, tol,
+                                        max_iter, q.data() + 6 * j, it.data() + j, pe.data() + j, oe.data() + j,
+                                        step.data() + j, tm.data() + j);
+            const int accepted = got - k1;
+            if (accepted > 0) {  // the state the next piece starts from: its last two points
+                const double* qa = q.data() + 6 * (j + accepted - 1);
+                if (accepted > 1) std::memcpy(last, qa - 6, sizeof last);
+                else std::memcpy(last, good, sizeof last);
+                have_last = true;
+                std::memcpy(good, qa, sizeof good);
+            }
+            k1 = got;
+            if (got < end) break;
+            interrupt.poll(0);
+        }
     }
-    return nb::make_tuple(k1, q, it, pe, oe, step, tm);
+    nb::dict d;
+    d["end"] = k1;
+    d["q"] = q;
+    d["iterations"] = it;
+    d["position_error"] = pe;
+    d["orientation_error"] = oe;
+    d["step"] = step;
+    d["time"] = tm;
+    return d;
 }
 
-// Many poses: ik for each, in C++ with the GIL released (one workspace for the loop).
-// Poses with status 2 carry no diagnosis here: the caller asks ik_one for them.
-nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool nearest) {
+// Many poses: ik for each, in C++ with the GIL released (one workspace for the loop),
+// failed poses with their diagnosis: their q, errors, iterations and branch are the
+// failure's configuration (Failure in diagnose.hpp), with its kind, joint, violation and
+// excess in failure_* arrays.
+nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool nearest,
+                 bool best_effort, nb::object stop) {
     check_shape(T, {-1, 4, 4}, "poses");
     const size_t n = T.shape(0);
     In Qr;
@@ -426,30 +482,47 @@ nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
     auto it = empty<int>({n});
     auto pe = empty<double>({n});
     auto oe = empty<double>({n});
-    auto branch = empty<int8_t>({n});
+    auto branch = empty<int16_t>({n});
     auto complete = empty<bool>({n});
     auto reason = empty<int8_t>({n});
     auto singular = empty<bool>({n});
-    const SolveOptions opt = options(tol, max_iter, seed, nearest);
-    k.model().require_complete();
+    auto fkind = empty<int8_t>({n});
+    auto fjoint = empty<int8_t>({n});
+    auto fviol = empty<double>({n});
+    auto fexc = empty<double>({n});
+    SolveOptions opt = options(tol, max_iter, seed, nearest);
+    opt.best_effort = best_effort;
     {
         nb::gil_scoped_release release;
+        Interrupt interrupt(read_token(stop));
         AllWork w;
         for (size_t i = 0; i < n; ++i) {
-            Mat3 R;
-            Vec3 p;
-            to_pose(T.data() + 16 * i, R, p);
+            interrupt.poll(i);
             PoseResult r;
-            solve_pose_complete(k.model(), R, p, qr ? qr + 6 * i : nullptr, opt, w, r);
+            const double* Ti = T.data() + 16 * i;
+            if (!pose_is_clean(Ti)) {
+                r.status = Status::NotClean;
+            } else {
+                Mat3 R;
+                Vec3 p;
+                to_pose(Ti, R, p);
+                solve_pose_complete(k.model(), R, p, qr ? qr + 6 * i : nullptr, opt, w, r);
+            }
             status.data()[i] = static_cast<int8_t>(r.status);
-            std::memcpy(q.data() + 6 * i, r.q, sizeof r.q);
-            it.data()[i] = r.iterations;
-            pe.data()[i] = r.pe;
-            oe.data()[i] = r.oe;
-            branch.data()[i] = static_cast<int8_t>(branch_code(r.origin, r.branch));
+            const bool failed = r.status == Status::Failed;
+            const Failure& f = r.failure;
+            std::memcpy(q.data() + 6 * i, failed ? f.q : r.q, sizeof r.q);
+            it.data()[i] = failed ? f.iterations : r.iterations;
+            pe.data()[i] = failed ? f.pe : r.pe;
+            oe.data()[i] = failed ? f.oe : r.oe;
+            branch.data()[i] = static_cast<int16_t>(failed ? f.code : branch_code(r.origin, r.branch));
             complete.data()[i] = r.complete;
             reason.data()[i] = static_cast<int8_t>(r.reason);
             singular.data()[i] = r.singular;
+            fkind.data()[i] = static_cast<int8_t>(f.kind);
+            fjoint.data()[i] = static_cast<int8_t>(f.joint);
+            fviol.data()[i] = f.violation;
+            fexc.data()[i] = f.excess;
         }
     }
     nb::dict d;
@@ -462,6 +535,10 @@ nb::dict ik_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_it
     d["complete"] = complete;
     d["reason"] = reason;
     d["singular"] = singular;
+    d["failure_kind"] = fkind;
+    d["failure_joint"] = fjoint;
+    d["failure_violation"] = fviol;
+    d["failure_excess"] = fexc;
     return d;
 }
 
@@ -474,41 +551,53 @@ AllOptions all_options(double tol, int max_iter, int seed, bool extra_seeds) {
     return o;
 }
 
-// Every in-limit solution of one pose: (found, outside, min_excess, complete); found rows
-// (q, it, pe, oe, branch code, singular), outside rows (violation, q, it, pe, oe, code).
-nb::tuple solve_all_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool extra_seeds) {
+// Every in-limit solution of one pose, as solve_all leaves them (offsetik._core.AllAnswer).
+struct AllAnswer {
+    std::vector<Solution> found;
+    std::vector<OutsideSolution> outside;
+    double min_excess = 0.0;  // m, offset wrists: the θ6 search's smallest reach excess
+    bool complete = true;
+};
+
+AllAnswer solve_all_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool extra_seeds) {
     check_shape(T, {4, 4}, "pose");
     Mat3 R;
     Vec3 p;
     to_pose(T.data(), R, p);
     double qr[6];
     const double* qp = read_vec6(q_ref, qr, "q_ref");
-    // one workspace per thread, reused from call to call (solve_all resets what it reads)
-    thread_local AllWork w;
+    thread_local AllWork w;  // one workspace per thread, reused from call to call
+    AllAnswer a;
     {
         nb::gil_scoped_release release;
         solve_all(k.model(), R, p, qp, all_options(tol, max_iter, seed, extra_seeds), nullptr, nullptr, w);
+        a.found = w.found;
+        a.outside = w.outside;
+        a.min_excess = k.scan() ? w.scan.min_excess : 0.0;
+        a.complete = !w.incomplete;
     }
-    return nb::make_tuple(found_list(w), outside_list(w), k.scan() ? w.scan.min_excess : 0.0, !w.incomplete);
+    return a;
 }
 
 // Every in-limit solution of many poses, flat: counts (N,) and complete (N,), and per
-// solution q, it, pe, oe, branch code, singular.
-nb::dict ik_all_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool extra_seeds) {
+// solution q, iterations, position_error, orientation_error, branch (code), singular.
+nb::dict ik_all_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool extra_seeds,
+                     nb::object stop) {
     check_shape(T, {-1, 4, 4}, "poses");
     const size_t n = T.shape(0);
     In Qr;
     const double* qr = read_qref_many(q_ref, n, Qr);
-    k.model().require_complete();
     auto counts = empty<int32_t>({n});
     auto complete = empty<bool>({n});
     std::vector<Solution> all;
     {
         nb::gil_scoped_release release;
+        Interrupt interrupt(read_token(stop));
         const AllOptions opt = all_options(tol, max_iter, seed, extra_seeds);
         AllWork w;
         all.reserve(8 * n);
         for (size_t i = 0; i < n; ++i) {
+            interrupt.poll(i);
             Mat3 R;
             Vec3 p;
             to_pose(T.data() + 16 * i, R, p);
@@ -523,14 +612,14 @@ nb::dict ik_all_many(const Kernel& k, In T, nb::object q_ref, double tol, int ma
     auto it = empty<int32_t>({m});
     auto pe = empty<double>({m});
     auto oe = empty<double>({m});
-    auto branch = empty<int8_t>({m});
+    auto branch = empty<int16_t>({m});
     auto singular = empty<bool>({m});
     for (size_t j = 0; j < m; ++j) {
         std::memcpy(q.data() + 6 * j, all[j].q, sizeof(double) * 6);
         it.data()[j] = all[j].iterations;
         pe.data()[j] = all[j].pe;
         oe.data()[j] = all[j].oe;
-        branch.data()[j] = static_cast<int8_t>(branch_code(all[j].origin, all[j].branch));
+        branch.data()[j] = static_cast<int16_t>(branch_code(all[j].origin, all[j].branch));
         singular.data()[j] = all[j].singular;
     }
     nb::dict d;
@@ -545,13 +634,17 @@ nb::dict ik_all_many(const Kernel& k, In T, nb::object q_ref, double tol, int ma
     return d;
 }
 
-nb::tuple wrap_limits(const Kernel& k, In q, nb::object ref) {
+// q shifted by whole turns into the limits (near ref, or the middle), and the violation left.
+nb::dict wrap_limits(const Kernel& k, In q, nb::object ref) {
     check_shape(q, {6}, "q");
     double r[6];
     const double* rp = read_vec6(ref, r, "ref");
     auto out = empty<double>({6});
     const double viol = wrap_into_limits(k.arm(), q.data(), rp, out.data());
-    return nb::make_tuple(out, viol);
+    nb::dict d;
+    d["q"] = out;
+    d["violation"] = viol;
+    return d;
 }
 
 // The kernel's SO(3) logarithm of many rotations (N, 3, 3) -> (N, 3), for the tests.
@@ -568,9 +661,8 @@ Out<double> log3_many(In R) {
     return out;
 }
 
-
 // ============================================================================ θ6 scan
-// (offset wrists; the port of exhaustive.py's OffsetScan, for tests and comparisons)
+// (offset wrists: for the tests of scan.cpp and comparisons)
 
 // optional (n,) array argument into buf (nullptr for None)
 const double* opt_array(nb::object o, long n, const char* name, double* buf) {
@@ -581,11 +673,31 @@ const double* opt_array(nb::object o, long n, const char* name, double* buf) {
     return buf;
 }
 
+// None (the window holds a family) or the candidates as arrays t6, branch, family,
+// bracket, and min_excess, families, unreachable, known_found.
 nb::object scan_result(const ScanWork& w, bool ok) {
     if (!ok) return nb::none();
-    nb::list cands;
-    for (const Candidate& c : w.cand) cands.append(nb::make_tuple(c.t6, c.branch, c.family, c.bracket));
-    return nb::make_tuple(cands, w.min_excess, w.families, w.unreachable, w.known_found);
+    const size_t n = w.cand.size();
+    auto t6 = empty<double>({n});
+    auto br = empty<int>({n});
+    auto fam = empty<bool>({n});
+    auto bk = empty<int>({n});
+    for (size_t i = 0; i < n; ++i) {
+        t6.data()[i] = w.cand[i].t6;
+        br.data()[i] = w.cand[i].branch;
+        fam.data()[i] = w.cand[i].family;
+        bk.data()[i] = w.cand[i].bracket;
+    }
+    nb::dict d;
+    d["t6"] = t6;
+    d["branch"] = br;
+    d["family"] = fam;
+    d["bracket"] = bk;
+    d["min_excess"] = w.min_excess;
+    d["families"] = w.families;
+    d["unreachable"] = w.unreachable;
+    d["known_found"] = w.known_found;
+    return std::move(d);
 }
 
 bool run_scan(const Kernel& k, In T, nb::object window, nb::object known, nb::object ref, ScanWork& w) {
@@ -600,18 +712,15 @@ bool run_scan(const Kernel& k, In T, nb::object window, nb::object known, nb::ob
     return k.require_scan().candidates(R, p, wp, kp, rp, w);
 }
 
-// None (the window holds a family) or (candidates [(t6, branch, family, bracket)], min_excess,
-// families, unreachable, known_found)
-nb::object scan_candidates(const Kernel& k, In T, nb::object window, nb::object known,
-                           nb::object ref) {
+nb::object scan_candidates(const Kernel& k, In T, nb::object window, nb::object known, nb::object ref) {
     ScanWork w;
     const bool ok = run_scan(k, T, window, known, ref, w);
     return scan_result(w, ok);
 }
 
-// candidates, then refine(indices): (the candidates tuple or None, refined t6 (m,))
-nb::tuple scan_candidates_refined(const Kernel& k, In T, nb::object window, nb::object known,
-                                  nb::object ref, nb::ndarray<const int, nb::ndim<1>, nb::c_contig, nb::device::cpu> idx) {
+// candidates, then refine(indices): "scan" (as scan_candidates) and the refined "t6" (m,)
+nb::dict scan_candidates_refined(const Kernel& k, In T, nb::object window, nb::object known, nb::object ref,
+                                 nb::ndarray<const int, nb::ndim<1>, nb::c_contig, nb::device::cpu> idx) {
     ScanWork w;
     const bool ok = run_scan(k, T, window, known, ref, w);
     const size_t m = idx.shape(0);
@@ -621,11 +730,15 @@ nb::tuple scan_candidates_refined(const Kernel& k, In T, nb::object window, nb::
             throw std::invalid_argument("kernel: refine takes indices of bracketed candidates");
     auto t6 = empty<double>({m});
     k.require_scan().refine(w, idx.data(), static_cast<int>(m), t6.data());
-    return nb::make_tuple(scan_result(w, ok), t6);
+    nb::dict d;
+    d["scan"] = scan_result(w, ok);
+    d["t6"] = t6;
+    return d;
 }
 
-// (q (n, 6), excess (n,)) of roots t6 (n,) on branches (n,)
-nb::tuple scan_joint_angles(const Kernel& k, In T, In t6, nb::ndarray<const int, nb::ndim<1>, nb::c_contig, nb::device::cpu> branch) {
+// q (n, 6) and excess (n,) of roots t6 (n,) on branches (n,)
+nb::dict scan_joint_angles(const Kernel& k, In T, In t6,
+                           nb::ndarray<const int, nb::ndim<1>, nb::c_contig, nb::device::cpu> branch) {
     check_shape(T, {4, 4}, "pose");
     check_shape(t6, {-1}, "t6");
     const size_t n = t6.shape(0);
@@ -638,7 +751,10 @@ nb::tuple scan_joint_angles(const Kernel& k, In T, In t6, nb::ndarray<const int,
     for (size_t j = 0; j < n; ++j)
         if (branch.data()[j] < 0 || branch.data()[j] > 3) throw std::invalid_argument("kernel: branch must be 0-3");
     k.require_scan().joint_angles(R, p, t6.data(), branch.data(), static_cast<int>(n), q.data(), exc.data());
-    return nb::make_tuple(q, exc);
+    nb::dict d;
+    d["q"] = q;
+    d["excess"] = exc;
+    return d;
 }
 
 // Median over the poses (N, 4, 4) of the time (seconds) of one full-turn candidates() call
@@ -693,6 +809,12 @@ void raise_named(const char* cls, const char* msg) {
 
 }  // namespace
 
+// the six angles of a kernel struct as a read-only array
+template <class S>
+auto q_of() {
+    return [](const S& x) { return readonly6(x.q); };
+}
+
 NB_MODULE(_core, m) {
     m.doc() = "offsetik's compiled kernel (private: use the offsetik package).";
     nb::register_exception_translator([](const std::exception_ptr& p, void*) {
@@ -700,6 +822,8 @@ NB_MODULE(_core, m) {
             std::rethrow_exception(p);
         } catch (const GeometryError& e) {
             raise_named("UnsupportedGeometryError", e.what);
+        } catch (const StopRequested&) {
+            PyErr_SetNone(PyExc_KeyboardInterrupt);
         } catch (const std::bad_alloc&) {
             PyErr_NoMemory();
         } catch (const std::exception& e) {
@@ -709,20 +833,90 @@ NB_MODULE(_core, m) {
     nb::class_<Kernel>(m, "Kernel")
         .def(nb::init<In, In, In, In, int, In, In, double>(), "screws"_a, "home"_a, "lower"_a, "upper"_a,
              "kind"_a, "center"_a, "shifts"_a, "hess_bound"_a);
+    nb::class_<StopToken>(m, "StopToken", "Set from another thread to end a long kernel call (KeyboardInterrupt).")
+        .def(nb::init<>())
+        .def("set", [](StopToken& t) { t.stop.store(true); })
+        .def_prop_ro("is_set", [](const StopToken& t) { return t.stop.load(); });
+    nb::enum_<Status>(m, "Status", nb::is_arithmetic())
+        .value("SOLVED", Status::Solved)
+        .value("NEED_SEARCH", Status::NeedSearch)
+        .value("FAILED", Status::Failed)
+        .value("NOT_CLEAN", Status::NotClean);
+    nb::enum_<ReasonCode>(m, "ReasonCode", nb::is_arithmetic()).value("CONVERGED", ReasonCode::Converged).value("ANALYTIC", ReasonCode::Analytic);
+    nb::enum_<FailKind>(m, "FailKind", nb::is_arithmetic())
+        .value("NONE", FailKind::None)
+        .value("MAX_ITER", FailKind::MaxIter)
+        .value("OUTSIDE_LIMITS", FailKind::OutsideLimits)
+        .value("OUT_OF_REACH", FailKind::OutOfReach)
+        .value("NO_SOLUTION", FailKind::NoSolution)
+        .value("BEST_EFFORT", FailKind::BestEffort);
+    nb::class_<Attempt>(m, "Attempt", "The best (or nearly converged) Newton attempt of a solve.")
+        .def_ro("valid", &Attempt::valid)
+        .def_ro("err", &Attempt::err)
+        .def_prop_ro("q", q_of<Attempt>(), nb::rv_policy::reference)
+        .def_ro("iterations", &Attempt::iterations)
+        .def_ro("position_error", &Attempt::pe)
+        .def_ro("orientation_error", &Attempt::oe)
+        .def_prop_ro("branch", [](const Attempt& a) { return branch_code(a.origin, a.branch); });
+    nb::class_<Failure>(m, "Failure", "Why a pose has no in-limit solution, and the configuration reported.")
+        .def_ro("kind", &Failure::kind)
+        .def_prop_ro("q", q_of<Failure>(), nb::rv_policy::reference)
+        .def_ro("iterations", &Failure::iterations)
+        .def_ro("position_error", &Failure::pe)
+        .def_ro("orientation_error", &Failure::oe)
+        .def_ro("branch", &Failure::code)
+        .def_ro("joint", &Failure::joint)
+        .def_ro("violation", &Failure::violation)
+        .def_ro("excess", &Failure::excess);
+    nb::class_<PoseResult>(m, "PoseResult", "The kernel's answer for one pose (solve.hpp).")
+        .def_ro("status", &PoseResult::status)
+        .def_prop_ro("q", q_of<PoseResult>(), nb::rv_policy::reference)
+        .def_ro("iterations", &PoseResult::iterations)
+        .def_ro("position_error", &PoseResult::pe)
+        .def_ro("orientation_error", &PoseResult::oe)
+        .def_prop_ro("branch", [](const PoseResult& r) { return branch_code(r.origin, r.branch); })
+        .def_ro("reason", &PoseResult::reason)
+        .def_ro("singular", &PoseResult::singular)
+        .def_ro("complete", &PoseResult::complete)
+        .def_ro("best", &PoseResult::best)
+        .def_ro("near", &PoseResult::near)
+        .def_ro("failure", &PoseResult::failure);
+    nb::class_<Solution>(m, "Solution", "One in-limit solution found by solve_all.")
+        .def_prop_ro("q", q_of<Solution>(), nb::rv_policy::reference)
+        .def_ro("iterations", &Solution::iterations)
+        .def_ro("position_error", &Solution::pe)
+        .def_ro("orientation_error", &Solution::oe)
+        .def_prop_ro("branch", [](const Solution& s) { return branch_code(s.origin, s.branch); })
+        .def_ro("singular", &Solution::singular);
+    nb::class_<OutsideSolution>(m, "OutsideSolution", "A converged solution outside the limits.")
+        .def_ro("violation", &OutsideSolution::violation)
+        .def_prop_ro("q", q_of<OutsideSolution>(), nb::rv_policy::reference)
+        .def_ro("iterations", &OutsideSolution::iterations)
+        .def_ro("position_error", &OutsideSolution::pe)
+        .def_ro("orientation_error", &OutsideSolution::oe)
+        .def_prop_ro("branch", [](const OutsideSolution& s) { return branch_code(s.origin, s.branch); });
+    nb::class_<AllAnswer>(m, "AllAnswer", "Every in-limit solution of one pose (solve_all).")
+        .def_ro("found", &AllAnswer::found)
+        .def_ro("outside", &AllAnswer::outside)
+        .def_ro("min_excess", &AllAnswer::min_excess)
+        .def_ro("complete", &AllAnswer::complete);
+
     m.def("fk_many", &fk_many, "kernel"_a, "q"_a, "jacobian"_a = false);
     m.def("virtual_solve", &virtual_solve, "kernel"_a, "pose"_a, "branch"_a = -1, "hint"_a.none() = nb::none());
     m.def("seeds", &seeds_of, "kernel"_a, "pose"_a, "seed"_a, "hint"_a.none() = nb::none());
     m.def("newton_many", &newton_many, "kernel"_a, "q0"_a, "pose"_a, "tol"_a, "max_iter"_a);
-    m.def("ik_one", &ik_one, "kernel"_a, "pose"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a, "nearest"_a);
+    m.def("ik_one", &ik_one, "kernel"_a, "pose"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a, "nearest"_a,
+          "best_effort"_a = false);
     m.def("follow", &follow_one, "kernel"_a, "pose"_a, "q_prev"_a, "max_step"_a, "tol"_a, "max_iter"_a);
     m.def("follow_path", &follow_path_many, "kernel"_a, "poses"_a, "k0"_a, "q_good"_a, "q_last"_a.none(),
-          "max_step"_a, "tol"_a, "max_iter"_a);
-    m.def("ik_many", &ik_many, "kernel"_a, "poses"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a, "nearest"_a);
+          "max_step"_a, "tol"_a, "max_iter"_a, "stop"_a.none() = nb::none());
+    m.def("ik_many", &ik_many, "kernel"_a, "poses"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a, "nearest"_a,
+          "best_effort"_a = false, "stop"_a.none() = nb::none());
     m.def("sigma_min", &sigma_min, "kernel"_a, "q"_a);
     m.def("solve_all", &solve_all_one, "kernel"_a, "pose"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a,
           "extra_seeds"_a);
     m.def("ik_all_many", &ik_all_many, "kernel"_a, "poses"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a,
-          "extra_seeds"_a);
+          "extra_seeds"_a, "stop"_a.none() = nb::none());
     m.def("wrap_limits", &wrap_limits, "kernel"_a, "q"_a, "ref"_a.none() = nb::none());
     m.def("log3_many", &log3_many, "rotations"_a);
     m.def("solver_info", &solver_info, "kernel"_a);

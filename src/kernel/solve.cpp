@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
+#include <vector>
 #include <cmath>
 
 #include "offsetik/all.hpp"
@@ -190,8 +192,8 @@ void effective_reference(const ArmConstants& arm, const double* q_ref, double* o
 
 void solve_pose(const Model& m, const Mat3& Rt, const Vec3& pt, const double* q_ref_in, const SolveOptions& opt,
                 PoseResult& res) {
-    m.require_complete();
     res = PoseResult{};
+    res.complete = m.complete();
     double qr[6];
     const double* q_ref = nullptr;
     if (q_ref_in) {
@@ -316,6 +318,107 @@ int follow_path(const ArmConstants& arm, const double* T, int k0, int k_end, con
     return k_end;
 }
 
+namespace {
+// The in-limit copy of q (wrapped nearest the middle; clipped when no turn fits) and its
+// pose error.
+void reportable(const ArmConstants& arm, const double* q, const Mat3& Rt, const Vec3& pt, Failure& f) {
+    if (wrap_into_limits(arm, q, nullptr, f.q) > 0.0)
+        for (int i = 0; i < 6; ++i) f.q[i] = std::min(std::max(f.q[i], arm.lower[i]), arm.upper[i]);
+    pose_error(arm, f.q, Rt, pt, f.pe, f.oe);
+}
+
+// The failure diagnosis of a pose with no in-limit solution (diagnose.hpp), from what the
+// first stage and the complete search left in res and w.
+void diagnose(const Model& m, const Mat3& Rt, const Vec3& pt, const SolveOptions& opt, AllWork& w, PoseResult& res) {
+    const ArmConstants& arm = m.arm();
+    Failure& f = res.failure;
+    f = Failure{};
+    // (a numeric-only arm reports solutions outside the limits before a nearly converged start)
+    const Attempt* near = res.near.valid ? &res.near : nullptr;
+    if (!near && m.kind() == SolverKind::Numeric && w.outside.empty() && res.best.valid &&
+        res.best.err < config::NEAR_SOLUTION)
+        near = &res.best;
+    auto report = [&f](FailKind kind, const double* q, int iterations, double pe, double oe, int code) {
+        f.kind = kind;
+        copy6(q, f.q);
+        f.iterations = iterations;
+        f.pe = pe;
+        f.oe = oe;
+        f.code = code;
+    };
+    if (near) {  // converging, but not to tol (best effort or not: the plain answer is as near)
+        report(FailKind::MaxIter, near->q, near->iterations, near->pe, near->oe, branch_code(near->origin, near->branch));
+        return;
+    }
+    if (!w.outside.empty()) {  // solutions, every one outside the limits: the least violating
+        const OutsideSolution* o = &w.outside[0];
+        for (const OutsideSolution& x : w.outside)
+            if (x.violation < o->violation) o = &x;
+        report(FailKind::OutsideLimits, o->q, o->iterations, o->pe, o->oe, branch_code(o->origin, o->branch));
+        for (int i = 0; i < 6; ++i) {
+            const double v = std::max(arm.lower[i] - o->q[i], o->q[i] - arm.upper[i]);
+            if (f.joint < 0 || v > f.violation) {
+                f.joint = i;
+                f.violation = v;
+            }
+        }
+        f.violation = std::max(f.violation, 0.0);
+        return;
+    }
+    // how far joints 1-3 fall short of placing the wrist centre
+    double seedq[8 * 6];
+    int nseeds = 0;
+    if (m.scan()) {
+        f.excess = std::max(w.scan.min_excess, 0.0);
+    } else if (m.has_seeds()) {
+        AnalyticSolution s[8];
+        seeds(arm, Rt, pt, opt.seed, nullptr, s);
+        f.excess = 1e300;
+        for (const AnalyticSolution& a : s) {
+            f.excess = std::min(f.excess, a.excess);
+            copy6(a.q, seedq + 6 * nseeds++);
+        }
+    } else if (m.kind() != SolverKind::Numeric) {
+        f.excess = std::numeric_limits<double>::infinity();  // the complete search found nothing
+    }
+    if (opt.best_effort) {
+        // LM from the plain answer (so best effort is never farther), the seeds, the general
+        // elimination's roots (their real parts lie near the closest configurations), the
+        // multi-start's first starts
+        std::vector<double>& S = w.buf;
+        S.clear();
+        double first[6];
+        if (res.best.valid) wrap_into_limits(arm, res.best.q, nullptr, first);
+        else copy6(arm.mid, first);
+        S.insert(S.end(), first, first + 6);
+        if (m.scan() && m.has_seeds()) {
+            AnalyticSolution s[8];
+            seeds(arm, Rt, pt, opt.seed, nullptr, s);
+            for (const AnalyticSolution& a : s) S.insert(S.end(), a.q, a.q + 6);
+        }
+        S.insert(S.end(), seedq, seedq + 6 * nseeds);
+        if (const General* g = m.general()) {
+            const int n = g->candidates(Rt, pt, w.gcand, w.general);
+            for (int k = 0; k < n; ++k) S.insert(S.end(), w.gcand[k].q, w.gcand[k].q + 6);
+        }
+        if (m.kind() == SolverKind::Numeric) S.insert(S.end(), m.numeric_starts(), m.numeric_starts() + 6 * 8);
+        f.kind = FailKind::BestEffort;
+        f.iterations = least_squares(arm, S.data(), static_cast<int>(S.size() / 6), Rt, pt, f.q, f.pe, f.oe);
+        f.code = -1;
+        return;
+    }
+    if (res.best.valid) {
+        reportable(arm, res.best.q, Rt, pt, f);
+        f.iterations = res.best.iterations;
+        f.code = branch_code(res.best.origin, res.best.branch);
+    } else {  // nothing was even tried: no start exists
+        reportable(arm, arm.mid, Rt, pt, f);
+        f.code = -2;
+    }
+    f.kind = f.excess > 0.0 ? FailKind::OutOfReach : FailKind::NoSolution;
+}
+}  // namespace
+
 void solve_pose_complete(const Model& m, const Mat3& Rt, const Vec3& pt, const double* q_ref_in,
                          const SolveOptions& opt, AllWork& w, PoseResult& res) {
     const Scan* scan = m.scan();
@@ -355,6 +458,8 @@ void solve_pose_complete(const Model& m, const Mat3& Rt, const Vec3& pt, const d
         take(w.found[j], res);
         return;
     }
+    ao.first_only = !q_ref;
+    ao.retry = true;
     solve_all(m, Rt, pt, q_ref, ao, nullptr, nullptr, w);
     res.complete = !w.incomplete;
     if (w.best.valid && (!res.best.valid || w.best.err < res.best.err)) res.best = w.best;
@@ -364,6 +469,7 @@ void solve_pose_complete(const Model& m, const Mat3& Rt, const Vec3& pt, const d
         return;
     }
     res.status = Status::Failed;
+    diagnose(m, Rt, pt, opt, w, res);
 }
 
 }  // namespace offsetik

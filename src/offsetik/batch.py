@@ -20,8 +20,6 @@ Results are :class:`BatchIKResult` / :class:`BatchAllResult`: frozen dataclasses
 from __future__ import annotations
 
 import math
-import os
-import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,6 +53,7 @@ _REASON_CODE = {r: i for i, r in enumerate(REASONS)}
 BRANCHES: tuple = ("", "least-squares") + tuple(_core.branch_labels())
 _BRANCH_CODE = {b: i for i, b in enumerate(BRANCHES)}
 _KERNEL0 = 2  # BRANCHES index of the kernel's code 0
+_SOLVED, _FAILED = _core.Status.SOLVED, _core.Status.FAILED
 #: kernel reason codes (0 converged, 1 analytic) -> REASONS codes
 _KERNEL_REASON = np.array([_REASON_CODE[Reason.CONVERGED], _REASON_CODE[Reason.ANALYTIC]], np.int8)
 
@@ -305,17 +304,18 @@ def _store(out, details, others, i: int, r: IKResult) -> None:
         details[i] = r.detail
 
 
-def _kernel_stage(arm, T, Qr, tol, max_iter, seed, nearest, workers):
-    """The kernel's ik for every pose (threads over chunks when workers > 1); poses with
-    status 2 (no in-limit solution) are left to ``arm.ik`` for their failure diagnosis."""
+def _kernel_stage(arm, T, Qr, tol, max_iter, seed, nearest, best_effort, workers):
+    """The kernel's ik for every pose, failures diagnosed (threads over chunks when workers
+    > 1; a StopToken ends the other threads' loops when the main thread is interrupted)."""
     k = arm._kernel
     code = _solver_mod._SEED_CODE[seed]
+    stop = _core.StopToken()
 
     def run(a, b):
         qr = None if Qr is None else np.ascontiguousarray(Qr[a:b], dtype=float)
-        return _core.ik_many(k, T[a:b], qr, tol, max_iter, code, nearest)
+        return _core.ik_many(k, T[a:b], qr, tol, max_iter, code, nearest, best_effort, stop)
 
-    parts = _run_chunks(run, _chunks(T.shape[0], workers), workers)
+    parts = _run_chunks(run, _chunks(T.shape[0], workers), workers, stop=stop)
     if len(parts) == 1:
         return parts[0]
     return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
@@ -328,29 +328,36 @@ def _solve_serial(arm, T, repair, Qr, tol, max_iter, seed, best_effort, progress
     details: dict = {}
     others: dict = {}
     total = n if total is None else total
-    if n and arm.solver_class.kind == "numeric":  # no kernel stage: each pose by arm.ik
-        for i in range(n):
-            r = arm.ik(T[i], None if Qr is None else Qr[i], tol=tol, max_iter=max_iter,
-                       seed=seed, best_effort=best_effort, nearest=nearest)
-            _store(out, details, others, i, r)
-            if progress is not None and (i + 1) % 256 == 0:
-                progress(offset + i + 1, total)
-    elif n:
-        st = _kernel_stage(arm, T, Qr, tol, max_iter, seed, nearest, workers)
-        done = (st["status"] == 0) & ~repair
-        out["q"][done] = st["q"][done]
+    solver = arm._solver()
+    if n:
+        st = _kernel_stage(arm, T, Qr, tol, max_iter, seed, nearest, best_effort, workers)
+        status = st["status"]
+        kernel = (status == int(_SOLVED)) | (status == int(_FAILED))
+        kernel &= ~repair
+        out["q"][kernel] = st["q"][kernel]
+        out["iterations"][kernel] = st["iterations"][kernel]
+        out["position_error"][kernel] = st["position_error"][kernel]
+        out["orientation_error"][kernel] = st["orientation_error"][kernel]
+        out["complete"][kernel] = st["complete"][kernel]
+        out["singular"][kernel] = st["singular"][kernel]
+        done = kernel & (status == int(_SOLVED))
         out["success"][done] = True
-        out["iterations"][done] = st["iterations"][done]
-        out["position_error"][done] = st["position_error"][done]
-        out["orientation_error"][done] = st["orientation_error"][done]
         out["reason"][done] = _KERNEL_REASON[st["reason"][done]]
         out["branch"][done] = st["branch"][done].astype(np.int16) + _KERNEL0
-        out["complete"][done] = st["complete"][done]
-        out["singular"][done] = st["singular"][done]
+        failed = np.nonzero(kernel & (status == int(_FAILED)))[0]
+        codes = st["branch"]
+        for i in failed.tolist():  # the kernel's diagnosis, worded
+            reason, detail = solver.failure_text(
+                int(st["failure_kind"][i]), int(st["failure_joint"][i]), float(st["failure_violation"][i]),
+                float(st["failure_excess"][i]), int(st["iterations"][i]), float(st["position_error"][i]),
+                float(st["orientation_error"][i]), tol, max_iter)
+            out["reason"][i] = _REASON_CODE[reason]
+            c = int(codes[i])
+            out["branch"][i] = c + _KERNEL0 if c >= 0 else (_BRANCH_CODE["least-squares"] if c == -1 else 0)
+            details[i] = detail
         if progress is not None:
-            progress(offset + int(done.sum()), total)
-        solver = arm._solver()
-        for i in np.nonzero(~done)[0]:  # (q_ref was checked by _check_qref)
+            progress(offset + int(kernel.sum()), total)
+        for i in np.nonzero(~kernel)[0]:  # poses the kernel did not take: repaired by parse_pose
             r = solver.ik(T[i], None if Qr is None else Qr[i], tol=tol, max_iter=max_iter,
                           seed=seed, best_effort=best_effort, nearest=nearest, check_ref=False)
             _store(out, details, others, int(i), r)
@@ -408,8 +415,10 @@ def _chunks(n: int, workers: int) -> list:
     return [(a, min(n, a + size)) for a in range(0, n, size)]
 
 
-def _run_chunks(fn, bounds, workers: int, progress=None, offset=0, total=None):
-    """fn(a, b) over the row ranges, on ``workers`` threads (the kernel releases the GIL)."""
+def _run_chunks(fn, bounds, workers: int, progress=None, offset=0, total=None, stop=None):
+    """fn(a, b) over the row ranges, on ``workers`` threads (the kernel releases the GIL).
+    When the main thread is interrupted (Ctrl-C), ``stop`` (an ``offsetik._core.StopToken``
+    the kernel calls poll) ends the other threads' loops before the interrupt propagates."""
     done = [0]
 
     def one(ab):
@@ -422,10 +431,15 @@ def _run_chunks(fn, bounds, workers: int, progress=None, offset=0, total=None):
 
         with ThreadPoolExecutor(workers) as ex:
             parts = []
-            for part in ex.map(one, bounds):
-                parts.append(part)
-                if progress is not None:
-                    progress(offset + done[0], total)
+            try:
+                for part in ex.map(one, bounds):
+                    parts.append(part)
+                    if progress is not None:
+                        progress(offset + done[0], total)
+            except BaseException:
+                if stop is not None:
+                    stop.set()
+                raise
             return parts
     parts = []
     for ab in bounds:
@@ -435,48 +449,18 @@ def _run_chunks(fn, bounds, workers: int, progress=None, offset=0, total=None):
     return parts
 
 
-def _all_per_pose(arm, T, Qr, tol, max_iter, seed, progress, offset, total) -> BatchAllResult:
-    """ik_all_batch pose by pose through ``arm.ik_all`` (arms with a multi-start Newton)."""
-    n = T.shape[0]
-    rows, counts, others = [], np.zeros(n, np.int32), {}
-    for i in range(n):
-        rs = arm.ik_all(T[i], None if Qr is None else Qr[i], tol=tol, max_iter=max_iter, seed=seed)
-        counts[i] = len(rs)
-        rows += rs
-        if progress is not None and (i + 1) % 256 == 0:
-            progress(offset + i + 1, total)
-    offsets = np.zeros(n + 1, np.int64)
-    np.cumsum(counts, out=offsets[1:])
-    branch = np.zeros(len(rows), np.int16)
-    for k, r in enumerate(rows):
-        branch[k] = _BRANCH_CODE.get(r.branch, -1)
-        if branch[k] < 0:
-            others[k] = r.branch
-    if progress is not None and n:
-        progress(offset + n, total)
-    return BatchAllResult(
-        solutions=np.array([r.q for r in rows], float).reshape(-1, 6), counts=counts,
-        offsets=offsets, iterations=np.array([r.iterations for r in rows], np.int32),
-        position_error=np.array([r.position_error for r in rows], float),
-        orientation_error=np.array([r.orientation_error for r in rows], float), branch=branch,
-        reason=np.array([_REASON_CODE[r.reason] for r in rows], np.int8),
-        singular=np.array([r.singular for r in rows], bool),
-        complete=np.array([r.complete for r in rows], bool), other_branches=others)
-
-
 def _all_serial(arm, T, Qr, tol, max_iter, seed, progress, offset=0, total=None, workers=1):
     n = T.shape[0]
     total = n if total is None else total
-    if arm.solver_class.kind == "numeric":  # the multi-start Newton runs pose by pose
-        return _all_per_pose(arm, T, Qr, tol, max_iter, seed, progress, offset, total)
     k = arm._kernel
     code = _solver_mod._SEED_CODE[seed]
+    stop = _core.StopToken()
 
     def run(a, b):
         qr = None if Qr is None else np.ascontiguousarray(Qr[a:b], dtype=float)
-        return _core.ik_all_many(k, T[a:b], qr, tol, max_iter, code, False)
+        return _core.ik_all_many(k, T[a:b], qr, tol, max_iter, code, False, stop)
 
-    parts = _run_chunks(run, _chunks(n, workers), workers, progress, offset, total) if n else []
+    parts = _run_chunks(run, _chunks(n, workers), workers, progress, offset, total, stop=stop) if n else []
     cat = (lambda key, dt: np.concatenate([p[key] for p in parts]).astype(dt, copy=False)) if parts else \
         (lambda key, dt: np.zeros((0, 6) if key == "q" else 0, dt))
     counts = cat("counts", np.int32)

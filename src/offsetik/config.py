@@ -21,18 +21,6 @@ if __doc__ is not None:  # python -OO drops docstrings
     __doc__ += "\nKernel constants\n----------------\n" + "\n".join(
         f"{name} = {KERNEL[name]!r}\n    {KERNEL_DOCS[name]}" for name in KERNEL) + "\n"
 
-#: Numeric-only arms (outside the analytic class): Newton starts per pose, spread within the
-#: limits by a fixed generator (the same poses give the same answers), plus q_ref when given.
-NUMERIC_STARTS = 64
-#: Numeric-only arms, ik: further starts tried when none of the first NUMERIC_STARTS gave an
-#: in-limit solution (a solution near tight limits has a small basin), before failing.
-NUMERIC_RETRY_STARTS = 192
-#: Numeric-only arms: Newton iterations per start, at least (a random start is far away).
-NUMERIC_ITER = 100
-#: Numeric-only arms, ik without q_ref: starts tried per round before the first in-limit
-#: solution is returned.
-NUMERIC_ROUND = 16
-
 #: Between ORTHO_TOL and this, the rotation is re-orthonormalised with a warning; above, rejected.
 ORTHO_REPAIR_TOL = 1e-4
 
@@ -86,8 +74,7 @@ TIMING_REFINE_ROUNDS = 4
 TIMING_SAME_POINT = 1e-9
 
 __all__ = sorted([*KERNEL, "KERNEL", "KERNEL_DOCS", "MAX_ITER", "MAX_POINTS", "MAX_TOL", "MAX_WORKERS",
-                  "MESSAGE_VALUE_CHARS", "NUMERIC_ITER", "NUMERIC_RETRY_STARTS", "NUMERIC_ROUND",
-                  "NUMERIC_STARTS", "ORTHO_REPAIR_TOL", "ORTHO_TOL", "SCENE_MAX_ALIAS_NODES",
+                  "MESSAGE_VALUE_CHARS", "ORTHO_REPAIR_TOL", "ORTHO_TOL", "SCENE_MAX_ALIAS_NODES",
                   "SCENE_MAX_ANGLE", "SCENE_MAX_BYTES", "SCENE_MAX_LENGTH", "TIMING_ACCELERATION_TIME",
                   "TIMING_CORNER_ANGLE", "TIMING_DT", "TIMING_GRID_ERROR", "TIMING_GRID_MAX",
                   "TIMING_GRID_MIN", "TIMING_PATH_TOL", "TIMING_REFINE_ROUNDS",

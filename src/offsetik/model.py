@@ -360,7 +360,7 @@ class Arm:
             raise InvalidInputError(f"Q must have shape (N, 6), got {A.shape}")
         if not np.isfinite(A).all():
             raise InvalidInputError("Q contains NaN or inf")
-        return _core.fk_many(self._kernel, np.ascontiguousarray(A), False)[0]
+        return _core.fk_many(self._kernel, np.ascontiguousarray(A), False)["poses"]
 
     def _fk_se3(self, q: np.ndarray):
         import pinocchio as pin

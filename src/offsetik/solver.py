@@ -58,16 +58,14 @@ __all__ = [
 
 # the tuning constants live in offsetik.config (the kernel's are defined in config.hpp)
 from .config import (  # noqa: E402
-    DEDUP_TOL,
-    LIMIT_TOL,
     MAX_ITER,
     MAX_TOL,
     MAX_TRANSLATION,
-    NEAR_SOLUTION,
+    NUMERIC_ITER,
+    NUMERIC_RETRY_STARTS,
+    NUMERIC_STARTS,
     ORTHO_REPAIR_TOL,
     ORTHO_TOL,
-    SINGULAR_SIGMA,
-    WARM_RADIUS,
 )
 
 SEEDS = ("exact", "paper")
@@ -227,28 +225,12 @@ def check_poses(T: np.ndarray, name: str = "poses", offset: int = 0) -> tuple[np
 
 
 def _parse_fast(T: np.ndarray):
-    """The common case in plain floats: finite, last row exact, rotation orthonormal to
-    ORTHO_TOL and right-handed.  Returns None to let the full checks speak."""
-    a = T.ravel().tolist()
-    if a[12] != 0.0 or a[13] != 0.0 or a[14] != 0.0 or a[15] != 1.0:
-        return None
-    for x in a:
-        if not math.isfinite(x):
-            return None
-    if max(abs(a[3]), abs(a[7]), abs(a[11])) > MAX_TRANSLATION:
-        return None
-    r0, r1, r2 = a[0:3], a[4:7], a[8:11]
-    # columns c_j = (r0[j], r1[j], r2[j]); check cᵢ·cⱼ = δᵢⱼ
-    for i in range(3):
-        for j in range(i, 3):
-            d = r0[i] * r0[j] + r1[i] * r1[j] + r2[i] * r2[j] - (1.0 if i == j else 0.0)
-            if abs(d) > ORTHO_TOL:
-                return None
-    det = (r0[0] * (r1[1] * r2[2] - r1[2] * r2[1]) - r0[1] * (r1[0] * r2[2] - r1[2] * r2[0])
-           + r0[2] * (r1[0] * r2[1] - r1[1] * r2[0]))
-    if det < 0:
-        return None
-    return T[:3, :3].copy(), T[:3, 3].copy()
+    """The common case, by the kernel's own test (``pose_is_clean``: finite, last row exact,
+    rotation orthonormal to ORTHO_TOL and right-handed, translation in range).  Returns None
+    to let the full checks speak."""
+    if _core.pose_is_clean(T):
+        return T[:3, :3].copy(), T[:3, 3].copy()
+    return None
 
 
 def check_options(tol, max_iter, seed) -> None:
@@ -301,17 +283,9 @@ class Solver:
         self._mid = 0.5 * (self._lower + self._upper)
         # a reference beyond these is more than a turn outside the limits
         self._far = ((self._lower - _TWO_PI).tolist(), (self._upper + _TWO_PI).tolist())
-        # the kernel's class: analytic (closed form, θ6 search), general (elimination) or
-        # numeric (the multi-start Newton, for a geometry the elimination could not take)
-        sc = arm.solver_class
-        self._numeric = sc.kind == "numeric"
-        self._complete = sc.complete
-        self._seeds = _core.solver_info(self._k)["seeds"]  # the virtual-wrist seeds apply
-        self._multi = None
-        if self._numeric:
-            from .multistart import MultiStart
-
-            self._multi = MultiStart(self)
+        # the kernel's class: analytic (closed form, θ6 search, Pieper), general (the
+        # elimination) or numeric (the kernel's multi-start Newton: not proven complete)
+        self._numeric = arm.solver_class.kind == "numeric"
 
     def check_reference(self, q, name: str = "q_ref") -> None:
         """Warn (:class:`ReferenceWarning`) when a reference configuration ``q`` (radians,
@@ -338,34 +312,9 @@ class Solver:
         if seed not in SEEDS:
             raise InvalidInputError(f"seed must be one of {SEEDS}, got {seed!r}")
         h = None if hint is None else np.ascontiguousarray(hint, dtype=float)
-        q, exc, sing = _core.seeds(self._k, _pose44(R, p), _SEED_CODE[seed], h)
-        return [AnalyticSolution(tuple(q[b].tolist()), b, float(exc[b]), bool(sing[b])) for b in range(8)]
-
-    def _newton(self, q0, T: np.ndarray, tol: float, max_iter: int):
-        """Newton on the real arm from ``q0`` (kernel): (q, iterations, pe, oe)."""
-        q, it, pe, oe = _core.newton_many(self._k, np.ascontiguousarray(q0, dtype=float).reshape(1, 6), T,
-                                          tol, max_iter)
-        return q[0], int(it[0]), float(pe[0]), float(oe[0])
-
-    def _fk_jac(self, q):
-        """Tip pose (4, 4) and Jacobian (6, 6) at ``q`` from the kernel, base frame."""
-        T, J = _core.fk_many(self._k, np.ascontiguousarray(q, dtype=float).reshape(1, 6), True)
-        return T[0], J[0]
-
-    # ----------------------------------------------------------------- helpers
-    def _wrap_into_limits(self, q: np.ndarray, ref=None) -> tuple[np.ndarray, float]:
-        """Shift angles by turns into the limits, near ``ref`` (or the middle of each range);
-        returns the shifted q and the largest violation left (0 when within limits, up to
-        :data:`~offsetik.config.LIMIT_TOL`).  The kernel's ``wrap_into_limits``."""
-        r = None if ref is None else np.ascontiguousarray(ref, dtype=float)
-        qw, viol = _core.wrap_limits(self._k, np.ascontiguousarray(q, dtype=float), r)
-        return qw, viol
-
-    def _violation(self, q: np.ndarray) -> tuple[int, float]:
-        lo, hi = self._lower, self._upper
-        v = np.maximum(lo - q, q - hi)
-        i = int(np.argmax(v))
-        return i, float(max(v[i], 0.0))
+        d = _core.seeds(self._k, _pose44(R, p), _SEED_CODE[seed], h)
+        return [AnalyticSolution(tuple(d["q"][b].tolist()), b, float(d["excess"][b]), bool(d["singular"][b]))
+                for b in range(8)]
 
     def _result(self, q, it, perr, oerr, tol, branch, reason=Reason.CONVERGED, **kw) -> IKResult:
         q = np.array(q, dtype=float)
@@ -389,35 +338,53 @@ class Solver:
         qr = None if q_ref is None else self.arm.check_q(q_ref, "q_ref")
         if qr is not None and check_ref:
             self.check_reference(qr)
-        if self._numeric:
-            return self._multi.ik(_pose44(*parse_pose(T)), qr, float(tol), int(max_iter),
-                                  bool(best_effort), bool(nearest))
-        args = (qr, float(tol), int(max_iter), _SEED_CODE[seed], bool(nearest))
-        st = None
+        args = (qr, float(tol), int(max_iter), _SEED_CODE[seed], bool(nearest), bool(best_effort))
+        r = None
         if type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4):
-            # the kernel checks the common case itself (status 3: not a clean rigid transform)
-            Tt = T
-            st = _core.ik_one(self._k, T, *args)
-        if st is None or st[0] == 3:
-            R, p = parse_pose(T)  # names what is wrong, or repairs the rotation and warns
-            Tt = _pose44(R, p)
-            st = _core.ik_one(self._k, Tt, *args)
-        return self._finish(Tt, qr, st, tol, max_iter, seed, best_effort)
+            r = _core.ik_one(self._k, T, *args)  # the kernel checks the common case itself
+        if r is None or r.status == _NOT_CLEAN:
+            r = _core.ik_one(self._k, _pose44(*parse_pose(T)), *args)  # parse_pose names the fault or repairs
+        return self.answer(r, tol, max_iter)
 
-    def _finish(self, Tt, qr, st, tol, max_iter, seed, best_effort) -> IKResult:
-        """The IKResult of one pose from the kernel's answer ``st`` (see ``_core.ik_one``)."""
-        (status, q, it, pe, oe, code, reason, singular, complete, best, near, excess,
-         outside) = st
-        if status == 0:
-            r = IKResult._solved(q, pe + oe < tol, it, pe, oe, BRANCH_LABELS[code],
-                                 Reason.ANALYTIC if reason == 1 else Reason.CONVERGED, singular)
-            return r if complete else dataclasses.replace(r, complete=False)
-        R = np.ascontiguousarray(Tt[:3, :3])
-        p = Tt[:3, 3].copy()
-        best = None if best is None else (best[0], np.array(best[1]), *best[2:5], BRANCH_LABELS[best[5]])
-        near = None if near is None else (near[0], np.array(near[1]), *near[2:5], BRANCH_LABELS[near[5]])
-        outside = [(o[0], np.array(o[1]), o[2], o[3], o[4], BRANCH_LABELS[o[5]]) for o in outside]
-        return self._failure(R, p, best, outside, excess, tol, max_iter, seed, best_effort, near)
+    def answer(self, r, tol: float, max_iter: int) -> IKResult:
+        """The :class:`~offsetik.results.IKResult` of the kernel's answer ``r`` for one pose
+        (``offsetik._core.PoseResult``): a solution, or the kernel's failure diagnosis worded."""
+        if r.status == _SOLVED:
+            res = IKResult._solved(r.q, r.position_error + r.orientation_error < tol, r.iterations,
+                                   r.position_error, r.orientation_error, BRANCH_LABELS[r.branch],
+                                   Reason.ANALYTIC if r.reason == _ANALYTIC else Reason.CONVERGED, r.singular)
+            return res if r.complete else dataclasses.replace(res, complete=False)
+        f = r.failure
+        reason, detail = self.failure_text(int(f.kind), int(f.joint), float(f.violation), float(f.excess),
+                                           int(f.iterations), float(f.position_error), float(f.orientation_error),
+                                           tol, max_iter)
+        return IKResult(q=f.q, success=False, iterations=int(f.iterations),
+                        position_error=float(f.position_error), orientation_error=float(f.orientation_error),
+                        branch=branch_label(int(f.branch)), reason=reason, detail=detail,
+                        complete=bool(r.complete))
+
+    def failure_text(self, kind: int, joint: int, violation: float, excess: float, it: int, pe: float,
+                     oe: float, tol: float, max_iter: int) -> tuple[Reason, str]:
+        """The :class:`~offsetik.results.Reason` and the sentence for the kernel's failure
+        diagnosis (``offsetik._core.FailKind`` ``kind`` and its numbers)."""
+        if kind == _MAX_ITER:
+            return Reason.MAX_ITER, (f"best residual {pe + oe:.3g} m+rad after {it} iterations, above "
+                                     f"tol {tol:g} (double precision reaches about 1e-15): raise "
+                                     f"max_iter, or loosen tol")
+        if kind == _OUTSIDE_LIMITS:
+            which = "the nearest solution found" if self._numeric else "the nearest"
+            return Reason.OUTSIDE_LIMITS, (f"{which} violates q{joint + 1} ({self.arm.joint_names[joint]}) "
+                                           f"by {violation:.6g} rad")
+        if kind == _BEST_EFFORT:
+            return Reason.BEST_EFFORT, _reach_detail(excess, pe, oe)
+        if kind == _OUT_OF_REACH:
+            return Reason.OUT_OF_REACH, _reach_detail(excess, pe, oe)
+        if self._numeric:
+            return Reason.NO_SOLUTION, (
+                f"numeric-only arm: none of {NUMERIC_STARTS + NUMERIC_RETRY_STARTS} Newton starts converged "
+                f"({max(max_iter, NUMERIC_ITER)} iterations each); best residual {pe:.3g} m, {oe:.3g} rad "
+                "(the pose may be out of reach)")
+        return Reason.NO_SOLUTION, _reach_detail(excess, pe, oe)
 
     def follow(self, T, q_prev, max_step: float, *, tol: float = 1e-10,
                max_iter: int = 30) -> IKResult | None:
@@ -432,16 +399,16 @@ class Solver:
         check_options(tol, max_iter, "exact")
         qr = self.arm.check_q(q_prev, "q_prev")
         args = (qr, float(max_step), float(tol), int(max_iter))
-        r = 3
+        r = None
         if type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4):
-            r = _core.follow(self._k, T, *args)  # 3: not a clean rigid transform
-        if isinstance(r, int):
+            r = _core.follow(self._k, T, *args)
+        if r is None or r.status == _NOT_CLEAN:
             r = _core.follow(self._k, _pose44(*parse_pose(T)), *args)
-        if r is None:
+        if r.status != _SOLVED:
             return None
-        q, it, pe, oe, singular = r
-        return IKResult(q=q, success=pe + oe < tol, iterations=it, position_error=pe,
-                        orientation_error=oe, branch="continuation", singular=singular)
+        pe, oe = r.position_error, r.orientation_error
+        return IKResult(q=r.q, success=pe + oe < tol, iterations=r.iterations, position_error=pe,
+                        orientation_error=oe, branch="continuation", singular=r.singular)
 
     def follow_path(self, T_all: np.ndarray, k0: int, q_good: np.ndarray, q_last, max_step: float, *,
                     tol: float = 1e-10, max_iter: int = 30):
@@ -456,130 +423,12 @@ class Solver:
         """
         T = np.ascontiguousarray(T_all, dtype=float)
         ql = None if q_last is None else np.ascontiguousarray(q_last, dtype=float)
-        k1, *arrays = _core.follow_path(self._k, T, int(k0), np.ascontiguousarray(q_good, dtype=float), ql,
-                                        float(max_step), float(tol), int(max_iter))
+        d = _core.follow_path(self._k, T, int(k0), np.ascontiguousarray(q_good, dtype=float), ql,
+                              float(max_step), float(tol), int(max_iter))
+        k1 = int(d["end"])
         m = k1 - int(k0)
-        return (k1, *(a[:m] for a in arrays))
-
-    def _failure(self, R, p, best, outside, excess, tol, max_iter, seed,
-                 best_effort, near=None) -> IKResult:
-        """Result for a pose with no in-limit solution: say why, never NaN.
-
-        ``outside`` holds the converged solutions that violate the limits, from the search
-        that came before; ``excess`` (metres) is the θ6 search's smallest reach excess of
-        joints 1-3 (offset wrists).
-        """
-        Rw, pw = R, p
-        if near is not None:
-            _, qb, it, pe, oe, br = near
-            return IKResult(
-                q=_ro(qb), success=False, iterations=it, position_error=pe,
-                orientation_error=oe, branch=br, reason=Reason.MAX_ITER,
-                detail=(f"best residual {pe + oe:.3g} m+rad after {it} iterations, above "
-                        f"tol {tol:g} (double precision reaches about 1e-15)"))
-        if outside:
-            viol, qw, it, pe, oe, br = min(outside, key=lambda t: t[0])
-            j, v = self._violation(qw)
-            detail = f"the nearest violates q{j + 1} ({self.arm.joint_names[j]}) by {v:.6g} rad"
-            return IKResult(q=_ro(qw), success=False, iterations=it, position_error=pe,
-                            orientation_error=oe, branch=br,
-                            reason=Reason.OUTSIDE_LIMITS, detail=detail)
-        if self._offset:
-            excess = max(excess, 0.0)  # from the search just run for this pose
-        elif self._seeds:
-            excess = self.reach_excess(R, p, seed)
-        else:  # a complete search found no configuration at all, in or outside the limits
-            excess = math.inf
-        if best is None and not best_effort:  # nothing was even tried: no start exists
-            qw = self._mid.copy()
-            pe, oe = self._pose_error(qw, R, p)
-            best = (pe + oe, qw, 0, pe, oe, "")
-        if best_effort:
-            # the plain answer's configuration (below) is a start: LM only descends from it,
-            # so best effort is never further from the pose than the plain answer
-            starts = self._lsq_starts(R, p, seed)
-            # (without a best attempt the plain answer is the middle of the limits)
-            starts.insert(0, self._mid.copy() if best is None else self._wrap_into_limits(best[1])[0])
-            qw, it, pe, oe = self._least_squares(starts, Rw, pw)
-            return IKResult(q=_ro(qw), success=False,
-                            iterations=it, position_error=pe, orientation_error=oe,
-                            branch="least-squares", reason=Reason.BEST_EFFORT,
-                            detail=_reach_detail(excess, pe, oe))
-        _, q, it, pe, oe, br = best
-        qw, viol = self._wrap_into_limits(q)
-        if viol > 0:  # report an in-limit configuration: the best attempt clipped into the limits
-            qw = np.clip(qw, self._lower, self._upper)
-            pe, oe = self._pose_error(qw, R, p)
-        reason = Reason.OUT_OF_REACH if excess > 0 else Reason.NO_SOLUTION
-        return IKResult(q=_ro(qw), success=False, iterations=it, position_error=pe,
-                        orientation_error=oe, branch=br, reason=reason,
-                        detail=_reach_detail(excess, pe, oe))
-
-    def _lsq_starts(self, R, p, seed) -> list:
-        """Starts of the least-squares fallback: the analytic seeds, or (arms without them)
-        the general elimination's roots, whose real parts lie near the closest configurations."""
-        if self._seeds:
-            return [s.q for s in self.seeds(R, p, seed)]
-        if _core.solver_info(self._k)["kind"] != "general":
-            return []
-        n, Q, _ = _core.general_candidates(self._k, _pose44(R, p))
-        return list(Q) if n > 0 else []
-
-    def _pose_error(self, q, R, p) -> tuple[float, float]:
-        """(‖dP‖ m, ‖dAng‖ rad) of configuration ``q`` against the target (R, p)."""
-        Tq, _ = self._fk_jac(q)
-        return float(np.linalg.norm(p - Tq[:3, 3])), angle_of(Tq[:3, :3].T @ R)
-
-    def reach_excess(self, R, p, seed: str = "exact") -> float:
-        """How far (metres) joints 1–3 fall short of placing the wrist centre (0 if they can).
-
-        For offset wrists this is the minimum over the wrist-centre circle (exact up to the
-        θ6 sampling); otherwise it is read from the virtual-wrist seeds (arms without them
-        have no such measure: ``inf`` when nothing reaches the pose is the caller's to say).
-        """
-        if self._offset:
-            return max(_core.solve_all(self._k, _pose44(R, p), None, 1e-10, 0, _SEED_CODE[seed], False)[2], 0.0)
-        return min(s.excess for s in self.seeds(R, p, seed))
-
-    def _least_squares(self, starts, Rw, pw, iters: int = 100):
-        """Box-constrained Levenberg–Marquardt from several starts: the in-limit
-        configuration nearest (least squares on [dP; dAng], metres and radians) to a pose
-        that cannot be reached exactly."""
-        lo, hi = self._lower, self._upper
-
-        def residual(q):
-            Tq, J = self._fk_jac(q)
-            Rq = Tq[:3, :3]
-            dx = np.concatenate([pw - Tq[:3, 3], Rq @ _log3(Rq.T @ Rw)])
-            return J, dx, float(dx @ dx)
-
-        best = None
-        for q0 in starts:
-            q = np.clip(np.array(q0, float), lo, hi)
-            J, dx, err = residual(q)
-            lam = 1e-3
-            it = 0
-            for it in range(iters):
-                H = J.T @ J
-                g = J.T @ dx
-                dq = np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-9), g)
-                qn = np.clip(q + dq, lo, hi)
-                Jn, dxn, errn = residual(qn)
-                if errn < err:
-                    done = err - errn < 1e-15 * max(1.0, err)
-                    q, J, dx, err = qn, Jn, dxn, errn
-                    lam = max(lam / 3.0, 1e-12)
-                    if done:
-                        break
-                else:
-                    lam *= 4.0
-                    if lam > 1e8:
-                        break
-            if best is None or err < best[0]:
-                best = (err, q, it)
-        _, q, it = best
-        Tq, _ = self._fk_jac(q)
-        return q, it, float(np.linalg.norm(pw - Tq[:3, 3])), angle_of(Tq[:3, :3].T @ Rw)
+        return (k1, *(d[key][:m] for key in ("q", "iterations", "position_error", "orientation_error",
+                                              "step", "time")))
 
     def ik_all(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
                seed: str = "exact", expand_turns: bool = False,
@@ -592,14 +441,10 @@ class Solver:
         if not (type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4)
                 and _core.pose_is_clean(T)):
             T = _pose44(*parse_pose(T))  # names what is wrong, or repairs and warns
-        if self._numeric:
-            out = self._multi.ik_all(T, qr, float(tol), int(max_iter))
-            return self._expand(out) if expand_turns else out
-        found, _, _, complete = _core.solve_all(self._k, T, qr, float(tol), int(max_iter),
-                                                _SEED_CODE[seed], bool(extra_seeds))
-        out = [self._result(np.array(q), it, pe, oe, tol, BRANCH_LABELS[code], singular=singular,
-                            complete=complete)
-               for q, it, pe, oe, code, singular in found]
+        a = _core.solve_all(self._k, T, qr, float(tol), int(max_iter), _SEED_CODE[seed], bool(extra_seeds))
+        out = [self._result(s.q, s.iterations, s.position_error, s.orientation_error, tol,
+                            BRANCH_LABELS[s.branch], singular=s.singular, complete=a.complete)
+               for s in a.found]
         return self._expand(out) if expand_turns else out
 
     def _expand(self, results: list[IKResult]) -> list[IKResult]:
@@ -629,12 +474,6 @@ class Solver:
 
 
 # --------------------------------------------------------------------- helpers
-def _ro(q: np.ndarray) -> np.ndarray:
-    q = np.array(q, dtype=float)
-    q.setflags(write=False)
-    return q
-
-
 def _reach_detail(excess: float, pe: float, oe: float) -> str:
     if math.isinf(excess):
         return (f"no configuration reaches the pose, in or outside the limits (the complete "
@@ -645,11 +484,18 @@ def _reach_detail(excess: float, pe: float, oe: float) -> str:
 
 
 #: Branch labels by the kernel's code (its one table: "q_ref", "virtual:0-7", "scan:0-3",
-#: "general:0-23").
+#: "general:0-23", "pieper:0-15", "numeric:0-255").
 BRANCH_LABELS: tuple = tuple(_core.branch_labels())
 
+_SOLVED, _NOT_CLEAN = _core.Status.SOLVED, _core.Status.NOT_CLEAN
+_ANALYTIC = _core.ReasonCode.ANALYTIC
+_F = _core.FailKind
+_MAX_ITER, _OUTSIDE_LIMITS, _OUT_OF_REACH, _BEST_EFFORT = (int(_F.MAX_ITER), int(_F.OUTSIDE_LIMITS),
+                                                           int(_F.OUT_OF_REACH), int(_F.BEST_EFFORT))
 
-def _log3(R: np.ndarray) -> np.ndarray:
-    import pinocchio as pin
 
-    return pin.log3(R)
+def branch_label(code: int) -> str:
+    """The label of a kernel branch code (``BRANCH_LABELS``; −1: "least-squares", −2: none)."""
+    return BRANCH_LABELS[code] if code >= 0 else ("least-squares" if code == -1 else "")
+
+

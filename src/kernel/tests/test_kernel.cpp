@@ -839,6 +839,92 @@ const MdhRow kPieperWrist[6] = {{0.0, 0.0, 0.3},      {0.1, 1.0, 0.05},      {0.
 const MdhRow kPieperShoulder[6] = {{0.0, 0.0, 0.3},   {0.0, -kPi / 2, 0.0}, {0.0, kPi / 2, 0.0},
                                    {0.3, 0.5, 0.1},   {0.2, 1.1, 0.05},     {0.1, -0.7, 0.08}};
 
+// The failure diagnosis (diagnose.hpp): a pose out of reach says so with the shortfall,
+// best effort is never farther from the pose than the plain answer and stays in the limits,
+// and a pose whose solutions all lie outside narrowed limits names the joint and amount.
+void test_diagnose(const HsrSetup& s, std::mt19937_64& rng) {
+    const Model m(s.screws, s.home, s.lower, s.upper, 1, s.center, s.shifts, 3.0);
+    AllWork w;
+    Mat3 R = identity3();
+    const Vec3 far{3.0, 0.2, 0.5};
+    PoseResult plain, effort;
+    solve_pose_complete(m, R, far, nullptr, SolveOptions{}, w, plain);
+    SolveOptions be;
+    be.best_effort = true;
+    solve_pose_complete(m, R, far, nullptr, be, w, effort);
+    bool inside = true;
+    for (int i = 0; i < 6; ++i) inside = inside && effort.failure.q[i] >= s.lower[i] && effort.failure.q[i] <= s.upper[i];
+    check(plain.status == Status::Failed && plain.failure.kind == FailKind::OutOfReach && plain.failure.excess > 1.0,
+          "a pose 3 m away is out of reach, short by more than a metre", fmt("excess %g", plain.failure.excess));
+    check(effort.failure.kind == FailKind::BestEffort && inside &&
+              effort.failure.pe + effort.failure.oe <= plain.failure.pe + plain.failure.oe + 1e-12,
+          "best effort: within the limits, no farther than the plain answer",
+          fmt("%g vs %g", effort.failure.pe + effort.failure.oe, plain.failure.pe + plain.failure.oe));
+    // joint 1 narrowed to [0.9, 0.95]: a pose made with q1 = −1 has its solutions outside
+    double lower[6], upper[6];
+    for (int i = 0; i < 6; ++i) {
+        lower[i] = s.lower[i];
+        upper[i] = s.upper[i];
+    }
+    lower[0] = 0.9;
+    upper[0] = 0.95;
+    const Model narrow(s.screws, s.home, lower, upper, 1, s.center, s.shifts, 3.0);
+    int named = 0, n = 0;
+    for (int k = 0; k < 40; ++k) {
+        double q[6];
+        random_q(rng, m.arm(), q);
+        q[0] = -1.0;
+        Mat3 Rq;
+        Vec3 pq;
+        fk(m.arm(), q, Rq, pq);
+        PoseResult r;
+        solve_pose_complete(narrow, Rq, pq, nullptr, SolveOptions{}, w, r);
+        if (r.status == Status::Solved) continue;  // another branch reaches it with q1 in range
+        ++n;
+        // the joint named violates its limits most, by the amount said (the test's arithmetic)
+        int worst = 0;
+        double v = -1e300;
+        for (int i = 0; i < 6; ++i) {
+            const double vi = std::max(lower[i] - r.failure.q[i], r.failure.q[i] - upper[i]);
+            if (vi > v) {
+                v = vi;
+                worst = i;
+            }
+        }
+        named += r.failure.kind == FailKind::OutsideLimits && r.failure.joint == worst && v > 1e-6 &&
+                 std::fabs(r.failure.violation - v) < 1e-12;
+    }
+    check(n > 10 && named == n, "solutions only outside narrowed limits: the worst joint named, with the amount",
+          fmt("%g of %g", named, n));
+}
+
+// A kinematically deficient arm (axes 1-3 meet, 4-6 meet, no elbow): no complete method,
+// the multi-start Newton; it still reaches poses made by the arm (the test's MDH FK).
+void test_numeric(std::mt19937_64& rng) {
+    const MdhRow rows[6] = {{0.0, 0.0, 0.3},  {0.0, -kPi / 2, 0.0}, {0.0, kPi / 2, 0.4},
+                            {0.0, kPi / 2, 0.0}, {0.0, -kPi / 2, 0.0}, {0.0, kPi / 2, 0.0}};
+    const AnyArm a = any_arm(rows);
+    const Model m(a.screws, a.home, a.lower, a.upper, 2, a.center, a.shifts, a.reach);
+    check(m.kind() == SolverKind::Numeric && !m.complete(), "a deficient arm is classed numeric, not complete");
+    AllWork w;
+    int solved = 0, exact = 0;
+    const int n = 20;
+    for (int k = 0; k < n; ++k) {
+        double q[6];
+        random_q(rng, m.arm(), q);
+        const T4 T = mdh_fk(q, rows);
+        Mat3 R;
+        Vec3 p;
+        rotation_translation(T, R, p);
+        PoseResult r;
+        solve_pose_complete(m, R, p, nullptr, SolveOptions{}, w, r);
+        solved += r.status == Status::Solved && !r.complete;
+        exact += r.status == Status::Solved && max_abs_pose_diff(R, p, mdh_fk(r.q, rows)) < 1e-9;
+    }
+    check(solved == n && exact == n, "numeric: the multi-start reaches every pose (MDH FK, 1e-9)",
+          fmt("%g solved, %g exact of %g", solved, exact, n));
+}
+
 int main() {
     std::mt19937_64 rng(20240606);
     const HsrSetup s = hsr_setup();
@@ -860,6 +946,8 @@ int main() {
         test_family_nearest(rng);
         test_follow_path(arm, rng);
         test_dense(rng);
+        test_diagnose(s, rng);
+        test_numeric(rng);
         test_class("random DH (general 6R elimination)", kRandomDh, SolverKind::General, rng, 150);
         test_class("spherical wrist, general shoulder (Pieper)", kPieperWrist, SolverKind::Pieper, rng, 300);
         test_class("spherical shoulder, general wrist (Pieper, reversed)", kPieperShoulder, SolverKind::Pieper, rng,

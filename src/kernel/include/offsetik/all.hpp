@@ -46,6 +46,7 @@ struct AllWork {  // per-call / per-thread workspace, reused (clear()ed, never s
     GeneralWork general;
     GeneralCandidate gcand[24];
     PieperCandidate pcand[16];
+    ThreeParallelCandidate tcand[8];
     bool incomplete = false;  // the last solve_all could not run its complete method on the pose
     Attempt best;             // its best Newton result, converged or not
     std::vector<Solution> found;
@@ -64,12 +65,16 @@ struct AllOptions {
     int max_iter = 30;
     SeedKind seed = SeedKind::Exact;
     bool extra_seeds = false;
+    // numeric-only arms: stop at the first in-limit solution (ik without q_ref), and try the
+    // retry starts when none was found (ik)
+    bool first_only = false;
+    bool retry = false;
 };
 
 // Fills w.found (in-limit, sorted by distance to qr when given) and w.outside.
 // window (with qr, offset wrists): only θ6 roots within window of qr[5] are polished and no
 // seeds are used; known: a solution already in hand (its root is not polished again).
-// Raises GeometryError for a Numeric arm.
+// A Numeric arm runs its multi-start Newton (opt.first_only, opt.retry) and sets w.incomplete.
 void solve_all(const Model& m, const Mat3& R, const Vec3& p, const double* qr, const AllOptions& opt,
                const double* window, const double* known, AllWork& w);
 

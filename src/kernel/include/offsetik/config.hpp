@@ -77,6 +77,17 @@
     X(double, FAR_MARGIN, 0.2, "rad, beyond the window's half width: a bracket this far from ref is skipped ...") \
     X(double, FAR_SPREAD, 0.05, "rad, ... when that joint varies by less than this across it")
 
+// --- numeric-only arms (the multi-start Newton, all.cpp) and the failure diagnosis ---
+#define OFFSETIK_CONFIG_NUMERIC(X) \
+    X(int, NUMERIC_STARTS, 64, "Newton starts per pose of a numeric-only arm (fixed generator, within the limits)") \
+    X(int, NUMERIC_RETRY_STARTS, 192, "further starts ik tries before it fails (a solution near tight limits has a small basin)") \
+    X(int, NUMERIC_ITER, 100, "Newton iterations per start, at least (a random start is far away)") \
+    X(int, NUMERIC_ROUND, 16, "starts per round of ik without q_ref (the first in-limit solution is returned)") \
+    X(int, LSQ_ITERS, 100, "Levenberg-Marquardt iterations per start of best_effort") \
+    X(double, LSQ_LAMBDA0, 1e-3, "its initial damping (relative to the diagonal of JᵀJ)") \
+    X(int, INTERRUPT_POSES, 64, "poses between two looks at Ctrl-C in a long kernel call") \
+    X(double, INTERRUPT_SECONDS, 0.05, "s, at most this often (the look takes the GIL)")
+
 // --- general 6R elimination (general.cpp) ---
 #define OFFSETIK_CONFIG_GENERAL_6R_ELIMINATION(X) \
     X(double, GENERAL_IMAG, 1e-3, "rad, eigenvalues whose imaginary part (as an angle) is below are roots") \
@@ -88,10 +99,12 @@
     X(int, GENERAL_TRIALS, 12, "arrangements self-tested at most (best scores first)") \
     X(double, GENERAL_SCORE_MIN, 1e-8, "pivot ratio at true roots below which an arrangement is degenerate") \
     X(double, PIEPER_MEET_TOL, 1e-9, "m per m of reach, three axes this close to one point meet (Pieper)") \
+    X(double, THREE_PARALLEL_EDGE, 1e-3, "rad (or rad²), a closed-form subproblem this near its edge hands the pose to the θ6 search") \
     X(double, PIEPER_NEAR_WRIST, 1e-3, "|w6 turned by the wrist, across w4| below which the wrist is near singular (Pieper)") \
     X(double, PIEPER_EXCESS, 1e-6, "relative, a subproblem out of range by more has no real root (Pieper)")
 
 #define OFFSETIK_CONFIG(X) \
+    OFFSETIK_CONFIG_NUMERIC(X) \
     OFFSETIK_CONFIG_INPUT(X) \
     OFFSETIK_CONFIG_NEWTON(X) \
     OFFSETIK_CONFIG_ANALYTIC_SEEDS(X) \

@@ -6,34 +6,39 @@
 //   Spherical  joints 1-3 a shoulder with axes 2 and 3 parallel, axes 4, 5, 6 meeting:
 //              the virtual-wrist closed form (every solution);
 //   Offset     the same shoulder, axis 4 meeting 5 and 5 meeting 6 at another point: the
-//              closed form made complete by the θ6 search (scan.hpp);
+//              closed form made complete by the θ6 search (scan.hpp); with axes 2, 3, 4
+//              parallel (the UR family) a closed form of its own (three_parallel.hpp),
+//              the θ6 search only near its singularities;
 //   Pieper     three consecutive axes meeting at either end (axes 4, 5, 6 or 1, 2, 3), joints
 //              1-3 (or 4-6) of any geometry: the position quartic of pieper.hpp;
 //   General    anything else: the algebraic elimination of general.hpp (every solution),
 //              with the virtual-wrist seeds for the first stage of ik where they apply;
 //   Numeric    a geometry on which no arrangement of the elimination passes its load-time
-//              self-test: the Python layer's multi-start Newton (not proven complete).
+//              self-test: a multi-start Newton from fixed starts (not proven complete).
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "offsetik/arm.hpp"
 #include "offsetik/general.hpp"
 #include "offsetik/pieper.hpp"
 #include "offsetik/scan.hpp"
+#include "offsetik/three_parallel.hpp"
 
 namespace offsetik {
 
 enum class SolverKind : int { Spherical = 0, Offset = 1, General = 2, Numeric = 3, Pieper = 4 };
 
 // Where a solution came from: the θ6 scan's branch 0-3, the virtual-wrist seed 0-7, the
-// general elimination's root 0-23, or Pieper's candidate 0-15.
-enum class Origin : int { Scan = 0, Virtual = 1, General = 2, Pieper = 3 };
+// general elimination's root 0-23, Pieper's candidate 0-15, the multi-start's start, or
+// the three-parallel closed form's branch 0-7.
+enum class Origin : int { Scan = 0, Virtual = 1, General = 2, Pieper = 3, Numeric = 4, Closed = 5 };
 
 // The one table of branch labels: code 0 "q_ref" (Newton from the reference), 1-8
-// "virtual:0-7", 9-12 "scan:0-3", 13-36 "general:0-23", 37-52 "pieper:0-15".  branch < 0
-// means q_ref.
-inline constexpr int kBranchCodes = 53;
+// "virtual:0-7", 9-12 "scan:0-3", 13-36 "general:0-23", 37-52 "pieper:0-15",
+// 53-308 "numeric:0-255", 309-316 "closed:0-7".  branch < 0 means q_ref.
+inline constexpr int kBranchCodes = 317;
 int branch_code(Origin origin, int branch);
 // The best (or nearly converged) attempt of a solve, for the failure diagnosis.
 struct Attempt {
@@ -64,18 +69,23 @@ public:
     const Scan* scan() const { return scan_.get(); }
     const General* general() const { return general_.get(); }
     const Pieper* pieper() const { return pieper_.get(); }
+    // Offset arms with axes 2, 3, 4 parallel and 5, 6 meeting: their closed form (the scan
+    // stays for poses near its singularities)
+    const ThreeParallel* three_parallel() const { return three_parallel_.get(); }
+    // Numeric: the multi-start's starts (NUMERIC_STARTS, then NUMERIC_RETRY_STARTS), rows of 6
+    const double* numeric_starts() const { return numeric_starts_.data(); }
     // the analytic virtual-wrist seeds apply (joints 1-3 a shoulder with axes 2 ∥ 3)
     bool has_seeds() const { return arm_.unsupported.what == nullptr; }
     // every solution is found (Spherical, Offset, General)
     bool complete() const { return kind_ != SolverKind::Numeric; }
-    // raised (UnsupportedGeometryError) by the solvers of a Numeric arm
-    void require_complete() const;
 
 private:
     ArmConstants arm_;
     std::unique_ptr<const Scan> scan_;
     std::unique_ptr<const General> general_;
     std::unique_ptr<const Pieper> pieper_;
+    std::unique_ptr<const ThreeParallel> three_parallel_;
+    std::vector<double> numeric_starts_;
     SolverKind kind_ = SolverKind::Numeric;
 };
 

@@ -6,13 +6,16 @@
 #pragma once
 
 #include "offsetik/arm.hpp"
+#include "offsetik/diagnose.hpp"
 #include "offsetik/model.hpp"
 #include "offsetik/newton.hpp"
 #include "offsetik/seed.hpp"
 
 namespace offsetik {
 
-enum class Status : int { Solved = 0, NeedSearch = 1, Failed = 2 };
+// NotClean: the pose is not a clean rigid transform (the binding's fast path hands it to the
+// Python layer's full check, which names the fault or repairs it).
+enum class Status : int { Solved = 0, NeedSearch = 1, Failed = 2, NotClean = 3 };
 enum class ReasonCode : int { Converged = 0, Analytic = 1 };
 
 struct PoseResult {
@@ -23,6 +26,7 @@ struct PoseResult {
     int branch = -1;  // within its origin (virtual 0-7, scan 0-3, general 0-23); -1: q_ref
     Origin origin = Origin::Virtual;
     bool complete = true;  // false when the complete method could not run on this pose
+    Failure failure;       // status Failed: why, and the configuration to report (diagnose.hpp)
     ReasonCode reason = ReasonCode::Converged;
     bool singular = false;
     Attempt best, near;
@@ -39,6 +43,7 @@ struct SolveOptions {
     int max_iter = 30;
     SeedKind seed = SeedKind::Exact;
     bool nearest = true;
+    bool best_effort = false;  // a failure reports the least-squares nearest configuration
 };
 
 // Shift angles by turns into the limits (near ref, or the middle of the range); returns the
@@ -84,8 +89,7 @@ int follow_path(const ArmConstants& arm, const double* T, int k0, int k_end, con
 struct AllWork;
 // The whole of ik for one pose: the first stage, then (where it cannot conclude) the
 // complete search of solve_all, windowed around q_ref where Newton's answer bounds it.
-// Status Failed: no in-limit solution; w.outside and w.scan.min_excess hold what the
-// failure diagnosis needs.
+// Status Failed: no in-limit solution; res.failure says why and what to report.
 void solve_pose_complete(const Model& m, const Mat3& Rt, const Vec3& pt, const double* q_ref,
                          const SolveOptions& opt, AllWork& w, PoseResult& res);
 
