@@ -272,11 +272,11 @@ def test_concat_roundtrip(hsr):
 @pytest.mark.parametrize("name", ["hsr", "ur5"])
 def test_poses_that_need_the_complete_search(arms, name):
     """Poses on which every first-pass seed fails: arm.ik returns the first solution of the
-    θ6 scan, and so does ik_batch."""
+    complete search (the θ6 scan; the UR's closed form), and so does ik_batch."""
     arm = arms[name]
     _, T = random_poses(arm, 1500 if name == "hsr" else 2500, 21)
     ref = [arm.ik(t) for t in T]
-    pick = [i for i, r in enumerate(ref) if r.branch.startswith("scan:")]
+    pick = [i for i, r in enumerate(ref) if r.branch.startswith(("scan:", "closed:"))]
     assert len(pick) >= 3
     res = ik_batch(arm, T[pick])
     for k, i in enumerate(pick):

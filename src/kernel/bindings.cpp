@@ -332,6 +332,25 @@ nb::dict pieper_candidates(const Kernel& k, In T) {
     return d;
 }
 
+// The three-parallel closed form's candidates for one pose (n < 0: near its singularities).
+nb::dict three_parallel_candidates(const Kernel& k, In T) {
+    check_shape(T, {4, 4}, "pose");
+    Mat3 R;
+    Vec3 p;
+    to_pose(T.data(), R, p);
+    const ThreeParallel* tp = k.model().three_parallel();
+    if (!tp) throw std::invalid_argument("kernel: the three-parallel closed form exists for UR-like arms only");
+    ThreeParallelCandidate c[8];
+    const int n = tp->candidates(R, p, c);
+    const size_t m = n < 0 ? 0 : static_cast<size_t>(n);
+    auto q = empty<double>({m, 6});
+    for (size_t i = 0; i < m; ++i) std::memcpy(q.data() + 6 * i, c[i].q, sizeof(double) * 6);
+    nb::dict d;
+    d["n"] = n;
+    d["q"] = q;
+    return d;
+}
+
 // The general elimination's candidates for one pose (n < 0: it failed numerically).
 nb::dict general_candidates(const Kernel& k, In T) {
     check_shape(T, {4, 4}, "pose");
@@ -923,6 +942,7 @@ NB_MODULE(_core, m) {
     m.def("branch_labels", &branch_labels);
     m.def("pieper_candidates", &pieper_candidates, "kernel"_a, "pose"_a);
     m.def("general_candidates", &general_candidates, "kernel"_a, "pose"_a);
+    m.def("three_parallel_candidates", &three_parallel_candidates, "kernel"_a, "pose"_a);
     m.def("constants", &constants);
     m.def("constant_docs", &constant_docs);
     m.def("pose_is_clean", [](In T) {

@@ -60,11 +60,11 @@ int ThreeParallel::candidates(const Mat3& Rt, const Vec3& pt, ThreeParallelCandi
             const Mat3 R6 = rot(w6, th6);
             // rotation: R234 = R1ᵀ G R6ᵀ R5ᵀ
             const Mat3 R234 = matmul(matmul(R1t, G), transpose(matmul(R5, R6)));
-            // a point of axis 4 (joint 4 fixes it): where joints 2, 3 must place it.  Its
-            // image y = H(o4): undo joint 6, joint 5, then X, then joint 1 on the point
-            const Vec3 x6 = add(a.p[5], matTvec(R6, sub(a.p[3], a.p[5])));  // e^{−S6θ6} o4
-            const Vec3 x5 = add(a.p[4], matTvec(R5, sub(x6, a.p[4])));       // e^{−S5θ5}
-            const Vec3 xX = add(matvec(G, x5), tX);                          // X
+            // a point of axis 4 (joint 4 fixes it): where joints 2, 3 must place it, its
+            // image y = H(o4), H = e^{−S1θ1} X e^{−S6θ6} e^{−S5θ5} applied right to left
+            const Vec3 x5 = add(a.p[4], matTvec(R5, sub(a.p[3], a.p[4])));  // e^{−S5θ5} o4
+            const Vec3 x6 = add(a.p[5], matTvec(R6, sub(x5, a.p[5])));       // e^{−S6θ6}
+            const Vec3 xX = add(matvec(G, x6), tX);                          // X
             const Vec3 y = add(a.p[0], matvec(R1t, sub(xX, a.p[0])));        // e^{−S1θ1}
             // θ3: the distance of e^{S3θ3} o4 from axis 2 equals that of y
             const Vec3 ap = perp(sub(a.p[2], a.p[1]), w2), bp = perp(sub(a.p[3], a.p[2]), w2);

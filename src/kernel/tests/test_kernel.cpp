@@ -925,6 +925,46 @@ void test_numeric(std::mt19937_64& rng) {
           fmt("%g solved, %g exact of %g", solved, exact, n));
 }
 
+// The UR5's closed form (three_parallel.cpp): built for the UR5 (axes 2, 3, 4 parallel,
+// 5 and 6 meeting), not for the HSR-BR606; on random poses its candidates reproduce the pose
+// by the test's MDH FK before any Newton step, the generating configuration is among them,
+// and poses near its singularities are handed to the θ6 search (n = −1), rarely.
+void test_three_parallel(std::mt19937_64& rng) {
+    const HsrSetup u = hsr_setup(kUr5, kUr5LowerDeg, kUr5UpperDeg);
+    const Model m(u.screws, u.home, u.lower, u.upper, 1, u.center, u.shifts, 3.0);
+    const HsrSetup h = hsr_setup();
+    const Model hsr(h.screws, h.home, h.lower, h.upper, 1, h.center, h.shifts, 3.0);
+    check(m.three_parallel() != nullptr && hsr.three_parallel() == nullptr,
+          "the three-parallel closed form applies to the UR5, not to the HSR-BR606");
+    if (!m.three_parallel()) return;
+    int found = 0, exact = 0, total = 0, handed = 0;
+    const int n = 1000;
+    for (int k = 0; k < n; ++k) {
+        double q[6];
+        random_q(rng, m.arm(), q);
+        const T4 T = mdh_fk(q, kUr5);
+        Mat3 R;
+        Vec3 p;
+        rotation_translation(T, R, p);
+        ThreeParallelCandidate c[8];
+        const int nc = m.three_parallel()->candidates(R, p, c);
+        if (nc < 0) {
+            ++handed;
+            continue;
+        }
+        bool hit = false;
+        for (int i = 0; i < nc; ++i) {
+            hit = hit || max_angle_diff(c[i].q, q) < 1e-9;
+            ++total;
+            exact += max_abs_pose_diff(R, p, mdh_fk(c[i].q, kUr5)) < 1e-9;
+        }
+        found += hit;
+    }
+    check(found == n - handed && exact == total && handed < n / 50,
+          "UR5 closed form: exact candidates, the generating configuration among them",
+          fmt("found %g, exact %g of the rest, %g handed to the scan", found, exact, handed));
+}
+
 int main() {
     std::mt19937_64 rng(20240606);
     const HsrSetup s = hsr_setup();
@@ -948,6 +988,7 @@ int main() {
         test_dense(rng);
         test_diagnose(s, rng);
         test_numeric(rng);
+        test_three_parallel(rng);
         test_class("random DH (general 6R elimination)", kRandomDh, SolverKind::General, rng, 150);
         test_class("spherical wrist, general shoulder (Pieper)", kPieperWrist, SolverKind::Pieper, rng, 300);
         test_class("spherical shoulder, general wrist (Pieper, reversed)", kPieperShoulder, SolverKind::Pieper, rng,

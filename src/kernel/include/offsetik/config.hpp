@@ -99,7 +99,7 @@
     X(int, GENERAL_TRIALS, 12, "arrangements self-tested at most (best scores first)") \
     X(double, GENERAL_SCORE_MIN, 1e-8, "pivot ratio at true roots below which an arrangement is degenerate") \
     X(double, PIEPER_MEET_TOL, 1e-9, "m per m of reach, three axes this close to one point meet (Pieper)") \
-    X(double, THREE_PARALLEL_EDGE, 1e-3, "rad (or rad²), a closed-form subproblem this near its edge hands the pose to the θ6 search") \
+    X(double, THREE_PARALLEL_EDGE, 1e-4, "rad (or rad²), a closed-form subproblem this near its edge hands the pose to the θ6 search") \
     X(double, PIEPER_NEAR_WRIST, 1e-3, "|w6 turned by the wrist, across w4| below which the wrist is near singular (Pieper)") \
     X(double, PIEPER_EXCESS, 1e-6, "relative, a subproblem out of range by more has no real root (Pieper)")
 
