@@ -128,6 +128,7 @@ def check_arm(name, n, n_oracle, seed):
     T = chain.fk(Q)
     gen_miss, bad, incomplete, t_all = 0, 0, 0, []
     miss = spurious = nearest_bad = total_oracle = 0
+    cases = []  # (pose index, what, detail) of every miss, spurious solution and nearest violation
     for k, (q, t) in enumerate(zip(Q, T)):
         t0 = time.perf_counter()
         res = arm.ik_all(t)
@@ -142,8 +143,15 @@ def check_arm(name, n, n_oracle, seed):
         if k < n_oracle:
             oracle = O.in_limit_solutions(chain, t, n_starts=300, rng=rng, extra_starts=q)
             total_oracle += len(oracle)
-            miss += sum(1 for o in oracle if not any(O.same_mod_2pi(o, r.q, 1e-6) for r in res))
-            spurious += sum(1 for r in res if not any(O.same_mod_2pi(o, r.q, 1e-6) for o in oracle))
+            for o in oracle:
+                if not any(O.same_mod_2pi(o, r.q, 1e-6) for r in res):
+                    miss += 1
+                    cases.append((k, "missed", O.wrap(o).round(6).tolist()))
+            for r in res:
+                if not any(O.same_mod_2pi(o, r.q, 1e-6) for o in oracle):
+                    spurious += 1
+                    near = min((float(O.angle_diff(o, r.q).max()) for o in oracle), default=math.inf)
+                    cases.append((k, "spurious", f"{r.q.round(6).tolist()} (nearest oracle solution {near:.2e} rad away)"))
             reps = [x for o in oracle for x in _turns(O.wrap(o), arm.lower, arm.upper)]
             for scale in (0.02, 0.6):
                 ref = q + rng.normal(0.0, scale, 6)
@@ -153,11 +161,13 @@ def check_arm(name, n, n_oracle, seed):
                 best = min((float(np.linalg.norm(x - ref)) for x in reps), default=math.inf)
                 if not (r.success and r.complete and np.linalg.norm(r.q - ref) <= best + 1e-9):
                     nearest_bad += 1
+                    cases.append((k, "nearest", f"ref {ref.round(6).tolist()}: got {r.q.round(6).tolist()} at "
+                                  f"{np.linalg.norm(r.q - ref):.6g}, oracle's nearest at {best:.6g} ({r.reason.value})"))
     return {"arm": name, "method": arm.solver_class.method, "label": arm.solver_class.label,
             "n": n, "generating_missed": gen_miss, "bad": bad, "incomplete": incomplete,
             "oracle_poses": min(n, n_oracle), "oracle_solutions": total_oracle, "missed": miss,
             "spurious": spurious, "nearest_violations": nearest_bad,
-            "ik_all_median_us": 1e6 * float(np.median(t_all))}
+            "ik_all_median_us": 1e6 * float(np.median(t_all)), "cases": cases}
 
 
 def check_band(name, joint, n, seed):
@@ -207,6 +217,8 @@ def main(argv=None) -> int:
                      f"{r['missed']} | {r['spurious']} | {r['nearest_violations']} | "
                      f"{r['ik_all_median_us']:.0f} µs |")
         print(lines[-1], flush=True)
+        for k, what, detail in r["cases"][:20]:
+            print(f"    pose {k}: {what} {detail}", flush=True)
     if args.band:
         lines += ["", "## Near-singular bands (distance 1e-10 … 1e-7 from a singular configuration)", "",
                   "| arm | joint moved to its singular value | poses | none within 1e-3 rad | empty "

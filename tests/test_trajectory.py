@@ -228,7 +228,9 @@ def test_without_q_start_the_start_that_carries_the_whole_path_is_taken(ur5):
         if not res.start.startswith("default"):
             chosen += 1
             assert "carries the path furthest (the whole path" in res.start
-            assert res.start.split(":")[0] in ("scan", "virtual")
+            # a branch of the whole solution set: the UR5's closed form, or the
+            # scan/virtual seeds of the poses it hands to the θ6 search
+            assert res.start.split(":")[0] in ("closed", "scan", "virtual")
     assert chosen >= 1  # the default branch did not carry every one of them
 
 
