@@ -16,7 +16,16 @@ Kinds of entry:
 ``path``
     a whole trajectory per call (mode ``path``).
 ``batch``
-    many poses per call (offsetik's batch API), modes ``cold``, ``warm``, ``all``.
+    many poses per call (offsetik's batch API: modes ``cold``, ``warm``, ``fast``, ``all``;
+    EAIK's ``IK_batched``: ``all``).
+
+Each entry is built for one arm (a ``Context`` of ``scripts/bench.py``: the HSR-BR606, the
+UR5 or the FANUC CRX-10iA) and lists the arms it applies to (:attr:`Entry.arms`); the
+HSR-BR606's Robotics Toolbox, TRAC-IK, Pinocchio, ikpy and ssik adapters are written for its
+MDH table and URDF only.  The subproblem and DH peers (EAIK, ik-geo, py-ikgeo-kinematics,
+ikdh) are built from the arm's joint lines at q = 0, and a set-up check solves a few probe
+poses: a peer that knows no method for the arm, or whose answers do not reproduce the
+probes, is :class:`Unavailable` for that arm with the reason.
 
 Units: metres and radians everywhere (peers that use other units are converted in ``bind``
 and ``extract``, outside the timed call).
@@ -26,6 +35,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 import warnings
 
 import numpy as np
@@ -69,6 +79,10 @@ def _version(dist: str) -> str:
         return md.version(dist)
     except md.PackageNotFoundError:
         return "not installed"
+
+
+#: The arms of the benchmark (:attr:`Context.key`).
+ALL_ARMS = ("hsr", "ur5", "crx")
 
 
 # ============================================================================ numpy kinematics
@@ -183,6 +197,17 @@ class Entry:
     note = ""
     #: Row labels that differ by mode.
     mode_labels: dict = {}
+    #: The arms (:attr:`Context.key`) this entry can be built for.
+    arms: tuple[str, ...] = ("hsr",)
+    #: The ``--peers`` key that selects it (default: :attr:`key`).
+    group = ""
+    #: Whether it runs in the per-arm target runs (alternating blocks), not only in the
+    #: HSR-BR606's interleaved workloads.
+    in_targets = False
+    #: Whether its every-solution answers are already within the joint limits; when not,
+    #: each joint of each answer is moved by whole turns into the limits where it can be
+    #: (an answer with no in-limit equivalent is counted as outside the limits, not wrong).
+    applies_limits = True
 
     def setup(self, ctx) -> None:
         """Import and build the solver (not timed).  Raise :class:`Unavailable` on failure."""
@@ -202,6 +227,11 @@ class Entry:
     def version(self) -> str:
         return _version(self.library) if self.library else ""
 
+    @property
+    def select(self) -> str:
+        """The ``--peers`` key of this entry."""
+        return self.group or self.key
+
 
 # ---------------------------------------------------------------------------- offsetik
 class OffsetikIK(Entry):
@@ -210,6 +240,8 @@ class OffsetikIK(Entry):
     library = "offsetik"
     modes = ("cold", "warm")
     ours = True
+    arms = ALL_ARMS
+    in_targets = True
 
     def setup(self, ctx):
         self.arm = ctx.arm
@@ -246,6 +278,8 @@ class OffsetikAll(Entry):
     kind = "all"
     modes = ("all",)
     ours = True
+    arms = ALL_ARMS
+    in_targets = True
 
     def setup(self, ctx):
         self.arm = ctx.arm
@@ -283,9 +317,12 @@ class OffsetikBatch(Entry):
     label = "offsetik batch API"
     library = "offsetik"
     kind = "batch"
-    modes = ("cold", "warm", "all")
+    modes = ("cold", "warm", "fast", "all")
     ours = True
+    arms = ALL_ARMS
+    in_targets = True
     mode_labels = {m: "offsetik batch API (one call ÷ N poses)" for m in ("cold", "warm", "all")}
+    mode_labels["fast"] = "offsetik batch API, `nearest=False` (one call ÷ N poses)"
 
     def setup(self, ctx):
         arm = ctx.arm
@@ -310,6 +347,7 @@ class OffsetikBatch(Entry):
             self._all = functools.partial(batch.ik_all_batch, arm)
             self.note = ("`offsetik.batch.ik_batch(arm, poses, q_ref)` / `ik_all_batch(arm, poses)` "
                          f"(Arm.{' / Arm.'.join(missing)} not there yet), one call per workload")
+        self._fast = functools.partial(self._ik, nearest=False)
         r = self._ik(ctx.probe[None])
         self.extract_batch(r, 1, "cold")
         self.extract_batch(self._all(ctx.probe[None]), 1, "all")
@@ -319,6 +357,8 @@ class OffsetikBatch(Entry):
             return self._all, (poses,)
         if mode == "cold":
             return self._ik, (poses,)
+        if mode == "fast":
+            return self._fast, (poses, guesses)
         return self._ik, (poses, guesses)
 
     @staticmethod
@@ -329,7 +369,8 @@ class OffsetikBatch(Entry):
         return np.asarray(item, dtype=float), True
 
     def extract_batch(self, raw, n: int, mode: str):
-        """Per pose: (q, claimed) for ``cold``/``warm``, (list of q, claimed) for ``all``."""
+        """Per pose: (q, claimed) for ``cold``/``warm``/``fast``, (list of q, claimed) for
+        ``all``."""
         if mode == "all" and hasattr(raw, "solutions_for"):
             if len(raw) != n:
                 raise Unavailable(f"batch API returned {len(raw)} answers for {n} poses")
@@ -373,6 +414,7 @@ class RtbIkLM(Entry):
     key = "rtb_lm"
     label = "RTB `ik_LM` (C++)"
     library = "roboticstoolbox-python"
+    in_targets = True
     note = (f"`ets().ik_LM(T, q0, tol={RTB_TOL:g})`, defaults otherwise (ilimit 30, slimit 100, "
             "joint_limits=True, method 'chan'); cold = no q0 (its own random restarts)")
 
@@ -393,6 +435,7 @@ class RtbIkineLM(RtbIkLM):
     key = "rtb_ikine"
     label = "RTB `ikine_LM` (Python)"
     max_n = 200
+    in_targets = False
     note = (f"`ets().ikine_LM(T, q0, tol={RTB_TOL:g})`, defaults otherwise; cold = no q0; "
             "slow, so it runs on an evenly spaced subset of at most 200 poses per workload "
             "(on trajectories, warm = its own answer at the previous pose of that subset)")
@@ -729,7 +772,430 @@ class CRX:
         return "\n".join(lines)
 
 
+# ============================================================================ geometry of an arm
+def hp_vectors(axes: np.ndarray, points: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """The (7, 3) offsets of the subproblem libraries (EAIK, IK-Geo): base → point of axis 1,
+    point of axis i → point of axis i+1, point of axis 6 → tool, in the base frame at q = 0."""
+    return np.vstack([points[0], np.diff(points, axis=0), M[:3, 3] - points[5]])
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def _signed_angle(u: np.ndarray, v: np.ndarray, axis: np.ndarray) -> float:
+    return math.atan2(float(np.dot(np.cross(u, v), axis)), float(np.dot(u, v)))
+
+
+def _normal_to(z: np.ndarray) -> np.ndarray:
+    t = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    return _unit(np.cross(z, t))
+
+
+#: Below this (m, or the sine of an angle) two axis lines meet, or are parallel, when the
+#: standard DH table of an arm is read from its axis lines (:func:`dh_from_lines`).
+DH_LINE_TOL = 1e-10
+
+
+def dh_from_lines(axes: np.ndarray, points: np.ndarray, M: np.ndarray):
+    """Standard Denavit–Hartenberg table of an arm given by its joint lines at q = 0.
+
+    Returns ``(a, d, alpha, theta, B, tool)`` (metres, radians) with
+    ``fk(q) = B · Π_i RotZ(theta_i + q_i) TransZ(d_i) TransX(a_i) RotX(alpha_i) · tool``:
+    frame i − 1's z is axis i, x_i lies along the common normal of axes i and i + 1 (through
+    the previous origin when they are parallel), frame 6 is frame 5 turned by q6.  For ikdh,
+    which takes a DH table; the benchmark checks the table's FK against the arm's before use.
+    """
+    z = [_unit(np.asarray(a, dtype=float)) for a in axes]
+    p = [np.asarray(x, dtype=float) for x in points]
+    o, x, zz = [None] * 7, [None] * 7, [None] * 7
+    zz[0] = z[0]
+    n01 = np.cross(z[0], z[1])
+    if np.linalg.norm(n01) > DH_LINE_TOL:
+        t0 = np.dot(np.cross(p[1] - p[0], z[1]), n01) / (n01 @ n01)
+        o[0] = p[0] + t0 * z[0]
+    else:
+        o[0] = p[0]
+    feet = []
+    for k in range(1, 6):
+        zp, op, zk, pk = zz[k - 1], o[k - 1], z[k], p[k]
+        n = np.cross(zp, zk)
+        if np.linalg.norm(n) > DH_LINE_TOL:
+            dv = pk - op
+            c = op + np.dot(np.cross(dv, zk), n) / (n @ n) * zp
+            ok = pk + np.dot(np.cross(dv, zp), n) / (n @ n) * zk
+            xk = _unit(ok - c) if np.linalg.norm(ok - c) > DH_LINE_TOL else _unit(n)
+        else:
+            c = op
+            ok = pk + np.dot(op - pk, zk) * zk
+            if np.linalg.norm(ok - c) > DH_LINE_TOL:
+                xk = _unit(ok - c)
+            else:
+                xk = x[k - 1] if x[k - 1] is not None else _normal_to(zp)
+        if k == 1 and x[0] is None:
+            x[0] = xk  # theta_1 = 0
+        feet.append(c)
+        o[k], x[k], zz[k] = ok, xk, zk
+    if x[0] is None:
+        x[0] = _normal_to(zz[0])
+    o[6], x[6], zz[6] = o[5], x[5], zz[5]
+    a, d, alpha, theta = (np.zeros(6) for _ in range(4))
+    for k in range(1, 7):
+        c = feet[k - 1] if k <= 5 else o[5]
+        d[k - 1] = float(np.dot(c - o[k - 1], zz[k - 1]))
+        a[k - 1] = float(np.dot(o[k] - c, x[k]))
+        theta[k - 1] = _signed_angle(x[k - 1], x[k], zz[k - 1])
+        alpha[k - 1] = _signed_angle(zz[k - 1], zz[k], x[k])
+
+    def frame(k):
+        F = np.eye(4)
+        F[:3, 0], F[:3, 1], F[:3, 2], F[:3, 3] = x[k], np.cross(zz[k], x[k]), zz[k], o[k]
+        return F
+
+    return a, d, alpha, theta, frame(0), np.linalg.solve(frame(6), M)
+
+
+def axis_relations(axes: np.ndarray, points: np.ndarray, tol: float = 1e-9):
+    """(parallel, intersecting) for the five consecutive axis pairs, and whether axes 4, 5, 6
+    meet at one point (a spherical wrist)."""
+    par, inter = [], []
+    for i in range(5):
+        n = np.cross(axes[i], axes[i + 1])
+        d = points[i + 1] - points[i]
+        if np.linalg.norm(n) < tol:
+            par.append(True)
+            inter.append(bool(np.linalg.norm(np.cross(d, axes[i])) < tol))
+        else:
+            par.append(False)
+            inter.append(bool(abs(np.dot(d, n)) / np.linalg.norm(n) < tol))
+    A = np.array([np.eye(3) - np.outer(w, w) for w in axes[3:]])
+    c = np.linalg.lstsq(A.reshape(9, 3), np.concatenate(
+        [Ai @ pi for Ai, pi in zip(A, points[3:])]), rcond=None)[0]
+    spherical = all(np.linalg.norm((np.eye(3) - np.outer(w, w)) @ (c - pi)) < 1e-9
+                    for w, pi in zip(axes[3:], points[3:]))
+    return par, inter, spherical
+
+
+def _probe_check(entry, ctx, solve, n_needed: int = 1) -> None:
+    """Raise :class:`Unavailable` unless ``solve(T, q)`` (q: the configuration that made the
+    pose) gives, on ``ctx.probes``, at least one answer that reproduces the pose (by the arm's
+    independent FK) on ``n_needed`` poses."""
+    good = 0
+    for T, q in zip(ctx.probes, ctx.probe_qs):
+        try:
+            qs = solve(T, q)
+        except BaseException as exc:  # noqa: BLE001  (Rust panics are BaseExceptions)
+            if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+                raise
+            raise Unavailable(f"fails on this arm: {type(exc).__name__}: {exc}") from None
+        if any(ctx.fk_ok(x, T) for x in qs):
+            good += 1
+    if good < n_needed:
+        raise Unavailable(f"returns no solution that reproduces the pose on {len(ctx.probes)} "
+                          f"probe poses of this arm ({getattr(entry, 'solver_name', '')})")
+
+
+# ---------------------------------------------------------------------------- EAIK
+class EAIK(Entry):
+    """EAIK (Ostermeier et al.): the subproblem decomposition found at set-up, C++."""
+
+    key = "eaik"
+    label = "EAIK `IK`"
+    library = "eaik"
+    kind = "all"
+    modes = ("all",)
+    arms = ALL_ARMS
+    in_targets = True
+    applies_limits = False
+    note = ("`eaik.pybindings.EAIK.Robot(H, P, R6T, [], True)` from the joint lines at q = 0 "
+            "(`HPRobot` with the tool's rotation), `calculate_IK(T)` called directly; every "
+            "solution it returns that is not flagged least-squares (`is_LS`)")
+
+    def setup(self, ctx):
+        try:
+            from eaik.pybindings import EAIK as lib
+        except Exception as exc:
+            raise Unavailable(f"eaik does not import: {type(exc).__name__}: {exc}")
+        self.robot = lib.Robot(ctx.axes.T, hp_vectors(ctx.axes, ctx.points, ctx.M).T,
+                               ctx.M[:3, :3], [], True)
+        self.solver_name = self.robot.get_kinematic_family()
+        if not self.robot.has_known_decomposition():
+            raise Unavailable(f"EAIK knows no subproblem decomposition for this arm "
+                              f"(family '{self.solver_name}')")
+        _probe_check(self, ctx, lambda T, q: self.extract(self.robot.calculate_IK(T))[0])
+
+    def bind(self, mode, T, guess, rng):
+        return self.robot.calculate_IK, (T,)
+
+    def extract(self, raw):
+        Q = np.asarray(raw.Q, dtype=float).reshape(-1, 6)
+        ls = np.asarray(raw.is_LS, dtype=bool).reshape(-1)
+        return [q for q, l in zip(Q, ls) if not l], True
+
+
+class EAIKBatch(EAIK):
+    """EAIK's ``calculate_IK_batched`` on one worker thread."""
+
+    key = "eaik_batch"
+    group = "eaik"
+    label = "EAIK `IK_batched`, 1 thread"
+    kind = "batch"
+    modes = ("all",)
+    note = ("`Robot.calculate_IK_batched(list_of_poses, 1)` (what `IK_batched(poses, "
+            "num_worker_threads=1)` calls; the list is built outside the timed call), one call "
+            "per workload")
+
+    def setup(self, ctx):
+        super().setup(ctx)
+        self.extract_batch(self.robot.calculate_IK_batched([ctx.probe], 1), 1, "all")
+
+    def bind(self, mode, poses, guesses, rng):
+        return self.robot.calculate_IK_batched, ([T for T in poses], 1)
+
+    def extract_batch(self, raw, n: int, mode: str):
+        if len(raw) != n:
+            raise Unavailable(f"IK_batched returned {len(raw)} answers for {n} poses")
+        return [self.extract(r) for r in raw]
+
+
+# ---------------------------------------------------------------------------- IK-Geo (Rust)
+class IKGeo(Entry):
+    """ik-geo, the Rust port of IK-Geo, with the family chosen from the axis geometry.
+
+    Its Python binding reads and returns rotation matrices transposed (checked at set-up
+    against its own ``forward_kinematics``), and its FK has no tool rotation: the target given
+    to it is ``(R Mᵀ)ᵀ, p`` with M the tool's rotation at q = 0, computed outside the timed call.
+    """
+
+    key = "ikgeo"
+    label = "ik-geo (Rust) `get_ik`"
+    library = "ik-geo"
+    kind = "all"
+    modes = ("all",)
+    arms = ALL_ARMS
+    in_targets = True
+    applies_limits = False
+    note = ("`ik_geo.Robot.<family>(H, P)` with the family picked from the axes (parallel / "
+            "intersecting pairs, spherical wrist), `get_ik(R, p)` called directly with the "
+            "target's rotation expressed for its tool-less FK and transposed (its binding's "
+            "convention, checked at set-up); every solution not flagged least-squares")
+
+    def _family(self, ctx) -> str:
+        par, inter, spherical = axis_relations(ctx.axes, ctx.points)
+        if spherical:
+            if par[1]:
+                return "spherical_two_parallel"
+            if inter[1]:
+                return "spherical_two_intersecting"
+            return "spherical"
+        if par[1] and par[2]:
+            return "three_parallel_two_intersecting" if inter[4] else "three_parallel"
+        if par[1] or par[2]:
+            return "two_parallel"
+        if sum(inter) >= 2:
+            return "two_intersecting"
+        return "gen_six_dof"
+
+    def setup(self, ctx):
+        try:
+            import ik_geo
+        except Exception as exc:
+            raise Unavailable(f"ik-geo does not import: {type(exc).__name__}: {exc}")
+        self.solver_name = self._family(ctx)
+        self.robot = getattr(ik_geo.Robot, self.solver_name)(
+            ctx.axes, hp_vectors(ctx.axes, ctx.points, ctx.M))
+        self.MR = ctx.M[:3, :3].copy()
+        # a family that does not fit panics in Rust: one line of message, not a backtrace
+        os.environ["RUST_BACKTRACE"] = "0"
+        Rf, pf = self.robot.forward_kinematics(list(ctx.probe_q))
+        T = ctx.probe
+        if np.abs(np.asarray(Rf).T @ self.MR - T[:3, :3]).max() > 1e-9 or \
+                np.abs(np.asarray(pf) - T[:3, 3]).max() > 1e-9:
+            raise Unavailable("its forward kinematics does not match the arm's (convention "
+                              "changed?)")
+        _probe_check(self, ctx, lambda T, q: self.extract(self.robot.get_ik(*self._target(T)))[0])
+
+    def _target(self, T):
+        return np.ascontiguousarray((T[:3, :3] @ self.MR.T).T), np.ascontiguousarray(T[:3, 3])
+
+    def bind(self, mode, T, guess, rng):
+        return self.robot.get_ik, self._target(T)
+
+    def extract(self, raw):
+        return [np.asarray(q, dtype=float) for q, ls in raw if not ls], True
+
+
+# ---------------------------------------------------------------------------- py-ikgeo-kinematics
+class PyIKGeo(Entry):
+    """py-ikgeo-kinematics (IK-Geo in Rust, py-opw-kinematics' interface)."""
+
+    key = "pyikgeo"
+    label = "py-ikgeo-kinematics `inverse`"
+    library = "py-ikgeo-kinematics"
+    kind = "all"
+    modes = ("all",)
+    arms = ALL_ARMS
+    in_targets = True
+    applies_limits = False
+    note = ("`Robot(KinematicModel(H, P), degrees=False)`; its extension's `inverse(T, None, "
+            "None)` called directly (the `Robot.inverse` wrapper only converts a scipy "
+            "`RigidTransform` to this matrix), the target's rotation expressed for its "
+            "tool-less FK outside the timed call; every solution it returns")
+
+    def setup(self, ctx):
+        try:
+            import py_ikgeo_kinematics as pk
+        except Exception as exc:
+            raise Unavailable(f"py-ikgeo-kinematics does not import: {type(exc).__name__}: {exc}")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the "general" family's warning: family is shown
+            robot = pk.Robot(pk.KinematicModel(ctx.axes.T, hp_vectors(ctx.axes, ctx.points, ctx.M).T),
+                             degrees=False)
+        self.solver_name = robot.family
+        self.inner = robot._robot
+        self.MR = ctx.M[:3, :3].copy()
+        f = np.asarray(self.inner.forward(tuple(ctx.probe_q), None))
+        if np.abs(f - self._target(ctx.probe)).max() > 1e-9:
+            raise Unavailable("its forward kinematics does not match the arm's")
+        _probe_check(self, ctx, lambda T, q: self.extract(
+            self.inner.inverse(self._target(T), None, None))[0])
+
+    def _target(self, T):
+        Tc = np.array(T, dtype=float)
+        Tc[:3, :3] = T[:3, :3] @ self.MR.T
+        return Tc
+
+    def bind(self, mode, T, guess, rng):
+        return self.inner.inverse, (self._target(T), None, None)
+
+    def extract(self, raw):
+        return [np.asarray(q, dtype=float) for q in raw], True
+
+
+# ---------------------------------------------------------------------------- ikdh
+class IKDH(Entry):
+    """ikdh: the Husty–Pfurner algebraic solution of the general 6R (every solution)."""
+
+    key = "ikdh"
+    label = "ikdh `solve` (Husty–Pfurner)"
+    library = "ikdh"
+    kind = "all"
+    modes = ("all",)
+    arms = ALL_ARMS
+    in_targets = True
+    max_n = 200
+    note = ("`Solver(DHTable(a, d, alpha, theta), JointLimits(limits))` with the standard DH "
+            "table read from the joint lines (its FK checked against the arm's), `solve(T', "
+            "expand_wraps)` with T' = B⁻¹ T tool⁻¹ computed outside the timed call; "
+            "`expand_wraps` only where a joint's range is not inside or around ±180° (HSR joint "
+            "3); slow (tens of ms), so at most 200 evenly spaced poses per workload")
+
+    def _build(self, ctx):
+        try:
+            import ikdh
+        except Exception as exc:
+            raise Unavailable(f"ikdh does not import: {type(exc).__name__}: {exc}")
+        a, d, alpha, theta, B, tool = dh_from_lines(ctx.axes, ctx.points, ctx.M)
+        self.table = ikdh.DHTable(list(a), list(d), list(alpha), list(theta))
+        for q in [ctx.probe_q] + [np.zeros(6)]:
+            F = B @ ikdh.forward_kin(self.table, np.degrees(q)) @ tool
+            if np.abs(F - ctx.fk(q)).max() > 1e-9:
+                raise Unavailable("the DH table read from the joint lines does not reproduce "
+                                  "the arm's FK")
+        lo, hi = np.degrees(ctx.lower), np.degrees(ctx.upper)
+        self.solver = ikdh.Solver(self.table, ikdh.JointLimits(
+            [(float(x), float(y)) for x, y in zip(lo, hi)]))
+        self.Binv, self.tool_inv = np.linalg.inv(B), np.linalg.inv(tool)
+        inside = (ctx.lower >= -math.pi) & (ctx.upper <= math.pi)
+        around = (ctx.lower <= -math.pi) & (ctx.upper >= math.pi)
+        self.wraps = bool(not np.all(inside | around))
+        self.solver_name = f"DH a={np.round(a, 4).tolist()}, d={np.round(d, 4).tolist()}"
+
+    def setup(self, ctx):
+        self._build(ctx)
+        _probe_check(self, ctx, lambda T, q: self.extract(self.solver.solve(self._ee(T), self.wraps))[0])
+
+    def _ee(self, T):
+        return np.ascontiguousarray(self.Binv @ T @ self.tool_inv)
+
+    def bind(self, mode, T, guess, rng):
+        return self.solver.solve, (self._ee(T), self.wraps)
+
+    def extract(self, raw):
+        return [np.radians(np.asarray(q, dtype=float)) for q in raw], True
+
+
+class IKDHSeed(IKDH):
+    """ikdh's ``solve_from_seed``: damped Newton from a guess (one solution)."""
+
+    key = "ikdh_seed"
+    group = "ikdh"
+    label = "ikdh `solve_from_seed`"
+    kind = "one"
+    modes = ("warm",)
+    max_n = None
+    note = ("`Solver.solve_from_seed(T', degrees(q_ref))` (damped Newton, default max_iter 100, "
+            "within its limits), the same T' as `solve`")
+
+    def setup(self, ctx):
+        self._build(ctx)
+        _probe_check(self, ctx, lambda T, q: [self.extract(self.solver.solve_from_seed(
+            self._ee(T), np.degrees(q + 0.01)))[0]])
+
+    def bind(self, mode, T, guess, rng):
+        return self.solver.solve_from_seed, (self._ee(T), np.degrees(guess))
+
+    def extract(self, raw):
+        if not raw:
+            return None, False
+        return np.radians(np.asarray(raw[0], dtype=float)), True
+
+
+# ---------------------------------------------------------------------------- crx_kinematics
+class CRXKinematics(Entry):
+    """crx_kinematics on its own FANUC CRX (see :class:`CRX`)."""
+
+    key = "crx"
+    label = "crx_kinematics"
+    library = "crx-kinematics"
+    kind = "all"
+    modes = ("all", "warm")
+    arms = ("crx",)
+    in_targets = True
+    applies_limits = False
+    mode_labels = {"all": "crx_kinematics `ik`", "warm": "crx_kinematics `ik_closest`"}
+    note = ("`Crx.crx10ia().ik(T_mm)` (every solution; millimetres and controller degrees, "
+            "converted outside the timed call); warm = `ik_closest(T_mm, J_ref)`")
+
+    def setup(self, ctx):
+        if ctx.crx is None:
+            raise Unavailable("needs crx_kinematics' own arm")
+        self.crx = ctx.crx
+        self.solver_name = ctx.crx.model
+
+    def _mm(self, T):
+        Tm = np.array(T, dtype=float)
+        Tm[:3, 3] *= 1e3
+        return Tm
+
+    def bind(self, mode, T, guess, rng):
+        if mode == "warm":
+            return self.crx.robot.ik_closest, (self._mm(T), self.crx.to_controller(guess))
+        return self.crx.robot.ik, (self._mm(T),)
+
+    def extract(self, raw):
+        return [self.crx.to_geometric(J) for J in np.asarray(raw, dtype=float).reshape(-1, 6)], True
+
+    def extract_mode(self, mode, raw):
+        if mode != "warm":
+            return self.extract(raw)
+        if raw is None:
+            return None, False
+        return self.crx.to_geometric(raw.joints), True
+
+
 # ---------------------------------------------------------------------------- registry
 OURS = (OffsetikIK, OffsetikIKFast, OffsetikAll, OffsetikTrack, OffsetikBatch)
-PEERS = (RtbIkLM, RtbIkineLM, TracIK, PinocchioCLIK, IKPy, SSIK, SSIKFromURDF)
-PEER_KEYS = tuple(p.key for p in PEERS) + ("crx",)
+PEERS = (RtbIkLM, RtbIkineLM, TracIK, PinocchioCLIK, IKPy, SSIK, SSIKFromURDF,
+         EAIK, EAIKBatch, IKGeo, PyIKGeo, IKDH, IKDHSeed, CRXKinematics)
+PEER_KEYS = tuple(dict.fromkeys(p.group or p.key for p in PEERS))
