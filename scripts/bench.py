@@ -1159,7 +1159,7 @@ def evaluate_targets(arms: dict, completeness: dict) -> list[dict]:
         missing = [r for r in rows_p if r not in dict(cands)]
         if not good:
             d.update(verdict="not measured", ours_us=o["median_us"], note="no baseline: "
-                     + "; ".join(excluded + [f"{r} not run" for r in missing]))
+                     + "; ".join(excluded + [f"{arm_p} {r} not run" for r in missing]))
             out.append(d)
             continue
         best_row, p = min(good, key=lambda t: t[1]["median_us"])
@@ -1173,6 +1173,9 @@ def evaluate_targets(arms: dict, completeness: dict) -> list[dict]:
             ours_ok, ours_why = o["in_limits"] == 1.0, \
                 f"offsetik solved within limits {fmt_pct(o['in_limits'])}"
         notes = [ours_why]
+        for who, st in (("offsetik", o), (best_row.split(":")[0], p)):
+            if st.get("batch"):
+                notes.append(f"{who} {1e6 / st['median_us']:,.0f} poses/s")
         if row_o.endswith(":all") and best_row.endswith(":all"):
             notes.append(f"solutions found: offsetik {o['total_solutions']}, "
                          f"{best_row.split(':')[0]} {p['total_solutions']} (union "
@@ -1180,7 +1183,7 @@ def evaluate_targets(arms: dict, completeness: dict) -> list[dict]:
         if excluded:
             notes.append("not a baseline: " + "; ".join(excluded))
         if missing:
-            notes.append("not run: " + ", ".join(missing))
+            notes.append(f"not run on the {arm_p}: " + ", ".join(missing))
         if need is None:
             met, verdict = None, "reference"
         else:
