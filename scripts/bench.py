@@ -875,7 +875,7 @@ def run_all(args, ctx, entries, log):
                 for mode in e.modes:
                     if wl.name == "rect" and e.key == "ssik_urdf":
                         continue
-                    jobs.append(Job(e, mode, evenly(n, e.max_n)))
+                    jobs.append(Job(e, mode, evenly(n, slow_cap(e, args))))
         run_pointwise(wl, jobs, args, log)
         res = {"title": wl.title, "points": n, "rows": {}}
         for job in jobs:
@@ -915,6 +915,11 @@ def run_all(args, ctx, entries, log):
 ARM_SEEDS = {"hsr": 101, "ur5": 102, "crx": 103}
 
 
+def slow_cap(e, args) -> int | None:
+    """Poses at most for a slow peer (its own cap and ``--max-slow``), None for the others."""
+    return None if e.max_n is None else min(e.max_n, args.max_slow)
+
+
 def target_jobs(entries, wl: Workload, args) -> tuple[list[Job], list[Job]]:
     """The jobs of an arm's target run: (per-pose calls, batch calls)."""
     n = len(wl.poses)
@@ -922,10 +927,9 @@ def target_jobs(entries, wl: Workload, args) -> tuple[list[Job], list[Job]]:
     for e in entries:
         if not e.in_targets:
             continue
-        cap = None if e.max_n is None else min(e.max_n, args.max_slow)
         for mode in e.modes:
             if e.kind in ("one", "all"):
-                one.append(Job(e, mode, evenly(n, cap)))
+                one.append(Job(e, mode, evenly(n, slow_cap(e, args))))
             elif e.kind == "batch":
                 batch.append(Job(e, mode, np.ones(n, bool)))
     return one, batch
@@ -1611,8 +1615,8 @@ def parse_args(argv):
     ap.add_argument("--batch-reps", type=int, default=None,
                     help=f"calls of each batch API per round (default {BATCH_REPS}, --quick 2)")
     ap.add_argument("--max-slow", type=int, default=None,
-                    help="poses at most for the slow peers (ikdh `solve`, ikpy, RTB "
-                         "`ikine_LM`: their own caps, default 200; --quick 20)")
+                    help="poses at most per workload for the slow peers (ikdh `solve`, ikpy, "
+                         "RTB `ikine_LM`), below their own caps (default 200; --quick 20)")
     ap.add_argument("--completeness", type=int, default=None,
                     help="poses per robot for scripts/check_completeness.py (HSR-BR606, UR5; "
                          "default 10000, --quick 200; 0 skips it)")
