@@ -1,0 +1,152 @@
+"""The arm's visual geometry: the URDF's meshes found (``package://`` folders), made drawable
+by meshcat, reduced like the arm's model, and the kinematic skeleton drawn when meshes are
+missing."""
+
+from __future__ import annotations
+
+import os
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from ..caller import warn
+from ..errors import ViewerError
+from .style import _ARM_RGBA, _JOINT_RGBA, _rotation_z_to
+
+__all__ = ["MeshNotFoundWarning"]
+
+class MeshNotFoundWarning(UserWarning):
+    """A visual mesh of the URDF could not be found; the arm is drawn as a skeleton."""
+
+
+
+# ============================================================================ geometry
+def _package_roots(urdf_path: Path, package_dirs) -> list[Path]:
+    """Folders that may hold ``package://NAME/...``: the given ones, ROS_PACKAGE_PATH, and the
+    URDF's ancestors (a package usually sits above its ``urdf/`` folder)."""
+    roots = [Path(d) for d in package_dirs or ()]
+    roots += [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+    roots += list(urdf_path.parent.parents)
+    return roots
+
+
+def _resolve_mesh(filename: str, urdf_dir: Path, roots: list[Path]) -> Path | None:
+    if filename.startswith("package://"):
+        rest = filename[len("package://"):]
+        for root in roots:
+            if (root / rest).is_file():
+                return (root / rest).resolve()
+        return None
+    path = Path(filename[len("file://"):] if filename.startswith("file://") else filename)
+    if not path.is_absolute():
+        path = urdf_dir / path
+    return path.resolve() if path.is_file() else None
+
+
+def _visual_urdf(urdf_path: Path, package_dirs) -> tuple[str, list[str], bool]:
+    """The URDF text with every mesh path made absolute and visuals whose mesh is missing
+    removed; the missing meshes (``"link: filename"``); whether any visual is left."""
+    tree = ET.parse(urdf_path)
+    roots = _package_roots(urdf_path, package_dirs)
+    missing = []
+    kept = 0
+    for link in tree.getroot().iter("link"):
+        for visual in list(link.findall("visual")):
+            mesh = visual.find("geometry/mesh")
+            if mesh is not None:
+                found = _resolve_mesh(mesh.get("filename", ""), urdf_path.parent, roots)
+                if found is None:
+                    missing.append(f"{link.get('name')}: {mesh.get('filename')}")
+                    link.remove(visual)
+                    continue
+                mesh.set("filename", str(found))
+            kept += 1
+    return ET.tostring(tree.getroot(), encoding="unicode"), missing, kept > 0
+
+
+def _add_skeleton(model, geom, tip_frame: int, radius: float) -> None:
+    """Cylinders from each joint's origin to its children's, spheres at the joints and tool."""
+    import coal
+    import pinocchio as pin
+
+    def add(name, joint, frame, placement, shape, rgba):
+        obj = pin.GeometryObject(name, joint, frame, placement, shape)
+        obj.meshColor = np.array(rgba)
+        geom.addGeometryObject(obj)
+
+    def segment(name, joint, frame, end):
+        length = float(np.linalg.norm(end))
+        if length < 1e-6:
+            return
+        M = pin.SE3(_rotation_z_to(end), end / 2.0)
+        add(name, joint, frame, M, coal.Cylinder(radius, length), _ARM_RGBA)
+
+    frame_of_joint = {}
+    for fid, f in enumerate(model.frames):
+        if f.type == pin.FrameType.JOINT:
+            frame_of_joint[f.parentJoint] = fid
+    frame_of_joint.setdefault(0, 0)
+    for j in range(1, model.njoints):
+        parent = model.parents[j]
+        end = np.array(model.jointPlacements[j].translation)
+        segment(f"skeleton_link_{model.names[j]}", parent, frame_of_joint.get(parent, 0), end)
+        add(f"skeleton_joint_{model.names[j]}", j, frame_of_joint.get(j, 0), pin.SE3.Identity(),
+            coal.Sphere(1.6 * radius), _JOINT_RGBA)
+    tip = model.frames[tip_frame]
+    segment("skeleton_tool", tip.parentJoint, frame_of_joint.get(tip.parentJoint, 0),
+            np.array(tip.placement.translation))
+    add("skeleton_tool_point", tip.parentJoint, frame_of_joint.get(tip.parentJoint, 0),
+        pin.SE3(np.eye(3), np.array(tip.placement.translation)), coal.Sphere(1.2 * radius),
+        _JOINT_RGBA)
+
+
+def _build_visuals(arm, skeleton: bool | None):
+    """The reduced model and visual GeometryModel for ``arm`` (see :class:`Viewer`)."""
+    import pinocchio as pin
+
+    path = Path(arm.urdf_path)
+    full = pin.buildModelFromUrdf(str(path))
+    text, missing, has_visuals = _visual_urdf(path, arm.package_dirs)
+    try:
+        geom = pin.buildGeomFromUrdfString(full, text, pin.GeometryType.VISUAL,
+                                           package_dirs=[str(p) for p in arm.package_dirs])
+    except Exception as exc:  # an unreadable mesh file: show the skeleton alone
+        warn(f"cannot load the visuals of {path}: {exc}; showing a kinematic skeleton",
+             MeshNotFoundWarning)
+        geom = pin.GeometryModel()
+        has_visuals = False
+    if missing:
+        listed = "; ".join(missing)
+        warn(
+            f"{len(missing)} visual mesh(es) of {path.name} not found: {listed} "
+            f"(searched package_dirs [{', '.join(str(p) for p in arm.package_dirs)}], "
+            "ROS_PACKAGE_PATH and the URDF's parent folders); drawing a kinematic skeleton",
+            MeshNotFoundWarning,
+        )
+    lock = [full.getJointId(name) for name in arm.locked_joints]
+    q0 = pin.neutral(full)
+    for name, value in getattr(arm, "locked_values", {}).items():  # joints locked by the user
+        jm = full.joints[full.getJointId(name)]
+        q0[jm.idx_q:jm.idx_q + jm.nq] = (np.cos(value), np.sin(value)) if jm.nq == 2 else value
+    if lock:
+        model, geom = pin.buildReducedModel(full, geom, lock, q0)
+    else:
+        model = full
+    if list(model.names) != list(arm.model.names) or model.nq != arm.model.nq:
+        raise ViewerError(f"the visual model of {path.name} does not match the arm's model")
+    if skeleton is None:
+        skeleton = bool(missing) or not has_visuals
+    if skeleton:
+        tip = model.getFrameId(arm.tip, pin.BODY)
+        _add_skeleton(model, geom, tip, radius=0.018 * _reach(model, tip))
+    return model, geom
+
+
+def _reach(model, tip_frame: int) -> float:
+    """Length of the chain: the joint offsets plus the tool's (metres), the scene's size scale."""
+    total = sum(float(np.linalg.norm(model.jointPlacements[j].translation))
+                for j in range(1, model.njoints))
+    total += float(np.linalg.norm(model.frames[tip_frame].placement.translation))
+    return max(total, 0.3)
+
