@@ -322,6 +322,76 @@ def test_view_map_draws_reachable_voxels_coloured_by_index_with_a_legend(hsr, se
     assert any(c["type"] == "set_object" and c["path"] == f"{M}/legend/labels" for c in scene)
 
 
+def _screen(points, camera, target):
+    """Where ``points`` (N, 3) appear to a camera at ``camera`` looking at ``target`` with z up:
+    (N, 2) of (right, up) over depth, the tangents of the angles off the view axis."""
+    f = (target - camera) / np.linalg.norm(target - camera)
+    r = np.cross(f, [0.0, 0.0, 1.0])
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    v = np.asarray(points) - camera
+    depth = v @ f
+    assert (depth > 0).all(), "a point is behind the camera"
+    return np.column_stack([(v @ r) / depth, (v @ u) / depth])
+
+
+def _box_corners(size, T):
+    h = 0.5 * np.asarray(size, float)
+    c = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
+    return c @ T[:3, :3].T + T[:3, 3]
+
+
+def test_view_map_legend_stands_beside_the_map_not_in_front_of_it(hsr, server, serial_store, capsys):
+    """Issue 22: seen from the default camera, every point of the legend (its boxes and its
+    labelled board) is right of every voxel of the map, and both are in view (a 4:3 page,
+    meshcat's 75° camera).  The camera is read from the scene (its position, and the scene's
+    shift that puts the point it looks at at meshcat's origin)."""
+    from offsetik.cli import main
+    from offsetik.viewer import _make_window, _scene_commands
+
+    assert main(["view", "hsr_br606", "--zmq-url", server.zmq_url, "--map", str(serial_store)]) == 0
+    capsys.readouterr()
+    window = _make_window(server.zmq_url, server.web_url, 5.0)
+    try:
+        scene = _scene_commands(window)
+    finally:
+        window.close()
+
+    def last(kind, path, key):
+        return [c[key] for c in scene if c["type"] == kind and c["path"] == path][-1]
+
+    def transform(path):
+        hits = [c["matrix"] for c in scene if c["type"] == "set_transform" and c["path"] == path]
+        return np.array(hits[-1], float).reshape(4, 4).T if hits else np.eye(4)
+
+    shift = transform("/meshcat")
+    target = -shift[:3, 3]
+    local = last("set_property", "/Cameras/default/rotated/<object>", "value")
+    camera = target + np.array([local[0], -local[2], local[1]])  # meshcat's Y-up camera frame
+    M = "/meshcat/offsetik/map"
+    m = reach.load_map(serial_store)
+    keep = m.column("index") > 0
+    half = 0.5 * m.grid.voxel
+    cubes = np.vstack([m.centres()[keep] + [sx * half, sy * half, sz * half]
+                       for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    base = transform(M)
+    cubes = cubes @ base[:3, :3].T + base[:3, 3]
+    parts = [p for p in {c["path"] for c in scene if c["type"] == "set_object"}
+             if p.startswith(f"{M}/legend/")]
+    assert len(parts) == 11  # ten boxes and the labels
+    legend = []
+    for path in parts:
+        geo = last("set_object", path, "object")["geometries"][0]
+        size = (geo["width"], geo["height"], geo["depth"])
+        legend.append(_box_corners(size, base @ transform(f"{M}/legend") @ transform(path)))
+    legend = np.vstack(legend)
+    s_map, s_legend = _screen(cubes, camera, target), _screen(legend, camera, target)
+    assert s_legend[:, 0].min() > s_map[:, 0].max(), (s_legend[:, 0].min(), s_map[:, 0].max())
+    tan_v = math.tan(math.radians(37.5))
+    for s in (s_map, s_legend):
+        assert np.abs(s[:, 1]).max() < tan_v and np.abs(s[:, 0]).max() < 4 / 3 * tan_v
+
+
 def test_cli_map_usage_errors(capsys, serial_store):
     from offsetik.cli import main
 

@@ -309,6 +309,46 @@ def test_arm_without_visuals_gets_a_skeleton_silently(server):
         np.testing.assert_allclose(T_tool[:3, 3], arm.fk(q)[:3, 3], atol=1e-9)
 
 
+def test_a_tip_named_like_a_joint_is_drawn(write_urdf, server):
+    """Issue 22 (Unitree Z1): a link and a joint of the same name (``gripperStator``) made
+    the viewer's frame lookup ambiguous ("Several frames match the filter")."""
+    text = serial_urdf(["revolute"] * 6).replace('name="tool0_joint"', 'name="tool0"')
+    arm = offsetik.Arm.from_urdf(write_urdf(text), tip="tool0")
+    with Viewer(arm, server=server) as v:
+        q = arm.random_q(rng=4)
+        v.show(q)
+        v.show_target(arm.fk(q), name="tool")
+        T = transform_of(v.scene(), f"{M}/targets/tool")
+        np.testing.assert_allclose(T, arm.fk(q), atol=1e-12)  # the root is the base here
+        tool = transform_of(v.scene(), f"{M}/robot/visuals/skeleton_tool_point")
+        np.testing.assert_allclose(tool[:3, 3], arm.fk(q)[:3, 3], atol=1e-9)
+
+
+def test_a_collada_mesh_is_sent_as_ros_draws_it(tmp_path):
+    """The text sent to the page for a .dae (the page's loader follows it; tests/test_browser.py
+    checks what it draws): up axis Y_UP (not turned), unit 1 with the file's unit returned,
+    one primitive per geometry and one geometry per instance."""
+    from test_browser import _box_dae
+
+    mesh = tmp_path / "box.dae"
+    _box_dae(mesh, 0.001, "Z_UP")
+    text, unit = viewer_mod.collada_for_meshcat(mesh)
+    assert unit == 0.001
+    root = ET.fromstring(text)
+    ns = {"c": "http://www.collada.org/2005/11/COLLADASchema"}
+    assert root.find("c:asset/c:up_axis", ns).text == "Y_UP"
+    assert root.find("c:asset/c:unit", ns).get("meter") == "1"
+    geoms = root.findall(".//c:library_geometries/c:geometry", ns)
+    assert len(geoms) == 4  # 2 instances x 2 materials
+    assert all(len(g.findall("c:mesh/c:triangles", ns)) == 1 for g in geoms)
+    urls = [i.get("url") for i in root.iter("{%s}instance_geometry" % ns["c"])]
+    assert sorted(urls) == sorted("#" + g.get("id") for g in geoms)
+    for g in geoms:  # each part's inputs name its own sources
+        ids = {e.get("id") for e in g.iter() if e.get("id")}
+        refs = {e.get("source")[1:] for e in g.iter() if e.get("source")}
+        assert refs <= ids, (refs, ids)
+
+
 # ----------------------------------------------------------------------------- servers
 def test_connect_to_a_running_server_by_zmq_url(hsr, server):
     with Viewer(hsr, zmq_url=server.zmq_url) as v:

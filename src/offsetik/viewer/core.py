@@ -11,9 +11,10 @@ import numpy as np
 from ..caller import keyword_options, warn
 from ..errors import InvalidInputError
 from . import maps, trajectories
-from .meshes import MeshNotFoundWarning, _build_visuals, _reach
+from .meshes import MeshNotFoundWarning, _build_visuals, _reach, _visualizer_class, collada_for_meshcat
 from .server import MeshcatServer, _make_window, _request_web_url, _require_meshcat, _scene_commands, start_server
-from .style import _AXIS_RGB, _CAMERA_DIRECTION, _COLLIDING_RGBA, _OBSTACLE_COLOR, ROOT, _hex
+from .style import (FRAME_DISTANCE, FRAME_SAMPLES, _AXIS_RGB, _CAMERA_DIRECTION, _COLLIDING_RGBA,
+                    _OBSTACLE_COLOR, ROOT, _hex, _translation)
 from .trajectories import _as_poses, _as_q_array
 
 __all__ = ["Viewer"]
@@ -79,7 +80,12 @@ class Viewer:
             self.vis = meshcat.Visualizer(window=self._window)
             self._clear_server_scene()
             self._model, self._geom = _build_visuals(arm, skeleton)
-            self._reach = _reach(self._model, self._model.getFrameId(arm.tip))
+            self._reach = _reach(self._model, self._model.getFrameId(arm.tip, pin.BODY))
+            # scene coordinates are the URDF root's; poses are in the arm's base frame
+            data = self._model.createData()
+            pin.framesForwardKinematics(self._model, data, pin.neutral(self._model))
+            self._T_world_base = data.oMf[self._model.getFrameId(arm.base, pin.BODY)].homogeneous.copy()
+            self._centre, self._radius = self._workspace()
             self.set_camera()  # first, so that a page opened later applies it before the meshes
             self._robot_path = f"{ROOT}/robot"
             self.visualizer = self._new_instance(self._robot_path)
@@ -87,10 +93,6 @@ class Viewer:
             self._animation = None  # (meshcat Animation, repetitions) of the last trajectory
             self._playing = False
             self._q_map = self._chain_map()
-            # scene coordinates are the URDF root's; poses are in the arm's base frame
-            data = self.visualizer.data
-            pin.framesForwardKinematics(self._model, data, pin.neutral(self._model))
-            self._T_world_base = data.oMf[self._model.getFrameId(arm.base)].homogeneous.copy()
             self.show(np.clip(np.zeros(6), arm.lower, arm.upper))
         except BaseException:
             self.close()
@@ -108,15 +110,13 @@ class Viewer:
             self.vis.set_animation(Animation(), play=False)
 
     def _new_instance(self, root: str, rgba=None):
-        from pinocchio.visualize import MeshcatVisualizer
-
         geom = self._geom
         if rgba is not None:  # one colour for every body (a colliding solution)
             geom = geom.copy()
             for obj in geom.geometryObjects:
                 obj.meshColor = np.array(rgba)
                 obj.overrideMaterial = True
-        viz = MeshcatVisualizer(self._model, None, geom)
+        viz = _visualizer_class()(self._model, None, geom)
         viz.initViewer(viewer=self.vis)
         viz.loadViewerModel(rootNodeName=root)
         return viz
@@ -161,24 +161,63 @@ class Viewer:
         return self
 
     # ------------------------------------------------------------------ drawing
-    @keyword_options
-    def set_camera(self, position=None) -> None:
-        """Put the camera at ``position`` (world frame, metres), looking at the world origin.
+    def _workspace(self) -> tuple[np.ndarray, float]:
+        """Centre and radius (world frame, metres) of the ball the tool reaches: the box of the
+        tool's positions over :data:`~offsetik.viewer.style.FRAME_SAMPLES` configurations drawn
+        within the limits (a fixed seed) and of the base's origin."""
+        q = self.arm.random_q(FRAME_SAMPLES, rng=np.random.default_rng(0))
+        pts = np.einsum("ij,njk->nik", self._T_world_base, self.arm.fk_batch(q))[:, :3, 3]
+        pts = np.vstack([pts, self._T_world_base[:3, 3]])
+        centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+        return centre, max(float(np.linalg.norm(pts - centre, axis=1).max()), 0.1)
 
-        The camera orbits about the origin when dragged (meshcat's orbit controls centre
-        there whatever the camera's parent transform).  Default: a three-quarter view from
-        about the arm's reach away.
+    @keyword_options
+    def set_camera(self, position=None, *, target=None) -> None:
+        """Put the camera at ``position``, looking at ``target`` (world frame: the URDF root's,
+        metres).
+
+        The default frames the arm: ``target`` is the centre of the ball its tool reaches
+        (within the joint limits, with its base) and the camera looks at it in a
+        three-quarter view from :data:`~offsetik.viewer.style.FRAME_DISTANCE` times that
+        ball's radius away.  Dragging in the page orbits about ``target`` (the scene is moved
+        so that ``target`` is at meshcat's origin, where its orbit controls centre).
+
+        Parameters
+        ----------
+        position : array_like (3,), optional
+            Where the camera is (metres).  Default: the three-quarter view of ``target``.
+        target : array_like (3,), optional
+            The point it looks at and orbits about (metres).  Default: the arm's workspace
+            centre.
+
+        Raises
+        ------
+        InvalidInputError
+            A point is not 3 finite coordinates, or the two are the same point.
         """
-        if position is None:
-            position = self._reach * _CAMERA_DIRECTION
         from ..checks import real_array
 
-        p = real_array(position, "position", "3 coordinates (metres)")
-        if p.shape != (3,) or not np.isfinite(p).all():
-            raise InvalidInputError(f"position must be 3 finite coordinates (metres), got {position!r}")
+        def point(value, name):
+            p = real_array(value, name, "3 coordinates (metres)")
+            if p.shape != (3,) or not np.isfinite(p).all():
+                raise InvalidInputError(f"{name} must be 3 finite coordinates (metres), got {value!r}")
+            return p
+
+        c = self._centre if target is None else point(target, "target")
+        if position is None:
+            d = _CAMERA_DIRECTION / np.linalg.norm(_CAMERA_DIRECTION)
+            position = c + FRAME_DISTANCE * self._radius * d
+        p = point(position, "position") - c
+        if not np.linalg.norm(p) > 0:
+            raise InvalidInputError("the camera's position and its target are the same point")
+        shift = _translation(*(-c))
+        self.vis.set_transform(shift)  # everything offsetik draws, under /meshcat
+        for helper in ("/Grid", "/Axes"):  # meshcat's floor and axes stay under the arm
+            self.vis[helper].set_transform(shift)
         # the camera lives in a Y-up frame: world (x, y, z) is (x, z, -y) there
         self.vis["/Cameras/default/rotated/<object>"].set_property(
             "position", [float(p[0]), float(p[2]), float(-p[1])])
+        self._camera = (c + p, c)
 
     def show(self, q) -> None:
         """Put the arm at joint angles ``q`` (radians, shape (6,)).
@@ -272,8 +311,13 @@ class Viewer:
                     warn(f"cannot draw mesh {o.mesh} of obstacle {o.name!r}: meshcat "
                          "reads .stl, .obj and .dae", MeshNotFoundWarning)
                     continue
-                node.set_object(loader.from_file(str(o.mesh)), mat)
-                M = M @ np.diag([o.size[0]] * 3 + [1.0])
+                unit = 1.0
+                if loader is mg.DaeMeshGeometry:  # as the arm's meshes: ROS's convention
+                    text, unit = collada_for_meshcat(o.mesh)
+                    node.set_object(mg.DaeMeshGeometry(text), mat)
+                else:
+                    node.set_object(loader.from_file(str(o.mesh)), mat)
+                M = M @ np.diag([unit * o.size[0]] * 3 + [1.0])
             node.set_transform(M)
 
     @keyword_options
@@ -335,7 +379,8 @@ class Viewer:
                 self._triad(f"{root}/target", 0.12 * self._reach)
                 self.vis[f"{root}/target"].set_transform(self._world(T))
             self._instances.append(viz)
-        self.set_camera((1.0 + 0.45 * (n - 1)) * self._reach * _CAMERA_DIRECTION)
+        d = _CAMERA_DIRECTION / np.linalg.norm(_CAMERA_DIRECTION)
+        self.set_camera(self._centre + (1.0 + 0.45 * (n - 1)) * FRAME_DISTANCE * self._radius * d)
 
     def _collision_marker(self, path: str, q, scene) -> None:
         """A red sphere where the deepest colliding pair of ``q`` touches."""

@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from .style import _CAMERA_DIRECTION, ROOT, _hex, _translation
+from .style import _CAMERA_DIRECTION, FRAME_DISTANCE, ROOT, _hex, _translation
 
 __all__ = ["map_colours"]
 
 #: Boxes of the capability map's legend (values 0.1, 0.2, ..., 1.0).
 MAP_LEGEND_BINS = 10
+#: The legend's gaps (between the grid and the boxes, the boxes and the labels), in box edges
+MAP_LEGEND_GAP = 1.5
+#: Width of the labelled colour bar, as a fraction of the legend's height
+MAP_LEGEND_LABEL_WIDTH = 0.6
+#: The camera's distance from a map's centre, in radii of the grid's bounding ball (at least
+#: the arm's framing distance)
+MAP_DISTANCE = 2.2
 #: Drawn size of a map voxel, as a fraction of its edge (gaps let the eye see the layers).
 MAP_POINT_SIZE = 0.5
 #: viridis at 0, 0.05, ..., 1 (matplotlib's table), so that the map needs no matplotlib.
@@ -71,46 +76,80 @@ def show_map(viewer, cmap, column: str = "index", *, legend: bool = True) -> int
     node["voxels"].set_object(mg.PointCloud(P.T.astype(np.float32), colours.T.astype(np.float32),
                                             size=MAP_POINT_SIZE * float(cmap.grid.voxel)))
     node.set_transform(viewer._T_world_base)
-    # step back so the whole grid is in view (the orbit centre stays the world origin)
     g = cmap.grid
-    corners = np.abs(np.stack([np.asarray(g.origin), np.asarray(g.origin) + g.voxel * (np.asarray(g.shape) - 1)]))
-    radius = float(np.linalg.norm(corners.max(axis=0))) + g.voxel
+    lo = np.asarray(g.origin) - 0.5 * g.voxel
+    hi = np.asarray(g.origin) + g.voxel * (np.asarray(g.shape) - 0.5)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    corners = corners @ viewer._T_world_base[:3, :3].T + viewer._T_world_base[:3, 3]  # world
+    centre = corners.mean(axis=0)
+    radius = float(np.linalg.norm(corners - centre, axis=1).max())
     d = _CAMERA_DIRECTION / np.linalg.norm(_CAMERA_DIRECTION)
-    viewer.set_camera(max(viewer._reach * float(np.linalg.norm(_CAMERA_DIRECTION)), 2.2 * radius) * d)
+    distance = max(FRAME_DISTANCE * viewer._radius, MAP_DISTANCE * radius)
+    height = float(np.ptp(corners[:, 2]))
+    right = _right_of(d)
+    # the camera looks a little right of the grid's centre, so that the legend beside it is
+    # in view too
+    target = centre + (0.5 * _legend_width(height) if legend else 0.0) * right
+    viewer.set_camera(target + distance * d, target=target)
     if legend:
-        _map_legend(viewer, node["legend"], cmap, column, top)
+        _map_legend(viewer, node["legend"], corners, target + distance * d, target, column, top)
     return int(keep.sum())
 
-def _map_legend(viewer, node, cmap, column: str, top: float) -> None:
-    """Boxes of the colours of 0.1 … 1.0 stacked beside the grid, as tall as it, and (with
-    matplotlib) a labelled colour bar facing the default camera."""
+
+def _right_of(d: np.ndarray) -> np.ndarray:
+    """The screen's right, horizontal, for a camera along ``d`` (towards it) with z up."""
+    right = np.cross(-d, (0.0, 0.0, 1.0))
+    return right / np.linalg.norm(right)
+
+
+def _legend_width(height: float) -> float:
+    """Width (m) of the legend beside a grid ``height`` tall: gap, boxes, gap, labels."""
+    edge = height / MAP_LEGEND_BINS
+    return 2.0 * MAP_LEGEND_GAP * edge + edge + MAP_LEGEND_LABEL_WIDTH * height
+
+
+def _map_legend(viewer, node, corners, camera, target, column: str, top: float) -> None:
+    """The legend beside the grid (its corners ``corners``, world frame) as the camera at
+    ``camera`` looking at ``target`` sees it: a column of boxes of the colours of 0.1 … 1.0, as
+    tall as the grid, right of every point of the grid on the screen, and (with matplotlib) a
+    labelled colour bar right of the boxes, facing the camera."""
     import meshcat.geometry as mg
 
-    g = cmap.grid
-    height = max(g.shape[2] * g.voxel, 0.2)
+    node.set_transform(np.linalg.inv(viewer._T_world_base))  # the legend is placed in the world frame
+    f = (target - camera) / np.linalg.norm(target - camera)
+    right = _right_of(-f)
+    height = max(float(np.ptp(corners[:, 2])), 0.2)
     edge = height / MAP_LEGEND_BINS
-    x = g.origin[0] + g.shape[0] * g.voxel + edge
-    y = g.origin[1] + g.shape[1] * g.voxel
-    z0 = g.origin[2] - 0.5 * g.voxel + 0.5 * edge
+    depth = float(np.linalg.norm(target - camera))
+    # the grid's rightmost point on the screen (a slope: lateral offset / depth) and the plane
+    # through the target facing the camera, where the legend stands
+    v = corners - camera
+    slope = float(((v @ right) / (v @ f)).max())
+    # the boxes' left side, from the target; the gap (more than an edge) keeps a box's
+    # corners right of the grid on the screen however the box is seen
+    lateral = slope * depth + MAP_LEGEND_GAP * edge
+    bottom = float(corners[:, 2].min())
+    base = target + (lateral + 0.5 * edge) * right
+    base[2] = bottom
     for b in range(MAP_LEGEND_BINS):
-        v = (b + 1) / MAP_LEGEND_BINS
+        value = (b + 1) / MAP_LEGEND_BINS
         box = node[f"bin{b}"]
         box.set_object(mg.Box([edge, edge, edge]),
-                       mg.MeshLambertMaterial(color=_hex(map_colours(np.array([v]))[0])))
-        box.set_transform(_translation(x, y, z0 + b * edge))
+                       mg.MeshLambertMaterial(color=_hex(map_colours(np.array([value]))[0])))
+        at = base + (b + 0.5) * edge * np.array([0.0, 0.0, 1.0])
+        box.set_transform(_translation(*at))
     board = _legend_png(column, top)
     if board is not None:
         # a thin opaque box whose +z face (where three.js draws the texture upright) faces
-        # the default camera, "up" along the world's z, just right of the boxes on screen
-        phi = math.atan2(_CAMERA_DIRECTION[1], _CAMERA_DIRECTION[0])
-        right = np.array([-math.sin(phi), math.cos(phi), 0.0])
-        width = 0.6 * height
+        # the camera horizontally, "up" along the world's z, right of the boxes
+        width = MAP_LEGEND_LABEL_WIDTH * height
+        facing = np.array([-f[0], -f[1], 0.0]) / np.linalg.norm(f[:2])
         T = np.eye(4)
-        T[:3, 0] = right
+        T[:3, 0] = np.cross((0.0, 0.0, 1.0), facing)
         T[:3, 1] = (0.0, 0.0, 1.0)
-        T[:3, 2] = (math.cos(phi), math.sin(phi), 0.0)
-        T[:3, 3] = np.array([x, y, z0 - 0.5 * edge + 0.5 * height]) + (0.5 * width + edge) * right
+        T[:3, 2] = facing
+        T[:3, 3] = target + (lateral + edge + MAP_LEGEND_GAP * edge + 0.5 * width) * right
+        T[2, 3] = bottom + 0.5 * height
         mat = mg.MeshBasicMaterial(map=mg.ImageTexture(image=mg.PngImage(board)))
         node["labels"].set_object(mg.Box([width, height, 1e-3]), mat)
         node["labels"].set_transform(T)
-

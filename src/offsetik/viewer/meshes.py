@@ -4,6 +4,7 @@ missing."""
 
 from __future__ import annotations
 
+import copy
 import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -14,7 +15,7 @@ from ..caller import warn
 from ..errors import ViewerError
 from .style import _ARM_RGBA, _JOINT_RGBA, _rotation_z_to
 
-__all__ = ["MeshNotFoundWarning"]
+__all__ = ["MeshNotFoundWarning", "collada_for_meshcat"]
 
 class MeshNotFoundWarning(UserWarning):
     """A visual mesh of the URDF could not be found; the arm is drawn as a skeleton."""
@@ -150,3 +151,112 @@ def _reach(model, tip_frame: int) -> float:
     total += float(np.linalg.norm(model.frames[tip_frame].placement.translation))
     return max(total, 0.3)
 
+
+
+_COLLADA_NS = "http://www.collada.org/2005/11/COLLADASchema"
+#: Collada elements that hold a mesh's faces (or lines), each of one material
+_PRIMITIVES = frozenset({"triangles", "polylist", "polygons", "trifans", "tristrips", "lines",
+                         "linestrips"})
+
+
+def collada_for_meshcat(path) -> tuple[str, float]:
+    """The text of a Collada (``.dae``) mesh made so that meshcat's page draws it as ROS does,
+    and the file's unit (metres per unit), which the caller applies as a scale.
+
+    ROS's convention for a URDF's meshes (RViz's and Gazebo's mesh loaders): the vertices, through
+    the file's node transforms and times its ``<unit meter>``, are in the link's frame; the
+    file's ``<up_axis>`` is not applied.  meshcat's page parses the file with three.js's
+    ColladaLoader and merges what it builds into one geometry with one material per mesh; so
+    here:
+
+    * ``<up_axis>`` becomes ``Y_UP`` (the loader turns a ``Z_UP`` scene by -90° about x) and
+      ``<unit>`` becomes 1 (the merge drops the loader's scale; the unit is returned instead);
+    * every instance of a geometry gets a geometry of its own, and a geometry of several
+      primitives (faces of several materials, as in the UR arms' meshes) is split into one
+      geometry per primitive: the merge gives a mesh of several materials no material (it is
+      not drawn), and moves a geometry instanced twice by both instances' transforms.
+    """
+    ET.register_namespace("", _COLLADA_NS)
+    tree = ET.parse(path)
+    root = tree.getroot()
+    ns = {"c": _COLLADA_NS}
+    asset = root.find("c:asset", ns)
+    unit = 1.0
+    if asset is not None:
+        u = asset.find("c:unit", ns)
+        if u is not None:
+            try:
+                unit = float(u.get("meter", "1"))
+            except ValueError:
+                unit = 1.0
+            u.set("meter", "1")
+        up = asset.find("c:up_axis", ns)
+        if up is not None:
+            up.text = "Y_UP"
+    geometries = {}  # id -> (library, geometry, its primitives)
+    for library in root.iterfind("c:library_geometries", ns):
+        for geometry in library.findall("c:geometry", ns):
+            mesh = geometry.find("c:mesh", ns)
+            if mesh is not None and geometry.get("id"):
+                prims = [c for c in mesh if c.tag.split("}")[-1] in _PRIMITIVES]
+                geometries[geometry.get("id")] = (library, geometry, prims)
+    instances = [(parent, inst) for parent in root.iter()
+                 for inst in parent.findall("c:instance_geometry", ns)
+                 if (inst.get("url") or "")[1:] in geometries]
+    uses: dict[str, int] = {}
+    for parent, inst in instances:
+        gid = inst.get("url")[1:]
+        library, geometry, prims = geometries[gid]
+        n = uses.get(gid, 0)
+        uses[gid] = n + 1
+        if len(prims) <= 1 and n == 0:
+            continue  # the file's geometry serves its first instance as it is
+        at = list(parent).index(inst)
+        parent.remove(inst)
+        for k, prim in enumerate(prims):
+            part = _geometry_part(geometry, prim, f"-offsetik{n}-{k}", ns)
+            library.insert(list(library).index(geometry) + 1, part)
+            each = copy.deepcopy(inst)
+            each.set("url", "#" + part.get("id"))
+            parent.insert(at + k, each)
+    for gid, (library, geometry, prims) in geometries.items():
+        if len(prims) > 1 and uses.get(gid):
+            library.remove(geometry)  # every instance now has its parts
+    return ET.tostring(root, encoding="unicode"), unit
+
+
+def _geometry_part(geometry, prim, suffix: str, ns) -> ET.Element:
+    """A copy of ``geometry`` holding only the primitive ``prim``, every id in it suffixed."""
+    part = copy.deepcopy(geometry)
+    mesh = part.find("c:mesh", ns)
+    for child in [c for c in mesh if c.tag.split("}")[-1] in _PRIMITIVES]:
+        mesh.remove(child)
+    mesh.append(copy.deepcopy(prim))
+    ids = {}
+    for el in part.iter():
+        if el.get("id"):
+            ids[el.get("id")] = el.get("id") + suffix
+            el.set("id", ids[el.get("id")])
+    for el in part.iter():
+        ref = el.get("source")
+        if ref and ref.startswith("#") and ref[1:] in ids:
+            el.set("source", "#" + ids[ref[1:]])
+    return part
+
+
+def _visualizer_class():
+    """Pinocchio's MeshcatVisualizer, with Collada meshes sent as :func:`collada_for_meshcat`
+    makes them."""
+    from pinocchio.visualize import MeshcatVisualizer
+    from pinocchio.visualize.meshcat_visualizer import DaeMeshGeometry
+
+    class Visualizer(MeshcatVisualizer):
+        def loadMeshFromFile(self, geometry_object):
+            if Path(geometry_object.meshPath).suffix.lower() != ".dae":
+                return super().loadMeshFromFile(geometry_object)
+            obj = DaeMeshGeometry(geometry_object.meshPath)  # reads the textures beside it
+            obj.dae_raw, unit = collada_for_meshcat(geometry_object.meshPath)
+            obj.intrinsic_transform = np.diag([unit, unit, unit, 1.0])
+            return obj
+
+    return Visualizer

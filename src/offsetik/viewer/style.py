@@ -15,7 +15,12 @@ _FAILED_RGB = (0.9, 0.1, 0.15)  # red points: samples that failed
 _AXIS_RGB = ((0.9, 0.1, 0.1), (0.1, 0.75, 0.1), (0.1, 0.25, 0.95))
 _OBSTACLE_COLOR = 0x8899AA  # blue-grey: scene obstacles
 _COLLIDING_RGBA = (0.9, 0.1, 0.15, 1.0)  # red: a solution that collides
-_CAMERA_DIRECTION = np.array([1.04, 0.75, 0.43])  # camera position / arm reach: three-quarter view
+_CAMERA_DIRECTION = np.array([1.04, 0.75, 0.43])  # from the target towards the camera: three-quarter view
+#: The default camera's distance from the arm's workspace centre, in radii of the ball the tool
+#: reaches (meshcat's camera sees 75° vertically: from 1.15 radii the ball spans about the page's height).
+FRAME_DISTANCE = 1.15
+#: Configurations (drawn within the limits, fixed seed) whose tool positions bound that ball.
+FRAME_SAMPLES = 256
 
 
 def _translation(x, y, z) -> np.ndarray:

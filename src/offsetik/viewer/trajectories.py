@@ -170,7 +170,8 @@ def play(viewer, timed, *, rate: float = 1.0, play: bool = True, repetitions: in
     viewer.vis[f"{base}/tool"].set_transform(viewer._world(viewer.arm.fk(frames[0])))
     extra = {}
     if readout:
-        extra = _clock(viewer.vis[f"{base}/clock"], traj.duration, viewer._reach, float(rate))
+        above = viewer._centre + (0.0, 0.0, CLOCK_HEIGHT * viewer._radius)  # in the default view
+        extra = _clock(viewer.vis[f"{base}/clock"], traj.duration, viewer._reach, float(rate), above)
     viewer._animation = None
     viewer.show(frames[0])
     _animate(viewer, times, frames, fps=float(rate), play=play, repetitions=repetitions,
@@ -225,13 +226,16 @@ PLAY_FRAME = 0.01
 #: The time readout's resolution (s) and segments of each digit 0-9 (a top, b top right,
 #: c bottom right, d bottom, e bottom left, f top left, g middle).
 CLOCK_STEP = 0.01
+#: The readout's height above the workspace centre, in radii of the ball the tool reaches.
+CLOCK_HEIGHT = 0.75
 SEVEN_SEGMENTS = ("abcdef", "bc", "abdeg", "abcdg", "bcfg", "acdfg", "acdefg", "abc", "abcdefg",
                   "abcdfg")
 
 
-def _clock(node, duration: float, reach: float, fps: float) -> dict:
-    """A seven-segment time readout under ``node`` (boxes facing the default camera, above the
-    arm) and its animation: {path: AnimationClip} toggling each segment's ``visible``."""
+def _clock(node, duration: float, reach: float, fps: float, at) -> dict:
+    """A seven-segment time readout under ``node`` (boxes facing the default camera, centred on
+    the point ``at``, world frame) and its animation: {path: AnimationClip} toggling each
+    segment's ``visible``."""
     import meshcat.geometry as mg
     from meshcat.animation import AnimationClip, AnimationTrack
 
@@ -248,12 +252,12 @@ def _clock(node, duration: float, reach: float, fps: float) -> dict:
     T[:3, 0] = (-math.sin(phi), math.cos(phi), 0.0)
     T[:3, 1] = (0.0, 0.0, 1.0)
     T[:3, 2] = (math.cos(phi), math.sin(phi), 0.0)
-    T[:3, 3] = (0.0, 0.0, 1.25 * reach)
-    node.set_transform(T)
     mat = mg.MeshLambertMaterial(color=0x202020)
     clips = {}
     digits = [(f"i{p}", 10 ** (p + 2)) for p in range(n_int - 1, -1, -1)] + [("f0", 10), ("f1", 1)]
     pitch = 1.6 * w
+    T[:3, 3] = np.asarray(at, float) - 0.5 * (len(digits) - 0.5) * pitch * T[:3, 0]  # centred on at
+    node.set_transform(T)
     for col, (name, div) in enumerate(digits):
         x0 = (col + (0.5 if name.startswith("f") else 0.0)) * pitch
         value = (hundredths // div) % 10
