@@ -98,9 +98,9 @@ def test_info_bad_tip(capsys):
     assert "flange" in err and "tool0" in err
 
 
-def test_no_command_prints_help(capsys):
-    assert main([]) == 2
-    assert "info" in capsys.readouterr().out
+def test_no_command_is_a_usage_error_naming_the_commands(capsys):
+    assert main([]) == 1
+    assert "give a command: info, solve" in capsys.readouterr().err
 
 
 def test_version_option(capsys):
@@ -110,11 +110,10 @@ def test_version_option(capsys):
     assert capsys.readouterr().out.strip() == f"offsetik {offsetik.__version__}"
 
 
-def test_usage_error_exits_2(capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["info"])  # missing ROBOT
-    assert info.value.code == 2
-    assert "ROBOT" in capsys.readouterr().err
+def test_usage_error_is_one_line_and_exits_1(capsys):
+    assert main(["info"]) == 1  # missing ROBOT (the README: every error exits 1)
+    err = capsys.readouterr().err
+    assert "ROBOT" in err and len(err.strip().splitlines()) == 1
 
 
 def test_python_dash_m(tmp_path):
@@ -157,7 +156,7 @@ def _bad_call_files(tmp_path, hsr):
 BAD_CALLS = {
     "rpy-inf": (["solve", "hsr_br606", "--xyz", "0.9", "0", "0.9", "--rpy", "inf", "0", "0"], "finite"),
     "xyz-nan": (["solve", "hsr_br606", "--xyz", "nan", "0", "0.9"], "finite"),
-    "xyz-huge": (["solve", "hsr_br606", "--xyz", "1e308", "1e308", "1e308"], "metres"),
+    "xyz-huge": (["solve", "hsr_br606", "--xyz", "1e308", "1e308", "1e308", "--rpy", "0", "0", "0"], "metres"),
     "deep-json": (["track", "hsr_br606", "--poses", "{tmp}/deep.json"], "nested too deeply"),
     "points-huge": (["track", "hsr_br606", "--path", "line", "--points", "1000000000000"], "--points"),
     "max-iter-huge": (["track", "hsr_br606", "--path", "line", "--max-iter", "100000000000"], "max_iter"),
@@ -187,13 +186,14 @@ BAD_CALLS = {
                               "needs --scene"),
     "view-margin-no-scene": (["view", "hsr_br606", "--margin", "0.1", "--once"], "needs --scene"),
     "reach-margin-no-scene": (["reach", "hsr_br606", "--grid", "2", "--collision-margin", "-1"],
-                              "--collision-margin needs --scene FILE: -1 m"),
+                              "--margin needs --scene FILE: -1 m"),
     "solve-margin-negative": (["solve", "hsr_br606", "--xyz", "0.9", "0", "0.9", "--margin", "-1",
                                "--scene", str(Path(__file__).resolve().parents[1] / "robots" / "scenes"
                                               / "hsr_br606_demo.yaml")], "--margin must be a distance >= 0"),
     # an empty --tip is no link (it once fell back to the default tip)
     "info-tip-empty": (["info", "hsr_br606", "--tip", ""], "tip link '' is not in the URDF"),
-    "solve-tip-empty": (["solve", "ur5", "--tip", "", "--xyz", "0.4", "0.1", "0.4"], "tip link ''"),
+    "solve-tip-empty": (["solve", "ur5", "--tip", "", "--xyz", "0.4", "0.1", "0.4", "--rpy", "0", "0", "0"],
+                        "tip link ''"),
     # an address that is not this machine's: one line at once, not 1,000 ports and a traceback
     "view-host-foreign": (["view", "hsr_br606", "--host", "203.0.113.7", "--once"],
                           "--host 203.0.113.7: not an address of this machine"),

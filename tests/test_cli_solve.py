@@ -15,7 +15,6 @@ import sys
 
 import _oracle as O
 import numpy as np
-import pytest
 
 from offsetik.cli import main
 
@@ -131,11 +130,11 @@ def test_text_output_matches_json(capsys):
 
 
 def test_unreachable_pose_exits_1(capsys):
-    code = main(["solve", "hsr_br606", "--xyz", "3", "0", "0"])
+    code = main(["solve", "hsr_br606", "--xyz", "3", "0", "0", "--rpy", "0", "0", "0"])
     out, _ = capsys.readouterr()
     assert code == 1
     assert "no solution" in out and "short by" in out
-    code, data, _ = run_json(capsys, ["solve", "hsr_br606", "--xyz", "3", "0", "0"])
+    code, data, _ = run_json(capsys, ["solve", "hsr_br606", "--xyz", "3", "0", "0", "--rpy", "0", "0", "0"])
     assert code == 1 and data["solved"] is False
     assert data["solutions"][0]["reason"] == "pose out of reach"
     assert all(math.isfinite(v) for v in data["solutions"][0]["q_rad"])
@@ -171,13 +170,9 @@ def test_urdf_path_and_ur5(capsys, ur5, tmp_path):
 
 
 def test_usage_errors(capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["solve", "hsr_br606"])  # --xyz is required
-    assert info.value.code == 2
-    with pytest.raises(SystemExit) as info:
-        main(["solve", "hsr_br606", "--xyz", "1", "0", "0", "--rpy", "0", "0", "0",
-              "--quat", "1", "0", "0", "0"])
-    assert info.value.code == 2
+    assert main(["solve", "hsr_br606"]) == 1  # --xyz is required
+    assert main(["solve", "hsr_br606", "--xyz", "1", "0", "0", "--rpy", "0", "0", "0",
+                 "--quat", "1", "0", "0", "0"]) == 1
     capsys.readouterr()
 
 
@@ -221,7 +216,7 @@ def test_scene_picks_the_collision_free_solution(capsys, hsr):
 def test_bad_scene_file_is_a_clean_error(capsys, tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("obstacles:\n  - {name: x, cone: [1, 2]}\n")
-    code = main(["solve", "hsr_br606", "--xyz", "0.5", "0", "0.5", "--scene", str(bad)])
+    code = main(["solve", "hsr_br606", "--xyz", "0.5", "0", "0.5", "--rpy", "0", "0", "0", "--scene", str(bad)])
     _, err = capsys.readouterr()
     assert code == 1
     assert "cone" in err and str(bad) in err

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 
 import numpy as np
-import pytest
 from conftest import HSR_MDH_M, mdh_fk
 
 from offsetik import paths
@@ -74,10 +73,6 @@ def test_a_bad_pose_file_is_a_clean_error(tmp_path, capsys):
 
 
 def test_path_and_poses_are_mutually_exclusive_and_one_is_required(tmp_path, capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["track", "hsr_br606", "--path", "line", "--poses", str(tmp_path / "p.csv")])
-    assert info.value.code == 2
-    with pytest.raises(SystemExit) as info:
-        main(["track", "hsr_br606"])
-    assert info.value.code == 2
+    assert main(["track", "hsr_br606", "--path", "line", "--poses", str(tmp_path / "p.csv")]) == 1
+    assert main(["track", "hsr_br606"]) == 1
     capsys.readouterr()

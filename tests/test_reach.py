@@ -552,7 +552,7 @@ def test_reach_grid_with_a_scene_counts_the_free_solutions(hsr, tmp_path, capsys
     assert (counts["scene"] <= counts["plain"]).all() and (counts["margin"] <= counts["scene"]).all()
     assert (counts["scene"] < counts["plain"]).any()
     assert main(args + ["--collision-margin", "0.05"]) == 1
-    assert "--collision-margin needs --scene" in capsys.readouterr().err
+    assert "--margin needs --scene" in capsys.readouterr().err
 
 
 def test_a_locked_arm_maps_the_same_on_dask_and_a_resume_with_other_locks_is_refused(

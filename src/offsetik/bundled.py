@@ -10,9 +10,13 @@ from __future__ import annotations
 
 import importlib.metadata
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from .caller import keyword_options
+from .caller import did_you_mean, keyword_options
 from .errors import RobotNotFoundError
+
+if TYPE_CHECKING:
+    from .model import Arm
 
 __all__ = ["bundled_robots", "load", "resolve_robot", "robots_dir"]
 
@@ -76,8 +80,9 @@ def resolve_robot(name: str) -> tuple[Path, str, list[str]]:
     key = name.lower().replace("-", "_")
     if key not in _ROBOTS:
         raise RobotNotFoundError(
-            f"no bundled robot {name!r}; choose one of {', '.join(bundled_robots())} "
-            "or give a URDF path"
+            f"no bundled robot {name!r}{did_you_mean(key, bundled_robots())}; choose one of "
+            f"{', '.join(bundled_robots())} or give a URDF path (a file that exists, or a name "
+            "ending in .urdf)"
         )
     source, rel, tip = _ROBOTS[key]
     if source == "offsetik":
@@ -98,7 +103,8 @@ def bundled_srdf(name: str) -> Path | None:
 
 
 @keyword_options
-def load(name: str, tip: str | None = None, base: str | None = None, locked: dict | None = None):
+def load(name: str, tip: str | None = None, base: str | None = None, locked: dict | None = None,
+         package_dirs: list[str] | None = None) -> Arm:
     """Load a bundled robot, or any URDF file, as an :class:`~offsetik.Arm`.
 
     Parameters
@@ -110,6 +116,10 @@ def load(name: str, tip: str | None = None, base: str | None = None, locked: dic
         path, the end of the serial chain; the base is the root link).
     locked : dict of str to float, optional
         Chain joints fixed at a value (radians), as for :meth:`offsetik.Arm.from_urdf`.
+    package_dirs : list of str, optional
+        Folders holding the packages of ``package://NAME/...`` meshes, searched before
+        ``ROS_PACKAGE_PATH`` (see :meth:`offsetik.Arm.from_urdf`); a bundled robot's own
+        folder is always searched.
 
     Returns
     -------
@@ -119,7 +129,8 @@ def load(name: str, tip: str | None = None, base: str | None = None, locked: dic
 
     p = Path(name)
     if p.suffix.lower() == ".urdf" or p.exists():
-        return Arm.from_urdf(p, tip=tip, base=base, locked=locked)
+        return Arm.from_urdf(p, tip=tip, base=base, locked=locked, package_dirs=package_dirs)
     path, default_tip, pkg = resolve_robot(name)
-    return Arm.from_urdf(path, tip=default_tip if tip is None else tip, base=base, package_dirs=pkg, locked=locked,
+    return Arm.from_urdf(path, tip=default_tip if tip is None else tip, base=base,
+                         package_dirs=[*(package_dirs or ()), *pkg], locked=locked,
                          srdf=bundled_srdf(name))

@@ -21,7 +21,7 @@ import warnings
 
 from .errors import UnknownOptionError
 
-__all__ = ["keyword_options", "option_names", "warn"]
+__all__ = ["did_you_mean", "keyword_options", "option_names", "warn"]
 
 _PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__)) + os.sep
 
@@ -45,6 +45,27 @@ def unknown_option(where: str, name: str, valid) -> UnknownOptionError:
     return UnknownOptionError(
         f"{where}() got an unknown option {name!r}{hint}; its options are: {', '.join(valid)}",
         option=name, valid=valid)
+
+
+def did_you_mean(word: str, choices, what: str = "") -> str:
+    """``" (did you mean 'x'?)"`` for the one of ``choices`` nearest ``word`` (a misspelt
+    name: a robot, a link, an option), or ``""`` when none is near.
+
+    Parameters
+    ----------
+    word : str
+        What was given.
+    choices : iterable of str
+        What could have been meant.
+    what : str
+        Put before the suggestion (``"link "``).
+    """
+    choices = list(choices)
+    close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
+    if not close:
+        low = {c.lower(): c for c in choices}
+        close = [low[c] for c in difflib.get_close_matches(word.lower(), list(low), n=1, cutoff=0.6)]
+    return f" (did you mean {what}{close[0]!r}?)" if close else ""
 
 
 def keyword_options(fn):

@@ -696,7 +696,7 @@ class ArmCollisionModel:
     def __init__(self, arm, srdf=None):
         import pinocchio as pin
 
-        from .viewer import _package_roots
+        from .viewer import _package_roots, missing_mesh_hint
 
         self.arm = arm
         path = Path(arm.urdf_path)
@@ -706,7 +706,8 @@ class ArmCollisionModel:
             geom = pin.buildGeomFromUrdf(full, str(path), pin.GeometryType.COLLISION,
                                          package_dirs=roots)
         except Exception as exc:
-            raise URDFParseError(f"cannot load the collision geometry of {path}: {exc}") from exc
+            raise URDFParseError(f"cannot load the collision geometry of {path}: {exc}"
+                                 f"{missing_mesh_hint(str(exc), roots)}") from exc
         lock = [full.getJointId(n) for n in arm.locked_joints]
         if lock:
             model, geom = pin.buildReducedModel(full, geom, lock, pin.neutral(full))

@@ -56,6 +56,12 @@ def check_output(path, *, inputs=(), directory: bool = False) -> Path:
         raise OutputFileError(f"cannot write {p}: folder {folder} does not exist (create it first)")
     if not os.access(folder, os.W_OK | os.X_OK):
         raise OutputFileError(f"cannot write {p}: folder {folder} is not writable")
+    try:  # access() says yes to root everywhere, and some folders (/proc, /sys) take no file
+        probe = tempfile.NamedTemporaryFile(dir=folder, prefix=".offsetik-probe-")
+    except OSError as exc:
+        raise OutputFileError(f"cannot write {p}: no file can be created in folder {folder} "
+                              f"({exc.strerror or exc}); choose another folder") from None
+    probe.close()
     for other in inputs:
         if other is not None and p.exists() and Path(other).exists() and p.resolve() == Path(other).resolve():
             raise OutputFileError(f"cannot write {p}: it is the input file; choose another output name")

@@ -230,7 +230,10 @@ class Arm:
         base : str, optional
             Link that poses are expressed in.  Default: the URDF's root link.
         package_dirs : list of str, optional
-            Folders searched for ``package://`` meshes (viewer and collision geometry).
+            Folders searched for ``package://NAME/...`` meshes (viewer and collision geometry):
+            each holds a package folder ``NAME/``.  Searched first, then the folders of the
+            ``ROS_PACKAGE_PATH`` environment variable, then the URDF's parent folders.
+            (``--package-dir DIR`` on the command line.)
         locked : dict of str to float, optional
             Chain joints fixed at a value (radians), e.g. ``{"joint3": 0.0}`` to make a
             7-joint arm a 6-joint chain.  ``arm.fk`` then equals the full arm's FK with those

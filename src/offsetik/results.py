@@ -105,5 +105,10 @@ class IKResult:
 
     def message(self) -> str:
         """One line: the reason, then its detail (``"solutions exist but violate the joint
-        limits: the nearest violates q3 (joint3) by 0.05 rad"``)."""
+        limits: the nearest violates q3 (joint3) by 0.05 rad"``).  A pose a complete search
+        found no configuration for is said to be out of reach, whatever the reason's code."""
+        if self.reason is Reason.NO_SOLUTION and self.complete:
+            return (f"{Reason.OUT_OF_REACH.value}: no configuration reaches this position and "
+                    f"orientation together (the complete search finds none"
+                    + (f"; {self.detail})" if self.detail else ")"))
         return f"{self.reason.value}: {self.detail}" if self.detail else self.reason.value

@@ -136,6 +136,11 @@ class TimedTrajectory:
         """Time of the last sample (s)."""
         return float(self.t[-1])
 
+    def __repr__(self) -> str:
+        """One line: the robot, samples, period and duration (``print`` shows no arrays)."""
+        return (f"TimedTrajectory({self.robot!r}: {len(self)} samples every {1e3 * self.dt:g} ms, "
+                f"{self.duration:.4g} s, time-optimal {self.optimal_duration:.4g} s)")
+
     def summary(self) -> dict:
         """Plain-Python figures (JSON-serialisable): ``samples``, ``dt`` (s), ``duration`` (s),
         ``optimal_duration`` (s), and the peak ratios ``max |qd|/v_max`` and

@@ -197,6 +197,15 @@ class TrajectoryResult:
         """The paper's synthetical error per point, ``position_error + orientation_error``."""
         return self.position_error + self.orientation_error
 
+    def __repr__(self) -> str:
+        """One line: the robot, points solved, errors and time (``print(traj)`` shows no arrays;
+        they are the attributes, ``summary()`` has the figures)."""
+        s = self.summary()
+        errors = (f", max error {s['max_position_error']:.2g} m / {s['max_orientation_error']:.2g} rad"
+                  if self.n_solved else "")
+        return (f"TrajectoryResult({self.robot!r}: {s['solved']} of {s['points']} points solved"
+                f"{errors}, max joint step {s['max_joint_step']:.3g} rad, {s['total_time']:.3g} s)")
+
     def summary(self) -> dict:
         """Plain-Python statistics of the result (JSON-serialisable).
 

@@ -34,6 +34,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+from .caller import did_you_mean
 from .errors import ChainError, LinkNotFoundError, URDFParseError
 
 __all__ = [
@@ -346,7 +347,8 @@ def chain_between(tree: UrdfTree, base: str | None, tip: str) -> tuple[list, str
     for role, name in (("tip", tip), ("base", base)):
         if name not in tree.link_elements:
             raise LinkNotFoundError(
-                f"{role} link {name!r} is not in the URDF; its links are: {', '.join(tree.links)}",
+                f"{role} link {name!r} is not in the URDF{did_you_mean(str(name), tree.links)}; "
+                f"its links are: {', '.join(tree.links)}",
                 link=name, available=tree.links)
     depth = _path_to_root(tree, tip)
     if len(depth) > MAX_DEPTH:

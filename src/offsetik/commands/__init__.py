@@ -8,12 +8,18 @@ from __future__ import annotations
 import argparse
 
 __all__ = ["add_pose_arguments", "add_progress_arguments", "add_robot_argument",
-           "add_scene_argument", "check_scene_margin", "load_robot", "load_scene", "pose_from_args"]
+           "add_scene_argument", "check_radians", "check_scene_margin", "load_robot", "load_scene",
+           "pose_from_args", "refuse_unused"]
 
 
-def add_robot_argument(parser: argparse.ArgumentParser) -> None:
-    """Add the ``ROBOT`` positional argument and ``--tip``/``--base`` options."""
-    parser.add_argument("robot", metavar="ROBOT", help="a bundled robot name or a URDF path")
+def add_robot_argument(parser: argparse.ArgumentParser, default: str | None = None) -> None:
+    """Add the ``ROBOT`` positional argument (optional when it has a ``default``) and
+    ``--tip``/``--base``/``--lock``/``--package-dir``."""
+    if default is None:
+        parser.add_argument("robot", metavar="ROBOT", help="a bundled robot name or a URDF path")
+    else:
+        parser.add_argument("robot", metavar="ROBOT", nargs="?", default=default,
+                            help=f"a bundled robot name or a URDF path (default {default})")
     parser.add_argument("--tip", default=None,
                         help="tip link (default: a bundled robot's tool0; for a URDF, the end of "
                              "the serial chain)")
@@ -21,6 +27,10 @@ def add_robot_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--lock", metavar="NAME=VALUE", action="append", default=[], type=_lock_pair,
                         help="fix a chain joint at VALUE radians (repeat for several), e.g. "
                              "--lock joint3=0 to make a 7-joint arm a 6-joint chain")
+    parser.add_argument("--package-dir", metavar="DIR", action="append", default=[], dest="package_dirs",
+                        help="a folder holding the packages of package://NAME/... meshes (the "
+                             "folder with NAME/ in it); repeat for several; searched before "
+                             "ROS_PACKAGE_PATH and the URDF's parent folders")
 
 
 def _lock_pair(text: str) -> tuple[str, float]:
@@ -47,16 +57,18 @@ def add_progress_arguments(parser) -> None:
                      help="never draw a progress bar")
 
 
-def add_scene_argument(parser, margin: str = "--margin") -> None:
-    """Add ``--scene FILE`` and ``--margin M`` (collision-aware solving); ``margin`` renames
-    the second option (``offsetik reach``, whose ``--margin`` grows the sampled box)."""
+def add_scene_argument(parser, help: str | None = None, aliases: tuple[str, ...] = ()) -> None:
+    """Add ``--scene FILE`` and ``--margin M`` (collision-aware solving), ``help`` replacing
+    the scene's help text where the command uses it otherwise, ``aliases`` other names of
+    ``--margin``."""
     parser.add_argument("--scene", metavar="FILE", default=None,
-                        help="obstacles (YAML/JSON scene file, base frame): keep to solutions "
-                             "that collide neither with the arm itself nor with them")
-    parser.add_argument(margin, type=float, default=None, metavar="M",
+                        help=help or "obstacles (YAML/JSON scene file, base frame): keep to "
+                                     "solutions that collide neither with the arm itself nor "
+                                     "with them")
+    parser.add_argument("--margin", *aliases, dest="margin", type=float, default=None, metavar="M",
                         help="with --scene: closer than this (metres) counts as a collision "
                              "(default 0)")
-    parser.set_defaults(_scene_margin=margin.lstrip("-").replace("-", "_"))
+    parser.set_defaults(_scene_margin="margin")
 
 
 def check_scene_margin(args: argparse.Namespace) -> None:
@@ -100,7 +112,8 @@ def load_robot(args: argparse.Namespace, announce: bool = True):
     from ..bundled import load
 
     arm = load(args.robot, tip=args.tip, base=args.base,
-               locked=dict(getattr(args, "lock", None) or ()) or None)
+               locked=dict(getattr(args, "lock", None) or ()) or None,
+               package_dirs=list(getattr(args, "package_dirs", None) or ()) or None)
     if announce and arm.tip_choice and not getattr(args, "json", False):
         print(f"offsetik: {arm.tip_choice}", file=sys.stderr)
     return arm
@@ -120,8 +133,10 @@ def add_pose_arguments(parser, required: bool = True) -> None:
 
 
 def pose_from_args(args, degrees: bool = False):
-    """The (4, 4) pose of ``--xyz`` and ``--rpy``/``--quat`` (identity rotation without
-    either), or :class:`~offsetik.errors.InvalidInputError` naming a value that is not finite."""
+    """The (4, 4) pose of ``--xyz`` and ``--rpy``/``--quat``, or
+    :class:`~offsetik.errors.InvalidInputError` naming what is missing (the orientation: a
+    pose has one) or a value that is not finite, or an ``--rpy`` that can only be degrees
+    given without ``--deg``."""
     import math
 
     import numpy as np
@@ -133,10 +148,51 @@ def pose_from_args(args, degrees: bool = False):
         vals = getattr(args, flag, None)
         if vals is not None and not all(math.isfinite(v) for v in vals):
             raise InvalidInputError(f"--{flag} values must be finite numbers, got {' '.join(map(str, vals))}")
+    if getattr(args, "quat", None) is None and getattr(args, "rpy", None) is None:
+        raise InvalidInputError("give the target's orientation too: --rpy R P Y (radians, or "
+                                "degrees with --deg) or --quat W X Y Z; --rpy 0 0 0 is the base "
+                                "frame's orientation")
+    check_radians(getattr(args, "rpy", None), "--rpy", degrees)
     T = np.eye(4)
     T[:3, 3] = args.xyz
     if getattr(args, "quat", None) is not None:
         T[:3, :3] = quat_matrix(*args.quat)
-    elif getattr(args, "rpy", None) is not None:
+    else:
         T[:3, :3] = rpy_matrix(*(np.radians(args.rpy) if degrees else args.rpy))
     return T
+
+
+def check_radians(values, flag: str, degrees: bool, arm=None) -> None:
+    """Refuse angles given without ``--deg`` that can only be degrees: an ``--rpy`` angle
+    beyond a turn (2π rad), or a joint angle (``arm`` given) more than a turn outside that
+    joint's limits.  The error says to add ``--deg``."""
+    import math
+
+    from ..errors import InvalidInputError
+
+    if values is None or degrees:
+        return
+    for k, v in enumerate(values):
+        if arm is None:
+            if abs(v) > 2 * math.pi:
+                raise InvalidInputError(
+                    f"{flag} {' '.join(f'{x:g}' for x in values)}: angles are radians unless --deg, "
+                    f"and {v:g} rad is {abs(v) / (2 * math.pi):.1f} turns: add --deg for degrees")
+        else:
+            lo, hi = float(arm.lower[k]), float(arm.upper[k])
+            if not lo - 2 * math.pi <= v <= hi + 2 * math.pi:
+                raise InvalidInputError(
+                    f"{flag}: {v:g} rad for {arm.joint_names[k]} is more than a turn outside its "
+                    f"limits [{lo:.4g}, {hi:.4g}] rad; angles are radians unless --deg: add --deg "
+                    "for degrees")
+
+
+def refuse_unused(args, unused: dict, why: str) -> None:
+    """Refuse options that would do nothing: ``unused`` maps an option (``"--radius"``) to
+    whether it was given; ``why`` says when they apply ("with --path circle")."""
+    from ..errors import InvalidInputError
+
+    given = [flag for flag, was_given in unused.items() if was_given]
+    if given:
+        raise InvalidInputError(f"{', '.join(given)} {'does' if len(given) == 1 else 'do'} nothing "
+                                f"here: {'it applies' if len(given) == 1 else 'they apply'} {why}")

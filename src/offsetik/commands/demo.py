@@ -1,8 +1,10 @@
-"""``offsetik demo``: the paper's Section 3.1 trajectory on the bundled HSR-BR606.
+"""``offsetik demo [ROBOT]``: the paper's Section 3.1 trajectory on the bundled HSR-BR606.
 
 Pose A (20, 90, 30, 10, −90, 0)° to Pose B (−80, 50, 15, −80, 0, 10)°, 1000 points of a
 joint-space quintic; each point's pose comes from forward kinematics and is solved by
-``ik`` with no initial guess, as in the paper.
+``ik`` with no initial guess, as in the paper.  Another robot (``ROBOT``, with ``--tip``,
+``--base``, ``--lock`` and ``--package-dir`` as every command takes them) runs the same two
+poses, each joint clipped into its limits.
 """
 
 from __future__ import annotations
@@ -18,6 +20,9 @@ POSE_B_DEG = (-80.0, 50.0, 15.0, -80.0, 0.0, 10.0)
 
 def register(parser) -> None:
     """Add the arguments of ``offsetik demo``."""
+    from . import add_robot_argument
+
+    add_robot_argument(parser, default="hsr_br606")
     parser.add_argument("--points", type=int, default=1000, help="trajectory points (default 1000)")
     parser.add_argument("--tol", type=float, default=1e-10,
                         help="tolerance on |dP| + |dAng| (metres + radians), default 1e-10")
@@ -38,14 +43,16 @@ def quintic_joint_path(qa, qb, n: int) -> np.ndarray:
 
 def run(args) -> int:
     """Solve the trajectory and print the summary table."""
-    from ..bundled import load
+    from . import load_robot
 
     if args.points < 2:
         from ..errors import InvalidInputError
 
         raise InvalidInputError(f"--points must be at least 2, got {args.points}")
-    arm = load("hsr_br606")
-    qs = quintic_joint_path(np.radians(POSE_A_DEG), np.radians(POSE_B_DEG), args.points)
+    arm = load_robot(args)
+    qa = np.clip(np.radians(POSE_A_DEG), arm.lower, arm.upper)
+    qb = np.clip(np.radians(POSE_B_DEG), arm.lower, arm.upper)
+    qs = quintic_joint_path(qa, qb, args.points)
     poses = np.array([arm.fk(q) for q in qs])
     arm.ik(poses[0], tol=args.tol, seed=args.seed)  # build the solver before timing
     n = len(poses)
@@ -68,6 +75,8 @@ def run(args) -> int:
     track_same = int(np.sum(np.max(np.abs(tracked.q - qs), axis=1) < 1e-6))
     summary = {
         "robot": arm.name,
+        "pose_a_rad": qa.tolist(),
+        "pose_b_rad": qb.tolist(),
         "points": n,
         "solved": int(ok.sum()),
         "same_as_interpolated": int(match.sum()),
@@ -89,8 +98,10 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        print(f"offsetik demo: HSR-BR606, Pose A {POSE_A_DEG} deg -> Pose B {POSE_B_DEG} deg, "
-              f"{n} points (joint-space quintic), ik without initial guess, tol {args.tol:g} m+rad")
+        clipped = not (np.allclose(qa, np.radians(POSE_A_DEG)) and np.allclose(qb, np.radians(POSE_B_DEG)))
+        print(f"offsetik demo: {arm.name}, Pose A {POSE_A_DEG} deg -> Pose B {POSE_B_DEG} deg"
+              f"{' (clipped into its joint limits)' if clipped else ''}, {n} points (joint-space "
+              f"quintic), ik without initial guess, tol {args.tol:g} m+rad")
         print()
         print("| quantity | value |")
         print("|---|---|")
@@ -113,7 +124,7 @@ def run(args) -> int:
         print("paper (MATLAB, i5-7400, tol 1e-6): 0.346 ms per solve, max 9 iterations")
         if not (args.out or args.view):
             print("nothing saved: --out FILE.npz saves the solved trajectory (then `offsetik "
-                  "view hsr_br606 --trajectory FILE.npz`), --view shows it in the browser now")
+                  f"view {args.robot} --trajectory FILE.npz`), --view shows it in the browser now")
     if args.out or args.view:
         _save_or_view(arm, out_q, poses, ok, perr, oerr, iters, times, args)
     return 0 if ok.all() else 1

@@ -2,15 +2,15 @@
 
 Positions are taken on a regular grid (``--grid N``: N per axis, N³ points) or uniformly at
 random (``--random N``) in a box around the arm: the bounding box of the tip positions of
-random in-limit configurations, grown by ``--margin`` (a fraction of its size).  Every
+random in-limit configurations, grown by ``--box-margin`` (a fraction of its size).  Every
 position gets one orientation: ``--orientation down`` (the tool's z axis pointing along the
 base's −z, the same rotation everywhere) or ``any`` (a uniformly random rotation per
 point).  The in-limit solutions of each pose are counted with
 :func:`offsetik.batch.ik_all_batch`, and a histogram (how many points have 0, 1, 2, ...
 solutions) is printed.  With ``--scene FILE`` (a scene file, see :mod:`offsetik.collision`)
 only the solutions that collide neither with the arm itself nor with the scene's obstacles
-count, ``--collision-margin M`` metres counting as a collision (``--margin`` is the box's
-growth).
+count, ``--margin M`` metres counting as a collision (as in every command;
+``--collision-margin`` is another name for it, ``--box-margin`` is the box's growth).
 
 ``--out reach.npz`` saves ``points`` (M, 3) metres and ``counts`` (M,) int32 — a point
 cloud to colour by count — together with ``rotations`` (M, 3, 3), ``box`` (2, 3),
@@ -52,9 +52,9 @@ def register(parser) -> None:
                      help="N positions drawn uniformly in the box")
     how.add_argument("--voxel", type=float, metavar="M", default=None,
                      help="capability map: voxels of M metres, written to --out MAP.zarr (Dask, Zarr)")
-    parser.add_argument("--orientation", choices=("down", "any"), default="down",
+    parser.add_argument("--orientation", choices=("down", "any"), default=None,
                         help="tool pointing down (default) or a random rotation per point")
-    parser.add_argument("--margin", type=float, default=0.05,
+    parser.add_argument("--box-margin", type=float, default=0.05,
                         help="grow the box by this fraction of its size on each side (default 0.05)")
     parser.add_argument("--rng", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--tol", type=float, default=1e-10,
@@ -65,7 +65,7 @@ def register(parser) -> None:
     parser.add_argument("--out", metavar="FILE.npz|MAP.zarr", default=None,
                         help="save points, counts and rotations (.npz); with --voxel: the map's Zarr store")
     cap = parser.add_argument_group("capability map (with --voxel)")
-    cap.add_argument("--orientations", type=int, metavar="K", default=50,
+    cap.add_argument("--orientations", type=int, metavar="K", default=None,
                      help="tool orientations per voxel (super-Fibonacci over SO(3); default 50)")
     cap.add_argument("--cone", nargs=4, type=float, metavar=("AX", "AY", "AZ", "DEG"), default=None,
                      help="orientations with the tool z axis within DEG degrees of (AX, AY, AZ)")
@@ -85,9 +85,42 @@ def register(parser) -> None:
                      help="plot the reachability index on the horizontal slice through --slice-z")
     cap.add_argument("--slice-z", type=float, metavar="Z", default=None,
                      help="height of the slice, metres (default: the arm's base height, 0)")
-    add_scene_argument(parser, margin="--collision-margin")
+    add_scene_argument(parser, aliases=("--collision-margin",))
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_progress_arguments(parser)
+
+
+def _refuse_unused(args) -> None:
+    """Options of the other mode (grid/random sampling or --voxel maps) do nothing: refuse
+    them; fill in the defaults of those left out; check the map's optional dependencies before
+    a minute of computing."""
+    from . import refuse_unused
+
+    voxel = args.voxel is not None
+    refuse_unused(args, {"--orientation": args.orientation is not None and voxel},
+                  "to --grid/--random sampling (a map has --orientations K per voxel)")
+    refuse_unused(args, {f"--{name.replace('_', '-')}": bool(getattr(args, name)) and not voxel
+                         for name in ("orientations", "cone", "box", "manipulability", "chunk",
+                                      "scheduler", "resume", "overwrite", "slice")},
+                  "to a capability map (--voxel M)")
+    refuse_unused(args, {"--slice-z": args.slice_z is not None and not args.slice},
+                  "with --slice FILE.png (the height of the plotted slice)")
+    args.orientation = "down" if args.orientation is None else args.orientation
+    args.orientations = 50 if args.orientations is None else args.orientations
+    if voxel:
+        import importlib.util
+
+        from ..errors import MissingDependencyError
+
+        missing = [m for m in ("dask", "distributed", "zarr") if importlib.util.find_spec(m) is None]
+        if missing:
+            raise MissingDependencyError(
+                f"a capability map (--voxel) needs {', '.join(missing)}, not installed: "
+                "pip install 'offsetik[scale]' (dask.distributed and zarr)")
+        if args.slice and importlib.util.find_spec("matplotlib") is None:
+            raise MissingDependencyError(
+                "--slice plots with matplotlib, not installed: pip install 'offsetik[plots]' "
+                "(or leave out --slice; `offsetik view ROBOT --map STORE` shows the map)")
 
 
 def sample_points(box: np.ndarray, grid: int | None = None, random: int | None = None,
@@ -122,7 +155,7 @@ def reach_poses(arm, grid=None, random=None, orientation="down", margin=0.05, rn
     if orientation not in ("down", "any"):
         raise InvalidInputError(f"orientation must be 'down' or 'any', got {orientation!r}")
     if not (0 <= margin <= 10):
-        raise InvalidInputError(f"--margin must be in [0, 10] (a fraction of the box), got {margin}")
+        raise InvalidInputError(f"--box-margin must be in [0, 10] (a fraction of the box), got {margin}")
     if grid is None and random is None:
         grid = 10
     box = workspace_box(arm, margin=margin, rng=rng)
@@ -143,9 +176,7 @@ def run(args) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise InvalidInputError(f"--workers must be >= 1, got {args.workers}")
-    if args.scene is None and args.collision_margin != 0.0:
-        raise InvalidInputError("--collision-margin needs --scene FILE (the obstacles it keeps "
-                                "the arm away from)")
+    _refuse_unused(args)
     if args.voxel is not None:
         return run_map(args)
     if args.workers is None:
@@ -154,11 +185,11 @@ def run(args) -> int:
         args.out = str(check_output(args.out if args.out.endswith(".npz") else args.out + ".npz"))
     scene = load_scene(args)
     arm = load_robot(args)
-    T, pts, box = reach_poses(arm, args.grid, args.random, args.orientation, args.margin, args.rng)
+    T, pts, box = reach_poses(arm, args.grid, args.random, args.orientation, args.box_margin, args.rng)
     m = T.shape[0]
     bar = ProgressBar(f"reach {arm.name}", interval=0.2) if want_progress(args, m) else None
     res = arm.ik_all_batch(T, tol=args.tol, workers=args.workers if args.workers > 1 else None,
-                           progress=bar, scene=scene, margin=args.collision_margin)
+                           progress=bar, scene=scene, margin=args.margin)
     counts = res.counts.astype(np.int32)
     hist = np.bincount(counts, minlength=1)
     reachable = int((counts > 0).sum())
@@ -167,7 +198,7 @@ def run(args) -> int:
                  orientation=np.array(args.orientation), robot=np.array(arm.name),
                  histogram=hist, scene=np.array(args.scene or ""),
                  scene_sha256=np.array("" if scene is None else scene.sha256()),
-                 collision_margin=np.array(args.collision_margin))
+                 collision_margin=np.array(args.margin))
     summary = {
         "robot": arm.name,
         "points": m,
@@ -179,7 +210,7 @@ def run(args) -> int:
         "histogram": {int(k): int(v) for k, v in enumerate(hist) if v},
         "max_solutions": int(counts.max()) if m else 0,
         "scene": args.scene,
-        "collision_margin": args.collision_margin,
+        "collision_margin": args.margin,
         "out": args.out,
     }
     if args.json:
@@ -210,7 +241,7 @@ def run(args) -> int:
 
 
 def _scene_line(args, scene) -> str:
-    margin = f", {args.collision_margin:g} m margin" if args.collision_margin else ""
+    margin = f", {args.margin:g} m margin" if args.margin else ""
     return f"scene        {args.scene} ({len(scene)} obstacles): collision-free solutions only{margin}"
 
 
@@ -238,13 +269,15 @@ def _map_command(args) -> str:
             cmd += [f"--{flag}", getattr(args, flag)]
     for name, value in args.lock or ():
         cmd += ["--lock", f"{name}={value!r}"]
+    for folder in getattr(args, "package_dirs", None) or ():
+        cmd += ["--package-dir", folder]
     cmd += ["--voxel", repr(args.voxel), "--orientations", str(args.orientations)]
     if args.cone is not None:
         cmd += ["--cone", *map(repr, args.cone)]
     if args.box is not None:
         cmd += ["--box", *map(repr, args.box)]
     else:
-        cmd += ["--margin", repr(args.margin), "--rng", str(args.rng)]
+        cmd += ["--box-margin", repr(args.box_margin), "--rng", str(args.rng)]
     if args.chunk is not None:
         cmd += ["--chunk", str(args.chunk)]
     if args.manipulability:
@@ -252,7 +285,7 @@ def _map_command(args) -> str:
     if args.tol != 1e-10:
         cmd += ["--tol", repr(args.tol)]
     if args.scene is not None:
-        cmd += ["--scene", args.scene, "--collision-margin", repr(args.collision_margin)]
+        cmd += ["--scene", args.scene, "--margin", repr(args.margin)]
     return shlex.join(cmd)
 
 
@@ -272,7 +305,7 @@ def run_map(args) -> int:
     arm = load_robot(args)
     region = None if args.box is None else np.reshape(args.box, (2, 3))
     if region is None:
-        region = reach.workspace_box(arm, margin=args.margin, rng=args.rng)
+        region = reach.workspace_box(arm, margin=args.box_margin, rng=args.rng)
     cone = None
     if args.cone is not None:
         cone = (args.cone[:3], math.radians(args.cone[3]))
@@ -286,7 +319,7 @@ def run_map(args) -> int:
                                  manipulability=args.manipulability, client=args.scheduler,
                                  workers=args.workers, chunk=args.chunk, resume=args.resume,
                                  overwrite=args.overwrite, scene=scene,
-                                 margin=args.collision_margin, tol=args.tol, progress=bar,
+                                 margin=args.margin, tol=args.tol, progress=bar,
                                  command=_map_command(args))
     except KeyboardInterrupt:
         print(f"\ninterrupted: the chunks written so far are kept in {args.out}; "
@@ -306,11 +339,16 @@ def run_map(args) -> int:
         "max_index": float(index.max()), "seconds": elapsed,
         "solves_per_second": solved / elapsed if elapsed > 0 else 0.0,
         "scene": args.scene, "scene_sha256": m.attrs.get("scene_sha256"),
-        "collision_margin": args.collision_margin, "out": args.out, "repairs": list(m.repairs),
+        "collision_margin": args.margin, "out": args.out, "repairs": list(m.repairs),
     }
     if args.slice:
         z = 0.0 if args.slice_z is None else args.slice_z
-        summary["slice"] = str(reach.plot_slice(m, args.slice, z=z))
+        try:
+            summary["slice"] = str(reach.plot_slice(m, args.slice, z=z))
+        except Exception:  # the map is saved whatever happens to the picture
+            print(f"offsetik reach: the map is saved in {args.out}; only its slice failed:",
+                  file=sys.stderr)
+            raise
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0

@@ -8,8 +8,8 @@ import math
 import numpy as np
 
 from ..errors import InvalidInputError
-from . import (add_pose_arguments, add_robot_argument, add_scene_argument, load_robot, load_scene,
-               pose_from_args)
+from . import (add_pose_arguments, add_robot_argument, add_scene_argument, check_radians, load_robot,
+               load_scene, pose_from_args)
 
 
 def register(parser) -> None:
@@ -73,6 +73,7 @@ def run(args) -> int:
     arm = load_robot(args)
     ref = None
     if args.ref is not None:
+        check_radians(args.ref, "--ref", args.deg, arm)
         ref = np.radians(args.ref) if args.deg else np.array(args.ref)
     scene = {} if args.scene is None else {"scene": load_scene(args), "margin": args.margin}
     if args.all:
@@ -94,8 +95,10 @@ def run(args) -> int:
         print("best attempt (rad): " + " ".join(f"{x:+.6f}" for x in r.q))
         return 1
     print(f"{len(results)} solution(s) for {arm.name}; joints: {', '.join(arm.joint_names)}")
-    if args.all and not all(r.complete for r in results):
-        print(f"  (found by {arm.solver_class.label}: not proven complete, others may exist)")
+    if not all(r.complete for r in results):
+        what = ("not proven complete, others may exist" if args.all else
+                "not proven the nearest (or the only) solution: --all lists those found")
+        print(f"  (found by {arm.solver_class.label}: {what})")
     for k, r in enumerate(results, start=1):
         flag = "  (singular: one of a family)" if r.singular else ""
         print(f"[{k}] rad  " + " ".join(f"{x:+9.5f}" for x in r.q))

@@ -54,21 +54,21 @@ def register(parser) -> None:
     geo = parser.add_argument_group("path parameters (metres, base frame)")
     geo.add_argument("--points", type=int, default=None,
                      help="rectangle: points per side (default 20); line/circle: points (default 100)")
-    geo.add_argument("--size", nargs="+", type=float, metavar="M", default=[0.2],
+    geo.add_argument("--size", nargs="+", type=float, metavar="M", default=None,
                      help="rectangle: WIDTH [HEIGHT] (default 0.2, square)")
-    geo.add_argument("--plane", default="xy",
+    geo.add_argument("--plane", default=None,
                      help="rectangle: two signed axes, first side along the first (default xy)")
-    geo.add_argument("--frame", choices=("base", "tool"), default="base",
+    geo.add_argument("--frame", choices=("base", "tool"), default=None,
                      help="rectangle: whose axes --plane names (default base)")
     geo.add_argument("--ccw", action="store_true",
                      help="rectangle/circle: counter-clockwise about the plane's normal "
                           "(default: rectangle clockwise, circle counter-clockwise unless --cw)")
     geo.add_argument("--cw", action="store_true", help="circle: clockwise about --normal")
     geo.add_argument("--delta", nargs=3, type=float, metavar=("DX", "DY", "DZ"),
-                     default=[0.2, 0.0, 0.0], help="line: end minus start (default 0.2 0 0)")
-    geo.add_argument("--radius", type=float, default=0.1, help="circle: radius (default 0.1)")
+                     default=None, help="line: end minus start (default 0.2 0 0)")
+    geo.add_argument("--radius", type=float, default=None, help="circle: radius (default 0.1)")
     geo.add_argument("--normal", nargs=3, type=float, metavar=("NX", "NY", "NZ"),
-                     default=[0.0, 0.0, 1.0], help="circle: plane normal (default 0 0 1)")
+                     default=None, help="circle: plane normal (default 0 0 1)")
     sol = parser.add_argument_group("solver")
     sol.add_argument("--tol", type=float, default=1e-10,
                      help="tolerance, metres + radians (default 1e-10)")
@@ -80,7 +80,7 @@ def register(parser) -> None:
     tim.add_argument("--timed", action="store_true",
                      help="time the path within the joint limits (toppra); --out then writes it")
     tim.add_argument("--dt", type=float, default=None, help="control period, s (default 0.008)")
-    tim.add_argument("--vel-scale", type=float, default=1.0,
+    tim.add_argument("--vel-scale", type=float, default=None,
                      help="factor on the URDF's velocity limits (default 1)")
     tim.add_argument("--acc", nargs="+", type=float, default=None, metavar="A",
                      help="acceleration limit, rad/s^2: one for all joints or 6 "
@@ -102,10 +102,57 @@ def register(parser) -> None:
     add_progress_arguments(out)
 
 
+#: track's path options: option -> (dest, default, the --path kinds it applies to)
+_PATH_OPTIONS = {
+    "--points": ("points", None, ("rectangle", "line", "circle")),
+    "--size": ("size", [0.2], ("rectangle",)),
+    "--plane": ("plane", "xy", ("rectangle",)),
+    "--frame": ("frame", "base", ("rectangle",)),
+    "--ccw": ("ccw", False, ("rectangle", "circle")),
+    "--cw": ("cw", False, ("circle",)),
+    "--delta": ("delta", [0.2, 0.0, 0.0], ("line",)),
+    "--radius": ("radius", 0.1, ("circle",)),
+    "--normal": ("normal", [0.0, 0.0, 1.0], ("circle",)),
+}
+#: options of --timed: option -> (dest, default)
+_TIMING_OPTIONS = {"--dt": ("dt", None), "--vel-scale": ("vel_scale", 1.0), "--acc": ("acc", None),
+                   "--jerk": ("jerk", None), "--tool-speed": ("tool_speed", None),
+                   "--tool-angular-speed": ("tool_angular_speed", None),
+                   "--joint-limits": ("joint_limits", None)}
+
+
+def _refuse_unused(args) -> None:
+    """Refuse the path options the chosen path does not use and the timing options without
+    --timed (they would do nothing); fill in the defaults of the others."""
+    from . import refuse_unused
+
+    kind = args.path
+    refuse_unused(args, {"--deg": args.deg and args.q_start is None}, "to --q-start Q1 .. Q6")
+    for flag, (dest, default, kinds) in _PATH_OPTIONS.items():
+        value = getattr(args, dest)
+        if value not in (None, False) and kind not in kinds:
+            where = (f"to --path {' or '.join(kinds)}" if kind is not None else
+                     f"to a path built here (--path {' or '.join(kinds)}), not to --poses")
+            refuse_unused(args, {flag: True}, where)
+        if value is None:
+            setattr(args, dest, default)
+    if not args.timed:
+        refuse_unused(args, {flag: getattr(args, dest) is not None
+                             for flag, (dest, _) in _TIMING_OPTIONS.items()},
+                      "with --timed (timing the solved path)")
+    for flag, (dest, default) in _TIMING_OPTIONS.items():
+        if getattr(args, dest) is None:
+            setattr(args, dest, default)
+
+
 def _q_start(arm, args):
     if args.q_start is None:
         return None
     q = np.array(args.q_start, dtype=float)
+    if np.isfinite(q).all():
+        from . import check_radians
+
+        check_radians(q, "--q-start", args.deg, arm)
     if args.deg:
         q = np.radians(q)
     return arm.check_q(q, "--q-start")
@@ -217,6 +264,7 @@ def run(args) -> int:
             check_output(args.out if args.out.endswith(".npz") else args.out + ".npz")
     if args.plot and not args.timed:
         raise InvalidInputError("--plot draws the timed trajectory: add --timed")
+    _refuse_unused(args)
     arm = load_robot(args)
     q_start = _q_start(arm, args)
     chosen = ""

@@ -33,8 +33,8 @@ import sys
 import numpy as np
 
 from ..errors import InvalidInputError
-from . import (add_pose_arguments, add_robot_argument, add_scene_argument, load_robot, load_scene,
-               pose_from_args)
+from . import (add_pose_arguments, add_robot_argument, add_scene_argument, check_radians, load_robot,
+               load_scene, pose_from_args, refuse_unused)
 
 #: Set to 1 to make ``offsetik view`` draw and exit (as ``--once``), e.g. in tests.
 ONCE_ENV = "OFFSETIK_VIEW_ONCE"
@@ -61,11 +61,13 @@ def register(parser) -> None:
     parser.add_argument("--deg", action="store_true", help="angles of --pose/--rpy/--q are in degrees")
     parser.add_argument("--all", action="store_true",
                         help="with --pose: every IK solution, side by side")
-    parser.add_argument("--fps", type=float, default=30.0,
-                        help="trajectory animation: samples per second (default 30)")
-    parser.add_argument("--rate", type=float, default=1.0,
+    parser.add_argument("--fps", type=float, default=None,
+                        help="--trajectory: animation samples per second (default 30)")
+    parser.add_argument("--rate", type=float, default=None,
                         help="--traj: playback speed, 1 = real time (default 1)")
-    add_scene_argument(parser)
+    add_scene_argument(parser, help="obstacles (YAML/JSON scene file, base frame) to draw; the "
+                                    "arm's IK solution is the nearest collision-free one, and with "
+                                    "--all every solution is shown, the colliding ones in red")
     parser.add_argument("--skeleton", action="store_true",
                         help="also draw the kinematic skeleton (always drawn when meshes are missing)")
     srv = parser.add_argument_group("server")
@@ -194,6 +196,18 @@ def _check_args(args, arm) -> None:
         raise InvalidInputError(f"--port must be in [1, 65535], got {args.port}")
     if args.zmq_url is None:
         _check_host(args.host)
+    refuse_unused(args, {"--fps": args.fps is not None and args.trajectory is None},
+                  "with --trajectory (the animation of a solved trajectory)")
+    refuse_unused(args, {"--rate": args.rate is not None and args.traj is None},
+                  "with --traj (the playback of a timed trajectory)")
+    refuse_unused(args, {"--deg": args.deg and args.pose is None and args.rpy is None and args.q is None},
+                  "to the angles of --pose, --rpy and --q")
+    args.fps = 30.0 if args.fps is None else args.fps
+    args.rate = 1.0 if args.rate is None else args.rate
+    if args.pose is not None:
+        check_radians(args.pose[3:], "--pose's roll pitch yaw", args.deg)
+    if args.q is not None and np.isfinite(args.q).all():
+        check_radians(args.q, "--q", args.deg, arm)
     if not (math.isfinite(args.fps) and 0 < args.fps <= 1000):
         raise InvalidInputError(f"--fps must be a number in (0, 1000] (samples per second), got {args.fps}")
     if args.q is not None and not np.isfinite(args.q).all():

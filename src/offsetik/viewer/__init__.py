@@ -46,7 +46,8 @@ from __future__ import annotations
 from ..errors import ViewerError
 from .core import Viewer
 from .maps import MAP_LEGEND_BINS, MAP_POINT_SIZE, map_colours
-from .meshes import MeshNotFoundWarning, _build_visuals, _package_roots, collada_for_meshcat
+from .meshes import (MeshNotFoundWarning, _build_visuals, _package_roots, collada_for_meshcat,
+                     missing_mesh_hint)
 from .server import (ExposedServerWarning, MeshcatServer, _make_window, _request_web_url,
                      _scene_commands, start_server)
 from .style import ROOT

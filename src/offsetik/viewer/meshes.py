@@ -15,7 +15,7 @@ from ..caller import warn
 from ..errors import ViewerError
 from .style import _ARM_RGBA, _JOINT_RGBA, _rotation_z_to
 
-__all__ = ["MeshNotFoundWarning", "collada_for_meshcat"]
+__all__ = ["MeshNotFoundWarning", "collada_for_meshcat", "missing_mesh_hint"]
 
 class MeshNotFoundWarning(UserWarning):
     """A visual mesh of the URDF could not be found; the arm is drawn as a skeleton."""
@@ -30,6 +30,18 @@ def _package_roots(urdf_path: Path, package_dirs) -> list[Path]:
     roots += [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
     roots += list(urdf_path.parent.parents)
     return roots
+
+
+def missing_mesh_hint(text: str, searched) -> str:
+    """What to add to an error or warning ``text`` about a mesh that was not found: which
+    option or variable gives the folder of a ``package://`` mesh ("" if ``text`` names none)."""
+    if "package://" not in text:
+        return ""
+    where = ", ".join(str(p) for p in searched) or "none"
+    return ("; a package://NAME/... mesh is looked for in NAME/ under each package folder: give "
+            "the folder that holds NAME/ with --package-dir DIR (the offsetik commands), "
+            "package_dirs=[DIR] (offsetik.Arm.from_urdf, offsetik.load) or the ROS_PACKAGE_PATH "
+            f"variable (folders searched: {where})")
 
 
 def _resolve_mesh(filename: str, urdf_dir: Path, roots: list[Path]) -> Path | None:
@@ -119,12 +131,9 @@ def _build_visuals(arm, skeleton: bool | None):
         has_visuals = False
     if missing:
         listed = "; ".join(missing)
-        warn(
-            f"{len(missing)} visual mesh(es) of {path.name} not found: {listed} "
-            f"(searched package_dirs [{', '.join(str(p) for p in arm.package_dirs)}], "
-            "ROS_PACKAGE_PATH and the URDF's parent folders); drawing a kinematic skeleton",
-            MeshNotFoundWarning,
-        )
+        hint = missing_mesh_hint(listed, _package_roots(path, arm.package_dirs))
+        warn(f"{len(missing)} visual mesh(es) of {path.name} not found: {listed}; drawing a "
+             f"kinematic skeleton{hint}", MeshNotFoundWarning)
     lock = [full.getJointId(name) for name in arm.locked_joints]
     q0 = pin.neutral(full)
     for name, value in getattr(arm, "locked_values", {}).items():  # joints locked by the user
