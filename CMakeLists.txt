@@ -43,6 +43,16 @@ if(OFFSETIK_PYTHON)
   target_link_libraries(_core PRIVATE offsetik_kernel)
   target_compile_options(_core PRIVATE -Wall -Wextra)
   install(TARGETS _core LIBRARY DESTINATION offsetik)
+  # typing stubs of offsetik._core, written by nanobind's stubgen from the module just built
+  # (it imports the module; numpy is not needed), installed next to it (PEP 561: the
+  # package's py.typed marker is src/offsetik/py.typed)
+  nanobind_add_stub(_core_stub
+    MODULE _core
+    OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/_core.pyi
+    PYTHON_PATH $<TARGET_FILE_DIR:_core>
+    PATTERN_FILE ${CMAKE_CURRENT_SOURCE_DIR}/src/kernel/stubgen.patterns
+    DEPENDS _core src/kernel/stubgen.patterns)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/_core.pyi DESTINATION offsetik)
   # the bundled robots ship inside the package (offsetik/robots); a source checkout reads
   # the top-level robots/ folder instead (offsetik.bundled.robots_dir)
   install(DIRECTORY robots/ DESTINATION offsetik/robots)

@@ -18,8 +18,11 @@ import inspect
 import os
 import sys
 import warnings
+from typing import Any, Callable, TypeVar
 
 from .errors import UnknownOptionError
+
+_F = TypeVar("_F", bound=Callable[..., Any])
 
 __all__ = ["did_you_mean", "keyword_options", "option_names", "warn"]
 
@@ -68,7 +71,7 @@ def did_you_mean(word: str, choices, what: str = "") -> str:
     return f" (did you mean {what}{close[0]!r}?)" if close else ""
 
 
-def keyword_options(fn):
+def keyword_options(fn: _F) -> _F:
     """Decorator: an unknown keyword argument raises :class:`UnknownOptionError`.
 
     The check costs nothing on a correct call: the names are only compared when the call
@@ -88,7 +91,7 @@ def keyword_options(fn):
                     raise unknown_option(where, name, valid) from None
             raise
 
-    return checked
+    return checked  # type: ignore[return-value]  # functools.wraps keeps the signature
 
 
 def warn(message: str, category: type[Warning]) -> None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,6 +25,13 @@ from .errors import (
     UnsupportedJointError,
 )
 from .urdf import MAX_ANGLE, chain_between, chain_xml, default_tip, parse_urdf
+
+if TYPE_CHECKING:  # return types of the public methods (the modules import lazily)
+    from .batch import BatchAllResult, BatchIKResult
+    from .collision import Collision
+    from .results import IKResult
+    from .trajectory import TrajectoryResult
+    from .wrist import SolverClass, WristGeometry
 
 __all__ = ["Arm", "JointInfo"]
 
@@ -454,7 +462,7 @@ class Arm:
     # ------------------------------------------------------------------ solving
     # The solvers live in their own modules; these methods are the public entry points.
     @property
-    def wrist(self):
+    def wrist(self) -> WristGeometry:
         """The wrist geometry (:class:`~offsetik.wrist.WristGeometry`), computed once."""
         if self._wrist is None:
             from .wrist import classify_wrist
@@ -463,7 +471,7 @@ class Arm:
         return self._wrist
 
     @property
-    def solver_class(self):
+    def solver_class(self) -> SolverClass:
         """Which solver applies (:class:`~offsetik.wrist.SolverClass`): analytic + complete,
         general 6R + complete, or numeric only, and why.  Decided by the kernel at load time
         from the geometry alone."""
@@ -514,7 +522,7 @@ class Arm:
 
     @keyword_options
     def ik(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30, seed: str = "exact",
-           best_effort: bool = False, nearest: bool = True, scene=None, margin: float = 0.0):
+           best_effort: bool = False, nearest: bool = True, scene=None, margin: float = 0.0) -> IKResult:
         """Solve the inverse kinematics of one pose.
 
         Parameters
@@ -567,7 +575,7 @@ class Arm:
     @keyword_options
     def ik_all(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30, seed: str = "exact",
                expand_turns: bool = False, extra_seeds: bool = False, scene=None,
-               margin: float = 0.0, colliding: bool = False):
+               margin: float = 0.0, colliding: bool = False) -> list[IKResult]:
         """Every distinct in-limit solution of one pose.
 
         Parameters
@@ -614,7 +622,7 @@ class Arm:
             cm = self._collision_obj = _collision.ArmCollisionModel(self, self.srdf_path)
         return cm
 
-    def collisions(self, q, scene=None, margin: float = 0.0):
+    def collisions(self, q, scene=None, margin: float = 0.0) -> tuple[Collision, ...]:
         """The colliding pairs of configuration ``q``, deepest first.
 
         Parameters
@@ -647,7 +655,7 @@ class Arm:
         cm = self._collision_model()
         return cm.collides(cm.check_q(q), scene, _collision.check_margin(margin))
 
-    def clearance(self, q, scene=None):
+    def clearance(self, q, scene=None) -> tuple[float, Collision | None]:
         """The smallest signed distance (metres) between any two checked bodies, and its pair.
 
         Returns
@@ -661,7 +669,7 @@ class Arm:
     @keyword_options
     def track(self, poses, q_start=None, *, tol: float = 1e-10, max_step: float | None = None,
               progress=None, max_iter: int = 30, seed: str = "exact", nearest: bool = True,
-              best_effort: bool = False, scene=None, margin: float = 0.0):
+              best_effort: bool = False, scene=None, margin: float = 0.0) -> TrajectoryResult:
         """Solve a Cartesian path point by point, staying on one branch.
 
         Parameters
@@ -699,7 +707,7 @@ class Arm:
     def ik_batch(self, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
                  seed: str = "exact", best_effort: bool = False, nearest: bool = True,
                  workers: int | None = None, chunk: int | None = None, progress=None,
-                 scene=None, margin: float = 0.0):
+                 scene=None, margin: float = 0.0) -> BatchIKResult:
         """Solve many poses at once; pose by pose the same results as :meth:`ik`.
 
         Parameters
@@ -742,7 +750,7 @@ class Arm:
     @keyword_options
     def ik_all_batch(self, poses, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30,
                      seed: str = "exact", workers: int | None = None, chunk: int | None = None,
-                     progress=None, scene=None, margin: float = 0.0):
+                     progress=None, scene=None, margin: float = 0.0) -> BatchAllResult:
         """Every in-limit solution of many poses; pose by pose what :meth:`ik_all` returns.
 
         Parameters
