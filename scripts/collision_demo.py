@@ -77,7 +77,7 @@ def main(argv=None) -> int:
         viewer = offsetik.Viewer(arm)
         try:
             viewer.show_solutions(every, T, scene=scene, spacing=1.6)
-            viewer.set_camera([3.2, 1.6, 1.6])  # metres: a three-quarter view of the row
+            viewer.set_camera([3.2, 1.6, 1.6], target=[0.0, 0.0, 0.0])  # metres: the row, three-quarter
             if args.screenshot:
                 time.sleep(0.5)
                 screenshot(viewer.url, Path(args.screenshot))
