@@ -18,10 +18,13 @@ import inspect
 import os
 import sys
 import warnings
+from typing import Any, Callable, TypeVar
 
 from .errors import UnknownOptionError
 
-__all__ = ["keyword_options", "option_names", "warn"]
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+__all__ = ["did_you_mean", "keyword_options", "option_names", "warn"]
 
 _PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__)) + os.sep
 
@@ -47,7 +50,28 @@ def unknown_option(where: str, name: str, valid) -> UnknownOptionError:
         option=name, valid=valid)
 
 
-def keyword_options(fn):
+def did_you_mean(word: str, choices, what: str = "") -> str:
+    """``" (did you mean 'x'?)"`` for the one of ``choices`` nearest ``word`` (a misspelt
+    name: a robot, a link, an option), or ``""`` when none is near.
+
+    Parameters
+    ----------
+    word : str
+        What was given.
+    choices : iterable of str
+        What could have been meant.
+    what : str
+        Put before the suggestion (``"link "``).
+    """
+    choices = list(choices)
+    close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
+    if not close:
+        low = {c.lower(): c for c in choices}
+        close = [low[c] for c in difflib.get_close_matches(word.lower(), list(low), n=1, cutoff=0.6)]
+    return f" (did you mean {what}{close[0]!r}?)" if close else ""
+
+
+def keyword_options(fn: _F) -> _F:
     """Decorator: an unknown keyword argument raises :class:`UnknownOptionError`.
 
     The check costs nothing on a correct call: the names are only compared when the call
@@ -67,7 +91,7 @@ def keyword_options(fn):
                     raise unknown_option(where, name, valid) from None
             raise
 
-    return checked
+    return checked  # type: ignore[return-value]  # functools.wraps keeps the signature
 
 
 def warn(message: str, category: type[Warning]) -> None:
