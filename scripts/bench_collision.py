@@ -76,7 +76,7 @@ def time_query(arm, scene, n: int) -> dict:
             "ratio_to_fk": float(np.median(times) / np.median(fk)),
             "median_free_us": float(np.median(times[~hits]) * 1e6),
             "colliding_fraction": float(hits.mean()), "queries": n,
-            "obstacles": len(scene), "self_pairs": len(arm._collision_model().self_pairs)}
+            "obstacles": len(scene), "self_pairs": len(arm.collision_model.self_pairs)}
 
 
 def time_ik_all(arm, scene, n: int, seed: int) -> dict:

@@ -33,7 +33,7 @@ class VirtualArm:
     """The kernel's virtual arm of ``arm`` seen as the former Python class."""
 
     def __init__(self, arm):
-        self._k = arm._kernel
+        self._k = arm.kernel
 
     @staticmethod
     def _pose(Rt, pt):

@@ -71,6 +71,7 @@ ENTRY = {
     "Arm.jacobian": lambda c, g: c["arm"].jacobian(g(Q0)),
     "Arm.within_limits": lambda c, g: c["arm"].within_limits(g(Q0)),
     "Arm.check_q": lambda c, g: c["arm"].check_q(g(Q0)),
+    "Arm.to_pinocchio": lambda c, g: c["arm"].to_pinocchio(g(Q0)),
     "Arm.ik (T)": lambda c, g: c["arm"].ik(g(c["T0"])),
     "Arm.ik (q_ref)": lambda c, g: c["arm"].ik(c["T0"], g(Q0)),
     "Arm.ik_all (T)": lambda c, g: c["arm"].ik_all(g(c["T0"])),

@@ -225,7 +225,7 @@ HSR_DEMO_TARGET_Q = np.array([1.96, 2.87, 0.38, 0.28, 0.01, -2.91])
 
 @pytest.mark.parametrize("q", [HSR_FOLDED, HSR_INTO_BASE], ids=["wrist-on-arm", "into-base"])
 def test_hsr_self_collision_names_the_pair_the_brute_force_finds(hsr, cylinders, q):
-    cm = hsr._collision_model()
+    cm = hsr.collision_model
     brute = cylinders.penetrating(q, pairs=set(cm.self_pairs))
     assert brute, "the folded configuration should interpenetrate"
     got = _pairs(hsr.collisions(q))
@@ -239,7 +239,7 @@ def test_hsr_clear_configuration_is_clean(hsr, cylinders):
     assert hsr.collisions(HSR_CLEAR) == ()
     d, pair = hsr.clearance(HSR_CLEAR)
     assert d > 0 and pair is not None
-    assert cylinders.penetrating(HSR_CLEAR, pairs=set(hsr._collision_model().self_pairs)) == set()
+    assert cylinders.penetrating(HSR_CLEAR, pairs=set(hsr.collision_model.self_pairs)) == set()
 
 
 def _adjacent_links(urdf_path) -> set:
@@ -264,7 +264,7 @@ def _adjacent_links(urdf_path) -> set:
 @pytest.mark.parametrize("name", ["hsr_br606", "ur5"])
 def test_adjacent_links_are_never_checked(name, request):
     arm = request.getfixturevalue("hsr" if name == "hsr_br606" else "ur5")
-    cm = arm._collision_model()
+    cm = arm.collision_model
     adj = _adjacent_links(arm.urdf_path)
     assert cm.self_pairs
     for a, b in cm.self_pairs:
@@ -336,7 +336,7 @@ def _poses(arm, n, seed):
 
 def test_ik_all_keeps_exactly_the_collision_free_solutions(hsr, cylinders):
     scene = demo_scene()
-    pairs = set(hsr._collision_model().self_pairs) | {
+    pairs = set(hsr.collision_model.self_pairs) | {
         (link, o.name) for link in {s[0] for s in cylinders.shapes} for o in scene}
     checked = dropped = 0
     for T in [hsr.fk(HSR_DEMO_TARGET_Q), *_poses(hsr, 8, 5)]:
@@ -547,7 +547,7 @@ def _coal_obstacles(arm, scene):
     """(name, coal object) of every obstacle, placed as the arm's collision model sees them."""
     import coal
 
-    base = np.asarray(arm._base_inv.inverse().homogeneous)
+    base = np.asarray(arm.base_pose)
     out = []
     for o in scene:
         T = base @ o.pose
@@ -562,10 +562,10 @@ def _coal_bodies(arm, q):
     import coal
     import pinocchio as pin
 
-    cm = arm._collision_model()
-    gdata = pin.GeometryData(cm.robot)
-    pin.forwardKinematics(cm.model, cm.data, arm._to_pin(q))
-    pin.updateGeometryPlacements(cm.model, cm.data, cm.robot, gdata)
+    cm = arm.collision_model
+    gdata, data = pin.GeometryData(cm.robot), cm.model.createData()
+    pin.forwardKinematics(cm.model, data, arm.to_pinocchio(q))
+    pin.updateGeometryPlacements(cm.model, data, cm.robot, gdata)
     out = []
     for k, g in enumerate(cm.robot.geometryObjects):
         body = coal.CollisionObject(g.geometry)

@@ -540,9 +540,9 @@ def test_windowed_scan_finds_every_root_of_the_full_scan_in_its_arc(robot, hsr, 
     checked = 0
     for q in arm.random_q(120, rng):
         T = arm.fk(q)
-        full = _core.scan_candidates(arm._kernel, T)[0]
+        full = _core.scan_candidates(arm.kernel, T)[0]
         centre, half = rng.uniform(-math.pi, math.pi), rng.uniform(0.02, 0.6)
-        part = _core.scan_candidates(arm._kernel, T, window=np.array([centre, half]))
+        part = _core.scan_candidates(arm.kernel, T, window=np.array([centre, half]))
         if part is None:  # a family crosses the arc: the caller searches the whole turn
             continue
         part = [c[:3] for c in part[0]]

@@ -55,7 +55,7 @@ def test_fk_equals_pinocchio(arm):
 
 def test_jacobian_equals_pinocchio(arm):
     Q = _samples(arm)
-    J = _core.fk_many(arm._kernel, Q, True)[1]
+    J = _core.fk_many(arm.kernel, Q, True)[1]
     assert J.shape == (len(Q), 6, 6)
     ref = np.array([arm.jacobian(q) for q in Q])
     np.testing.assert_allclose(J, ref, rtol=0, atol=1e-12)
@@ -63,7 +63,7 @@ def test_jacobian_equals_pinocchio(arm):
 
 def test_fk_jacobian_together(arm):
     Q = _samples(arm, 20)
-    T, J = _core.fk_many(arm._kernel, Q, True)
+    T, J = _core.fk_many(arm.kernel, Q, True)
     np.testing.assert_array_equal(T, arm.fk_batch(Q))
     assert J.shape == (20, 6, 6)
 

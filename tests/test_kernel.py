@@ -19,7 +19,7 @@ N = 10_000
 
 def kernel_of(arm: offsetik.Arm):
     """The arm's compiled kernel (built once per arm at load time)."""
-    return arm._kernel
+    return arm.kernel
 
 
 def _load(name: str) -> offsetik.Arm:

@@ -387,7 +387,7 @@ def test_exact_seed_needs_no_more_iterations_than_the_papers(hsr):
        the seed nearest the generating configuration; how often it converges back to it,
        and in how many iterations.
     """
-    solver = hsr._solver()
+    solver = hsr.solver
     rng = np.random.default_rng(2024)
     Q = hsr.random_q(200, rng)
     stats = {}
@@ -430,7 +430,7 @@ def test_exact_seed_needs_no_more_iterations_than_the_papers(hsr):
 def test_paper_seed_is_eq_10_at_theta6_zero(hsr):
     """At theta6 = 0 the paper's shift (-d5 along Y6) is exact (docs/errata.md item 3), so the paper
     seed of the branch of q is q itself; away from 0 it is not."""
-    solver = hsr._solver()
+    solver = hsr.solver
     rng = np.random.default_rng(3)
     for q in hsr.random_q(20, rng):
         q = q.copy()

@@ -303,7 +303,7 @@ def test_kernel_path_loop_makes_the_choices_of_point_by_point_continuation(hsr, 
     _, targets = ab_path
     T = targets[:300]
     res = track(hsr, T, Q_A, max_step=0.05)
-    solver = hsr._solver()
+    solver = hsr.solver
     q_good, q_last = np.array(Q_A, dtype=float), None
     for k in range(len(T)):
         pred = q_good if q_last is None else q_good + (q_good - q_last)

@@ -1,14 +1,20 @@
 """Loading an arm from any URDF into Pinocchio, reduced to its 6 revolute joints.
 
-:class:`Arm` is the object everything else works on.  It is built once per robot
-(the Pinocchio model and data, the chain's joint indices, the constant base transform,
-the screw axes at the zero configuration) and then answers ``fk`` and ``jacobian``
-queries without rebuilding anything.
+:class:`Arm` is the object everything else works on.  Everything it needs is built when it
+is loaded, once: the Pinocchio model, the chain's joint indices, the constant base
+transform, the screw axes at the zero configuration, the wrist geometry, the compiled
+kernel's constants (:attr:`Arm.kernel`, with the Hessian bound), the solver class and the
+solver.  Only the collision model (the URDF's collision meshes, read by coal) is built on
+the first collision query, exactly once, under a lock.  After that nothing changes: every
+query that needs scratch space (a Pinocchio ``Data``, a configuration vector, the
+collision model's placements) uses its own or its thread's, so one Arm may be shared by
+threads and answers each of them as it answers one.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -70,7 +76,8 @@ class Arm:
         The reduced Pinocchio model: only the 6 chain joints move; every other joint of the
         URDF is locked at its neutral value.
     data : pinocchio.Data
-        Workspace data for ``model``, reused by every call.
+        A ``Data`` of ``model`` for the caller's own Pinocchio calls; offsetik's queries do
+        not use it (each thread gets its own).
     joint_names : tuple of str
         The 6 actuated joints, base to tip.
     lower, upper : ndarray, shape (6,)
@@ -79,6 +86,9 @@ class Arm:
         Link names of the chain's two ends; poses are of ``tip`` in the ``base`` frame.
     urdf_path : Path
         The file the arm was loaded from (the viewer reads its visuals).
+    urdf_tree : offsetik.urdf.UrdfTree
+        Its tree as read and checked at load time; the collision model and the viewer build
+        their geometry from it (:func:`offsetik.urdf.geometry_xml`), not from the file again.
     locked_joints : tuple of str
         URDF joints outside the arm's 6 (grippers, fingers, joints off the chain, and the
         ``locked`` ones), fixed at 0 or at their ``locked`` value.
@@ -88,6 +98,19 @@ class Arm:
         When no tip was given: which link was chosen as the end of the serial chain, and why.
     solver_class : SolverClass
         Which solver applies (analytic + complete, general 6R + complete, numeric only) and why.
+    kernel : offsetik._core.Kernel
+        The compiled kernel's constants for this arm (screw axes, limits, wrist class, Hessian
+        bound), built at load time and read-only: threads share it.
+    hessian_bound : float
+        The bound on FK's second derivative that the kernel's certificates use (metres +
+        radians: the chain's reach plus one).
+    solver : offsetik.solver.Solver
+        The solver of :meth:`ik` and :meth:`ik_all`, built at load time.
+    velocity_limits : ndarray, shape (6,)
+        The URDF's ``<limit velocity>`` of the 6 joints (rad/s).
+    base_pose : ndarray, shape (4, 4)
+        The pose of the ``base`` link in the URDF root's frame (identity when the base is
+        the root): collision geometry and scenes live in the root's frame.
     """
 
     def __init__(self, urdf_path: str | Path, tip: str | None = None, base: str | None = None,
@@ -167,8 +190,10 @@ class Arm:
         model = pin.buildReducedModel(full, lock, q0) if lock else full
         self.model = model
         self.data = model.createData()
+        self._local = _PerThread(model)  # each thread's Data, made on its first query
         self.name = tree.name
         self.urdf_path = path.resolve()
+        self.urdf_tree = tree
         self.package_dirs = list(package_dirs or [])
         self.srdf_path = None if srdf is None else Path(srdf).resolve()
         self.base = base
@@ -192,7 +217,8 @@ class Arm:
             and model.nq == 6
             and np.array_equal(self._idx_q, np.arange(6))
         )
-        self._qpin = pin.neutral(model)
+        self._q_neutral = pin.neutral(model)
+        self._q_neutral.setflags(write=False)
 
         lower = [-math.pi if j.type == "continuous" else j.lower for j in moving]
         upper = [math.pi if j.type == "continuous" else j.upper for j in moving]
@@ -202,15 +228,55 @@ class Arm:
         self.upper.setflags(write=False)
         self._kinds = tuple(j.type for j in moving)
 
+        self.velocity_limits = np.asarray(model.velocityLimit, dtype=float)[self._idx_v]
+        self.velocity_limits.setflags(write=False)
+
         # constant transform of the base frame in Pinocchio's world
-        pin.framesForwardKinematics(model, self.data, self._qpin)
+        pin.framesForwardKinematics(model, self.data, self._q_neutral)
         Tb = self.data.oMf[self._base_id]
         self._world_is_base = bool(np.allclose(Tb.homogeneous, np.eye(4), atol=0, rtol=0))
         self._Rb_T = Tb.rotation.T.copy()
         self._base_inv = Tb.inverse()
+        self.base_pose = np.array(Tb.homogeneous)
+        self.base_pose.setflags(write=False)
 
         self._screws = self._compute_screws()
-        self._wrist = None
+        self._build_solver()
+        # the collision model reads the collision meshes: built at the first collision
+        # query, exactly once (the lock), then read-only like the rest
+        self._collision = None
+        self._collision_lock = threading.Lock()
+
+    def _build_solver(self) -> None:
+        """The wrist, the kernel's constants, the solver class and the solver, in that order
+        (each reads the ones before)."""
+        from . import _core
+        from .solver import Solver
+        from .wrist import classify_solver, classify_wrist, near_structure
+
+        self._wrist = W = classify_wrist(self)
+        S = self._screws
+        if W.kind == "general":
+            shifts = [_shift_to(S, i, W.center) for i in (3, 4, 5)]
+        else:
+            shifts = [np.zeros(3), -W.offset, -W.offset]
+        home = self.fk(np.zeros(6))
+        # bound on the second derivative of FK (metres + radians): reach + 1
+        pts = [j.point for j in self.joints] + [home[:3, 3]]
+        self.hessian_bound = 1.0 + sum(float(np.linalg.norm(b - a)) for a, b in zip(pts, pts[1:])) \
+            + float(np.linalg.norm(pts[0]))
+        kind = {"spherical": 0, "offset": 1, "general": 2}[W.kind]
+        self.kernel = _core.Kernel(np.ascontiguousarray(S, dtype=float), np.ascontiguousarray(home),
+                                   np.ascontiguousarray(self.lower, dtype=float),
+                                   np.ascontiguousarray(self.upper, dtype=float), kind,
+                                   np.ascontiguousarray(W.center, dtype=float),
+                                   np.ascontiguousarray(shifts, dtype=float), self.hessian_bound)
+        # the names the solver-side modules (solver, multistart, batch, trajectory) read
+        self._kernel = self.kernel
+        self._hess_bound = self.hessian_bound
+        self._solver_class = classify_solver(W, dict(_core.solver_info(self.kernel)),
+                                             near_structure(self))
+        self.solver = Solver(self)
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -304,10 +370,32 @@ class Arm:
             raise InvalidInputError(f"{name} contains NaN or inf: {arr.tolist()}")
         return arr
 
-    def _to_pin(self, q: np.ndarray) -> np.ndarray:
+    def to_pinocchio(self, q) -> np.ndarray:
+        """Pinocchio's configuration vector of ``model`` for the 6 joint angles ``q``.
+
+        Parameters
+        ----------
+        q : array_like, shape (6,)
+            Joint angles in radians.
+
+        Returns
+        -------
+        ndarray, shape (model.nq,)
+            ``q`` itself when the model is the plain 6 angles; otherwise a new vector (the
+            locked joints at their values, continuous joints as cos/sin pairs).
+
+        Raises
+        ------
+        InvalidInputError
+            ``q`` is not 6 finite real numbers.
+        """
+        return self._pin_q(self.check_q(q))
+
+    def _pin_q(self, q: np.ndarray) -> np.ndarray:
+        """:meth:`to_pinocchio` of a checked ``q``."""
         if self._plain:
             return q
-        qp = self._qpin
+        qp = self._q_neutral.copy()
         for i in range(6):
             k = self._idx_q[i]
             if self._unbounded[i]:
@@ -360,14 +448,14 @@ class Arm:
             raise InvalidInputError(f"Q must have shape (N, 6), got {A.shape}")
         if not np.isfinite(A).all():
             raise InvalidInputError("Q contains NaN or inf")
-        return _core.fk_many(self._kernel, np.ascontiguousarray(A), False)[0]
+        return _core.fk_many(self.kernel, np.ascontiguousarray(A), False)[0]
 
     def _fk_se3(self, q: np.ndarray):
         import pinocchio as pin
 
-        qp = self._to_pin(q)
-        pin.forwardKinematics(self.model, self.data, qp)
-        T = pin.updateFramePlacement(self.model, self.data, self._tip_id)
+        data = self._local.data
+        pin.forwardKinematics(self.model, data, self._pin_q(q))
+        T = pin.updateFramePlacement(self.model, data, self._tip_id)
         if self._world_is_base:
             return T
         return self._base_inv * T
@@ -388,10 +476,8 @@ class Arm:
     def _jacobian(self, q: np.ndarray) -> np.ndarray:
         import pinocchio as pin
 
-        qp = self._to_pin(q)
-        J = pin.computeFrameJacobian(
-            self.model, self.data, qp, self._tip_id, pin.LOCAL_WORLD_ALIGNED
-        )
+        J = pin.computeFrameJacobian(self.model, self._local.data, self._pin_q(q),
+                                     self._tip_id, pin.LOCAL_WORLD_ALIGNED)
         if not self._plain:
             J = J[:, self._idx_v]
         if not self._world_is_base:
@@ -432,8 +518,8 @@ class Arm:
     def _compute_screws(self) -> np.ndarray:
         import pinocchio as pin
 
-        q0 = self._to_pin(np.zeros(6)).copy()
-        pin.computeJointJacobians(self.model, self.data, q0)
+        q0 = self._pin_q(np.zeros(6)).copy()
+        pin.computeJointJacobians(self.model, self.data, q0)  # the constructor's thread
         S = np.zeros((6, 6))
         for i, jid in enumerate(self._jids):
             Jw = pin.getJointJacobian(self.model, self.data, jid, pin.WORLD)
@@ -452,11 +538,7 @@ class Arm:
     # The solvers live in their own modules; these methods are the public entry points.
     @property
     def wrist(self):
-        """The wrist geometry (:class:`~offsetik.wrist.WristGeometry`), computed once."""
-        if self._wrist is None:
-            from .wrist import classify_wrist
-
-            self._wrist = classify_wrist(self)
+        """The wrist geometry (:class:`~offsetik.wrist.WristGeometry`), found at load time."""
         return self._wrist
 
     @property
@@ -464,50 +546,11 @@ class Arm:
         """Which solver applies (:class:`~offsetik.wrist.SolverClass`): analytic + complete,
         general 6R + complete, or numeric only, and why.  Decided by the kernel at load time
         from the geometry alone."""
-        sc = getattr(self, "_solver_class", None)
-        if sc is None:
-            from . import _core
-            from .wrist import classify_solver, near_structure
-
-            sc = self._solver_class = classify_solver(self.wrist, dict(_core.solver_info(self._kernel)),
-                                                      near_structure(self))
-        return sc
-
-    @property
-    def _kernel(self):
-        """The compiled kernel's constants for this arm (offsetik._core.Kernel), built once.
-
-        Read-only after construction: one Arm (and its kernel) may be shared by threads."""
-        k = getattr(self, "_kernel_obj", None)
-        if k is None:
-            from . import _core
-
-            W = self.wrist
-            S = self.screw_axes
-            if W.kind == "general":
-                shifts = [_shift_to(S, i, W.center) for i in (3, 4, 5)]
-            else:
-                shifts = [np.zeros(3), -W.offset, -W.offset]
-            # bound on the second derivative of FK (metres + radians): reach + 1
-            pts = [j.point for j in self.joints] + [self.fk(np.zeros(6))[:3, 3]]
-            hess = 1.0 + sum(float(np.linalg.norm(b - a)) for a, b in zip(pts, pts[1:])) \
-                + float(np.linalg.norm(pts[0]))
-            kind = {"spherical": 0, "offset": 1, "general": 2}[W.kind]
-            k = _core.Kernel(np.ascontiguousarray(S, dtype=float), np.ascontiguousarray(self.fk(np.zeros(6))),
-                             np.ascontiguousarray(self.lower, dtype=float),
-                             np.ascontiguousarray(self.upper, dtype=float), kind,
-                             np.ascontiguousarray(W.center, dtype=float),
-                             np.ascontiguousarray(shifts, dtype=float), hess)
-            self._hess_bound = hess
-            self._kernel_obj = k
-        return k
+        return self._solver_class
 
     def _solver(self):
-        if getattr(self, "_solver_obj", None) is None:
-            from .solver import Solver
-
-            self._solver_obj = Solver(self)
-        return self._solver_obj
+        """The solver (:attr:`solver`); the name the solver-side modules call."""
+        return self.solver
 
     @keyword_options
     def ik(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30, seed: str = "exact",
@@ -554,11 +597,11 @@ class Arm:
             The arm's joints 1-3 or wrist are outside the structure the method solves.
         """
         if scene is not None:
-            from .collision import ik_free
+            from .collide_ik import ik_free
 
             return ik_free(self, T, q_ref, scene, margin, tol=tol, max_iter=max_iter, seed=seed,
                            best_effort=best_effort, nearest=nearest)
-        return self._solver().ik(T, q_ref, tol=tol, max_iter=max_iter, seed=seed,
+        return self.solver.ik(T, q_ref, tol=tol, max_iter=max_iter, seed=seed,
                                  best_effort=best_effort, nearest=nearest)
 
     @keyword_options
@@ -596,20 +639,31 @@ class Arm:
             One per arm configuration, within limits, each verified by forward kinematics to
             ``tol``; empty when the pose cannot be reached.
         """
-        out = self._solver().ik_all(T, q_ref, tol=tol, max_iter=max_iter, seed=seed,
+        out = self.solver.ik_all(T, q_ref, tol=tol, max_iter=max_iter, seed=seed,
                                     expand_turns=expand_turns, extra_seeds=extra_seeds)
         if scene is not None:
-            from .collision import filter_solutions
+            from .collide_ik import filter_solutions
 
             out = filter_solutions(self, out, scene, margin, colliding)
         return out
 
     # ------------------------------------------------------------------ collisions
-    def _collision_model(self):
-        cm = getattr(self, "_collision_obj", None)
+    @property
+    def collision_model(self):
+        """The arm's collision model (:class:`~offsetik.collision.ArmCollisionModel`): the
+        URDF's collision geometry, read on first use, exactly once (also when threads ask at
+        the same time), then shared read-only."""
+        cm = self._collision
         if cm is None:
-            cm = self._collision_obj = _collision.ArmCollisionModel(self, self.srdf_path)
+            with self._collision_lock:
+                if self._collision is None:
+                    self._collision = _collision.ArmCollisionModel(self, self.srdf_path)
+                cm = self._collision
         return cm
+
+    def _collision_model(self):
+        """:attr:`collision_model` (the name the viewer calls)."""
+        return self.collision_model
 
     def collisions(self, q, scene=None, margin: float = 0.0):
         """The colliding pairs of configuration ``q``, deepest first.
@@ -633,7 +687,7 @@ class Arm:
         CollisionGeometryWarning
             Once per arm, when the URDF has no ``<collision>`` geometry (nothing is checked).
         """
-        cm = self._collision_model()
+        cm = self.collision_model
         return cm.collisions(cm.check_q(q), scene, _collision.check_margin(margin))
 
     def collides(self, q, scene=None, margin: float = 0.0) -> bool:
@@ -641,7 +695,7 @@ class Arm:
 
         The fast check (broad phase, stops at the first collision); see :meth:`collisions`.
         """
-        cm = self._collision_model()
+        cm = self.collision_model
         return cm.collides(cm.check_q(q), scene, _collision.check_margin(margin))
 
     def clearance(self, q, scene=None):
@@ -652,7 +706,7 @@ class Arm:
         (float, Collision or None)
             Negative: the deepest penetration; ``(inf, None)`` when nothing is checked.
         """
-        cm = self._collision_model()
+        cm = self.collision_model
         return cm.clearance(cm.check_q(q), scene)
 
     @keyword_options
@@ -729,7 +783,7 @@ class Arm:
                        best_effort=best_effort, nearest=nearest, workers=workers, chunk=chunk,
                        progress=progress)
         if scene is not None:
-            from .collision import filter_batch_ik
+            from .collide_ik import filter_batch_ik
 
             out = filter_batch_ik(self, out, poses, q_ref, scene, margin,
                                   dict(tol=tol, max_iter=max_iter, seed=seed,
@@ -766,7 +820,7 @@ class Arm:
         out = ik_all_batch(self, poses, q_ref, tol=tol, max_iter=max_iter, seed=seed,
                            workers=workers, chunk=chunk, progress=progress)
         if scene is not None:
-            from .collision import filter_batch_all
+            from .collide_ik import filter_batch_all
 
             out = filter_batch_all(self, out, scene, margin)
         return out
@@ -774,6 +828,14 @@ class Arm:
     def __repr__(self) -> str:
         return (f"Arm({self.name!r}, base={self.base!r}, tip={self.tip!r}, "
                 f"joints={list(self.joint_names)}, solver={self.solver_class.label!r})")
+
+
+class _PerThread(threading.local):
+    """One thread's scratch space for an arm's Pinocchio queries (made on first use in each
+    thread: ``threading.local`` calls ``__init__`` once per thread)."""
+
+    def __init__(self, model):
+        self.data = model.createData()
 
 
 def _shift_to(S: np.ndarray, i: int, c: np.ndarray) -> np.ndarray:

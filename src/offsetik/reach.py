@@ -358,9 +358,8 @@ def _load_job(payload: dict):
         arm = Arm.from_urdf(path, tip=payload["tip"], base=payload["base"],
                             package_dirs=payload.get("package_dirs"), srdf=srdf,
                             locked=payload.get("locked") or None)
-        arm._kernel  # build the kernel's constants now, once
         if scene is not None:
-            arm._collision_model()  # reads the URDF's collision geometry and the SRDF: now
+            arm.collision_model  # reads the URDF's collision geometry and the SRDF: now
     LOADS["count"] += 1
     R = np.asarray(payload["rotations"], dtype=float)
     R.setflags(write=False)
@@ -665,11 +664,12 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         Dask or Zarr is not installed.
     """
     from . import __version__, mapstore
-    from .batch import _check_options
-    from .collision import Scene, check_margin
+    from .collision import check_margin
+    from .scene import Scene
+    from .solver import check_options
 
     da, zarr = _need_scale()
-    _check_options(tol, max_iter, "exact")
+    check_options(tol, max_iter, "exact")
     margin = check_margin(margin)
     if scene is not None and not isinstance(scene, Scene):
         raise InvalidInputError(f"scene must be an offsetik.Scene, got {type(scene).__name__}")
@@ -736,7 +736,7 @@ def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max
              client, workers, retries, progress, scene, margin):
     """Run the missing chunks on Dask and write each into the store as it arrives."""
     from .mapstore import inputs_digest, sealed, write_chunk
-    from .viewer import _package_roots
+    from .urdf import package_roots
 
     srdf = None if arm.srdf_path is None else Path(arm.srdf_path).read_text(encoding="utf-8")
     key = hashlib.sha256("\0".join([attrs["urdf_sha256"], arm.tip, str(arm.base), rot_sha,
@@ -747,7 +747,7 @@ def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max
     # small picklable description: obstacles, sizes, poses; meshes by path)
     payload = {"urdf": urdf, "tip": arm.tip, "base": arm.base, "rotations": R,
                "urdf_path": str(arm.urdf_path), "srdf": srdf,
-               "package_dirs": [str(d) for d in _package_roots(Path(arm.urdf_path), arm.package_dirs)],
+               "package_dirs": [str(d) for d in package_roots(arm.urdf_path, arm.package_dirs)],
                "scene": scene, "margin": float(margin), "locked": dict(attrs["locked"])}
     ids = da.arange(grid.size, chunks=chunk, dtype=np.int64)
     sel = ids.blocks[todo]

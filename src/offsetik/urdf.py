@@ -15,12 +15,19 @@ URDF model", crash on, or accept silently although it is wrong:
   Pinocchio say); names are unique; the file is not an unexpanded xacro.
 
 Every failure is a :class:`~offsetik.errors.URDFParseError` naming the file, the joint or
-link, and the value.  :func:`chain_xml` then writes the URDF of the one chain that is used,
-which is what Pinocchio builds (so the rest of the tree costs nothing).
+link, and the value.  Pinocchio never reads the file itself: :func:`chain_xml` writes the URDF
+of the one chain that is used (what the arm's model is built from, so the rest of the tree
+costs nothing) and :func:`geometry_xml` the part of the tree that carries collision (or
+visual) geometry: the chain, every link with such geometry and the links that hold it up,
+each of those within MAX_DEPTH of the root, the geometry's values checked as the joints' are.
+Both write the numbers as offsetik read them (an attribute with extra spaces or tabs, such as
+``length="0.2 "``, which urdfdom rejects or drops silently, is written ``length="0.2"``), so
+the chain, the collision model and the viewer see one tree.
 
 Limits (documented, checked before anything is built)
 -----------------------------------------------------
-MAX_LINKS = 10,000 links in the file; MAX_DEPTH = 1,000 links from the root to the tip;
+MAX_LINKS = 10,000 links in the file; MAX_DEPTH = 1,000 links from the root to the tip (and
+to any link whose geometry is built);
 MAX_LENGTH = 1e4 m for any origin coordinate; MAX_ANGLE = 1e3 rad for any rpy angle, and for
 the limits of the arm's own joints (checked when the arm is loaded: files such as Gazebo
 models write ±1e16 for "unlimited" on joints that are not an arm's).
@@ -28,7 +35,9 @@ models write ±1e16 for "unlimited" on joints that are not an arm's).
 
 from __future__ import annotations
 
+import copy
 import math
+import os
 import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -47,7 +56,10 @@ __all__ = [
     "chain_between",
     "chain_xml",
     "default_tip",
+    "geometry_xml",
+    "package_roots",
     "parse_urdf",
+    "resolve_mesh",
 ]
 
 #: Most links a URDF may hold (the tree is walked by our own code; Pinocchio sees one chain).
@@ -374,15 +386,165 @@ def _path_to_root(tree: UrdfTree, link: str) -> list:
 
 
 def chain_xml(tree: UrdfTree, tip: str) -> str:
-    """URDF text of the chain from the root to ``tip`` only (what Pinocchio builds)."""
+    """URDF text of the chain from the root to ``tip`` only (what Pinocchio builds), its
+    numbers written as they were read (see the module's docstring)."""
     links = _path_to_root(tree, tip)
     robot = ET.Element("robot", {"name": tree.name})
     for name in reversed(links):
-        robot.append(tree.link_elements[name])
+        robot.append(_plain_numbers(tree.link_elements[name]))
         joint = tree.parent_joint.get(name)
         if joint is not None:
-            robot.append(joint.element)
+            robot.append(_plain_numbers(joint.element))
     return ET.tostring(robot, encoding="unicode")
+
+
+#: The URDF attributes that hold numbers (one or several, separated by spaces).
+_NUMERIC = frozenset({
+    "xyz", "rpy", "lower", "upper", "effort", "velocity", "damping", "friction", "multiplier",
+    "offset", "soft_lower_limit", "soft_upper_limit", "k_position", "k_velocity", "rising",
+    "falling", "value", "ixx", "ixy", "ixz", "iyy", "iyz", "izz", "size", "radius", "length",
+    "scale", "rgba"})
+#: The sizes each collision or visual shape takes, metres.
+_SHAPE_SIZES = {"box": (("size", 3),), "cylinder": (("radius", 1), ("length", 1)),
+                "capsule": (("radius", 1), ("length", 1)), "sphere": (("radius", 1),)}
+
+
+def _plain_numbers(el: ET.Element) -> ET.Element:
+    """A copy of ``el`` whose numeric attributes are written with single spaces, no padding
+    (the values our reader took: ``float`` and ``str.split`` ignore the whitespace that
+    urdfdom refuses)."""
+    out = copy.deepcopy(el)
+    for e in out.iter():
+        for key, value in e.attrib.items():
+            if key in _NUMERIC:
+                e.set(key, " ".join(value.split()))
+    return out
+
+
+def package_roots(urdf_path: str | Path, package_dirs=()) -> list:
+    """Folders that may hold ``package://NAME/...`` meshes, searched in order: the given ones,
+    ``ROS_PACKAGE_PATH``, and the URDF's ancestors (a package usually sits above its
+    ``urdf/`` folder).
+
+    Parameters
+    ----------
+    urdf_path : str or Path
+    package_dirs : iterable of str or Path
+
+    Returns
+    -------
+    list of Path
+    """
+    urdf_path = Path(urdf_path)
+    roots = [Path(d) for d in package_dirs or ()]
+    roots += [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+    roots += list(urdf_path.parent.parents)
+    return roots
+
+
+def resolve_mesh(filename: str, urdf_dir: Path, roots) -> Path | None:
+    """The file a URDF mesh ``filename`` names (``package://``, ``file://``, absolute, or
+    relative to the URDF's folder), or None when it is not found."""
+    if filename.startswith("package://"):
+        rest = filename[len("package://"):]
+        for root in roots:
+            if (Path(root) / rest).is_file():
+                return (Path(root) / rest).resolve()
+        return None
+    path = Path(filename[len("file://"):] if filename.startswith("file://") else filename)
+    if not path.is_absolute():
+        path = Path(urdf_dir) / path
+    return path.resolve() if path.is_file() else None
+
+
+def geometry_xml(tree: UrdfTree, tip: str, kind: str = "collision", roots=()) -> str:
+    """URDF text of the part of the tree that Pinocchio needs for the ``kind`` geometry.
+
+    That is the chain from the root to ``tip``, every link with a ``<collision>`` (or
+    ``<visual>``) element and the links between it and the root; the other links are left
+    out (a side branch of thousands of bare links costs nothing), and so are the other kind's
+    elements.  The numbers are written as offsetik read them; mesh files are written as the
+    absolute paths they resolve to (see :func:`resolve_mesh`; one not found is left as
+    written, for Pinocchio to report).
+
+    Parameters
+    ----------
+    tree : UrdfTree
+    tip : str
+        The arm's tip link.
+    kind : {"collision", "visual"}
+    roots : iterable of Path
+        Package folders (:func:`package_roots`).
+
+    Raises
+    ------
+    URDFParseError
+        A link with such geometry more than :data:`MAX_DEPTH` links below the root, or a
+        geometry value that is not a finite number within :data:`MAX_LENGTH` (an origin, a
+        size, a mesh scale), or a size that is not positive; the message names the link.
+    """
+    if kind not in ("collision", "visual"):
+        raise ValueError(f"kind must be 'collision' or 'visual', got {kind!r}")
+    other = "visual" if kind == "collision" else "collision"
+    keep = set(_path_to_root(tree, tip))
+    for name in tree.links:
+        if name in keep or tree.link_elements[name].find(kind) is None:
+            continue
+        path = _path_to_root(tree, name)
+        if len(path) > MAX_DEPTH:
+            raise _fail(tree.path, f"link {name!r} has <{kind}> geometry {len(path)} links below "
+                                   f"the root, more than offsetik's limit of {MAX_DEPTH} "
+                                   "(offsetik.urdf.MAX_DEPTH); merge its fixed links")
+        keep.update(path)
+    robot = ET.Element("robot", {"name": tree.name})
+    for name in tree.links:
+        if name in keep:
+            link = _plain_numbers(tree.link_elements[name])
+            for el in link.findall(other):
+                link.remove(el)
+            for el in link.findall(kind):
+                _check_geometry(tree.path, name, kind, el, roots)
+            robot.append(link)
+    for j in tree.joints:
+        if j.child in keep:
+            robot.append(_plain_numbers(j.element))
+    return ET.tostring(robot, encoding="unicode")
+
+
+def _check_geometry(path: Path, link: str, kind: str, el: ET.Element, roots) -> None:
+    """Check one ``<collision>``/``<visual>`` element's numbers; make its mesh path absolute."""
+    where = f"link {link!r} <{kind}>"
+    origin = el.find("origin")
+    _triple(origin, "xyz", (0.0, 0.0, 0.0), f"{where} <origin>", path, MAX_LENGTH, "m")
+    _triple(origin, "rpy", (0.0, 0.0, 0.0), f"{where} <origin>", path, MAX_ANGLE, "rad")
+    geometry = el.find("geometry")
+    for shape in () if geometry is None else list(geometry):
+        for key, n in _SHAPE_SIZES.get(shape.tag, ()):
+            text = shape.get(key)
+            vals = _numbers(text, n)
+            if vals is None or not all(0.0 < v <= MAX_LENGTH for v in vals):
+                raise _fail(path, f"{where} <{shape.tag} {key}={text!r}> must be {n} positive "
+                                  f"number(s) of at most {MAX_LENGTH:g} m")
+        if shape.tag == "mesh":
+            scale = shape.get("scale")
+            vals = (1.0,) if scale is None else _numbers(scale, 3)
+            if vals is None or not all(0.0 < abs(v) <= MAX_LENGTH for v in vals):
+                raise _fail(path, f"{where} <mesh scale={scale!r}> must be 3 non-zero numbers "
+                                  f"of at most {MAX_LENGTH:g}")
+            found = resolve_mesh(shape.get("filename", ""), path.parent, roots)
+            if found is not None:
+                shape.set("filename", str(found))
+
+
+def _numbers(text, n: int):
+    """``text`` as ``n`` finite floats, or None."""
+    if text is None:
+        return None
+    try:
+        vals = tuple(float(x) for x in text.split())
+    except ValueError:
+        return None
+    return vals if len(vals) == n and all(map(math.isfinite, vals)) else None
 
 
 @dataclass(frozen=True)

@@ -233,30 +233,21 @@ def _solve_chunks(arm, path, n, read, args, writer, bar, scene=None):
             continue
         raw = read(a, b)
         try:
-            T, repair = B.validate_poses(raw, offset=a)
+            T, _ = B.validate_poses(raw, offset=a)
         except InvalidInputError as exc:
             kept_text = (f"; the {writer.done} poses before are solved and kept in "
                          f"{writer.parts}: fix the file and run the same command with --resume"
                          ) if writer.done else ""
             raise PoseFileError(f"{path}: {exc}{kept_text}") from exc
-        if kind == "ik":
-            res = B._solve_serial(arm, T, repair, None, args.tol, args.max_iter, args.seed,
-                                  False, None, workers=args.workers)
-            if scene is not None:
-                from ..collision import filter_batch_ik
-
-                res = filter_batch_ik(arm, res, T, None, scene, args.margin,
-                                      {"tol": args.tol, "max_iter": args.max_iter, "seed": args.seed})
+        if kind == "ik":  # T is checked: the batch's own check names nothing new
+            res = arm.ik_batch(T, tol=args.tol, max_iter=args.max_iter, seed=args.seed,
+                               workers=args.workers, scene=scene, margin=args.margin)
             stats = {"solved": int(res.success.sum()), "per_pose": int(res.per_pose.sum()),
                      "reasons": res.summary()["reasons"]}
             arrays = {f: getattr(res, f) for f in IK_FIELDS}
         else:
-            res = B._all_serial(arm, T, None, args.tol, args.max_iter, args.seed, None,
-                                workers=args.workers)
-            if scene is not None:
-                from ..collision import filter_batch_all
-
-                res = filter_batch_all(arm, res, scene, args.margin)
+            res = arm.ik_all_batch(T, tol=args.tol, max_iter=args.max_iter, seed=args.seed,
+                                   workers=args.workers, scene=scene, margin=args.margin)
             stats = {"solved": int((res.counts > 0).sum()), "solutions": int(res.total)}
             arrays = {f: getattr(res, f) for f in ALL_FIELDS if f != "offsets"}
         writer.write(a, b, arrays, input_digest(raw), stats)
