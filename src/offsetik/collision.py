@@ -162,6 +162,7 @@ class _Workspace(threading.local):
         with cm._build_lock:  # coal fills each shape's local box when an object is made
             self.data = cm.model.createData()
             self.gdata = pin.GeometryData(cm.robot)
+            _no_warm_start(self.gdata)
             self.margin = 0.0  # the self pairs' security margin in gdata
             self.bp = None
             self.bodies = ()
@@ -176,6 +177,20 @@ class _Workspace(threading.local):
             data = self.callback.data
             self.request, self.result = data.request, data.result
             self.callback_margin = 0.0
+
+
+def _no_warm_start(gdata) -> None:
+    """Every pair's GJK starts from coal's default guess, not from the previous query's answer
+    (Pinocchio's default), so that an answer depends on its configuration alone: the same
+    bits whatever was asked before, in this thread or another."""
+    import coal
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # the flag coal is retiring
+        for req in (*gdata.collisionRequests, *gdata.distanceRequests):
+            if hasattr(req, "enable_cached_gjk_guess"):
+                req.enable_cached_gjk_guess = False
+            req.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
 
 
 class ArmCollisionModel:

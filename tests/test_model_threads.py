@@ -1,14 +1,23 @@
-"""One Arm shared by threads: the kernel keeps an arm's constants read-only and gives
-each call its own workspace, so concurrent calls return exactly the serial results."""
+"""One Arm shared by threads (offsetik.model): the Arm is built at load time and then only
+read, the kernel keeps an arm's constants read-only and gives each call its own workspace,
+and Pinocchio's Data and the collision model's workspaces are per thread, so concurrent
+calls return exactly the serial results."""
 
 from __future__ import annotations
 
+import sys
 import threading
 
 import numpy as np
 import pytest
 
+from conftest import REPO
 from offsetik.batch import ik_all_batch, ik_batch
+
+sys.path.insert(0, str(REPO / "scripts"))
+import hammer_threads as H  # noqa: E402  (the 10 x 10 s measurement: the same code, longer)
+
+sys.path.pop(0)
 
 N = 2000
 THREADS = 4
@@ -72,3 +81,48 @@ def test_batch_threads_equal_one_thread(hsr):
     four = ik_all_batch(hsr, T[:800], workers=4)
     for f, a in one.arrays().items():
         np.testing.assert_array_equal(a, getattr(four, f), err_msg=f)
+
+
+def test_one_arm_hammered_from_eight_threads_equals_serial(tmp_path):
+    """Every public method of one Arm (with a continuous joint, so that Pinocchio's
+    configuration is not the 6 angles, and collision geometry among obstacles), called from
+    8 threads in shuffled orders with a 1 µs switch interval: every answer bit for bit the
+    serial one.  (Before: fk, jacobian and clearance answered with other threads' results,
+    12,204 of 36,198 calls in 5 s.)"""
+    arm = H.continuous_hsr(tmp_path)
+    assert arm.to_pinocchio(np.zeros(6)).shape == (7,)  # joint 6 as cos/sin
+    calls = H.calls(arm, H.scene())
+    names = {n.split(" ")[0] for n, _ in calls}
+    public = {n for n in dir(arm) if not n.startswith("_") and callable(getattr(arm, n))}
+    assert public - names <= {"from_urdf"}, public - names  # every method is hammered
+    out = H.hammer(calls, threads=8, seconds=2.0, min_rounds=2)
+    assert out["errors"] == []
+    assert out["calls"] >= 16 * len(calls)
+    assert out["mismatches"] == [], out
+
+
+def test_the_collision_model_is_built_once_by_threads_asking_together(tmp_path, monkeypatch):
+    import offsetik.collision as col
+
+    arm = H.continuous_hsr(tmp_path)
+    builds = []
+    real = col.ArmCollisionModel.__init__
+
+    def slow_build(self, *a, **k):
+        builds.append(threading.get_ident())
+        real(self, *a, **k)
+
+    monkeypatch.setattr(col.ArmCollisionModel, "__init__", slow_build)
+    start = threading.Barrier(8)
+    seen = []
+
+    def ask():
+        start.wait()
+        seen.append(arm.collision_model)
+
+    pool = [threading.Thread(target=ask) for _ in range(8)]
+    for t in pool:
+        t.start()
+    for t in pool:
+        t.join()
+    assert len(builds) == 1 and len(seen) == 8 and all(cm is seen[0] for cm in seen)
