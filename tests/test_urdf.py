@@ -320,3 +320,102 @@ def test_every_example_robot_data_urdf_reads_or_says_why():
             refused.append((f.name, str(exc)))
     assert [n for n, _ in refused] == ["ur3.urdf"], refused
     assert "defines no links" in refused[0][1]
+
+
+# ----------------------------------------------------------------------------- geometry builds
+_CYL = '<collision><geometry><cylinder radius="0.03" length="0.2"/></geometry></collision>'
+
+
+def _with_cylinders(text: str, radius: str = "0.03", length: str = "0.2") -> str:
+    """``text`` with a collision cylinder on every link of the arm (link1 ... link6)."""
+    cyl = _CYL.replace('"0.03"', f'"{radius}"').replace('"0.2"', f'"{length}"')
+    for i in range(1, 7):
+        text = text.replace(f'<link name="link{i}"/>', f'<link name="link{i}">{cyl}</link>')
+    return text
+
+
+def _side_branch(n: int, geometry_at_end: bool = False) -> str:
+    """A 6-joint arm with collision cylinders and a fixed branch ``n`` links deep off its base."""
+    links, prev = [], "base_link"
+    for i in range(n):
+        last = geometry_at_end and i == n - 1
+        links.append(f'<link name="s{i}">{_CYL if last else ""}</link><joint name="sj{i}" type="fixed">'
+                     f'<parent link="{prev}"/><child link="s{i}"/><origin xyz="0 0 0.001"/></joint>')
+        prev = f"s{i}"
+    return _with_cylinders(serial_urdf(SIX)).replace("</robot>", "".join(links) + "</robot>")
+
+
+def test_a_deep_side_branch_never_reaches_pinocchio(write_urdf, tmp_path):
+    """A 6-joint arm with a side branch of 5,000 fixed links: before, the first arm.collides,
+    ik(scene=), batch --scene and reach --scene died in Pinocchio's URDF reader (SIGSEGV);
+    now the collision model is built from the links that carry geometry (checked in a child
+    process, which a crash would kill: exit code and answers)."""
+    import subprocess
+    import sys
+
+    path = write_urdf(_side_branch(5000))
+    ref = write_urdf(_with_cylinders(serial_urdf(SIX)), name="ref.urdf")
+    scene = tmp_path / "scene.yaml"
+    scene.write_text("obstacles:\n  - {name: wall, box: [0.05, 2, 2], pose: {xyz: [0.4, 0, 0.3]}}\n")
+    poses = tmp_path / "poses.npy"
+    code = f"""
+import sys, json, numpy as np, offsetik
+from offsetik.cli import main
+arm = offsetik.Arm.from_urdf({str(path)!r}, tip="tool0")
+ref = offsetik.Arm.from_urdf({str(ref)!r}, tip="tool0")
+scene = offsetik.Scene.load({str(scene)!r})
+Q = arm.random_q(20, rng=1)
+np.save({str(poses)!r}, arm.fk_batch(Q[:5]))
+same = [arm.collisions(q, scene) == ref.collisions(q, scene) for q in Q]
+r = arm.ik(arm.fk(Q[0]), Q[0], scene=scene)
+codes = [main(["batch", {str(path)!r}, "--tip", "tool0", {str(poses)!r}, "--scene", {str(scene)!r},
+               "--out", {str(tmp_path / "b.npz")!r}, "--no-progress"]),
+         main(["reach", {str(path)!r}, "--tip", "tool0", "--grid", "2", "--scene", {str(scene)!r},
+               "--no-progress"])]
+print(json.dumps({{"same": same, "pairs": len(arm.collision_model.self_pairs),
+                   "ik": bool(r.success) or r.reason.name == "COLLISION", "codes": codes}}))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    got = __import__("json").loads(out.stdout.strip().splitlines()[-1])
+    assert all(got["same"]) and got["pairs"] > 0 and got["ik"] and got["codes"] == [0, 0], got
+
+
+def test_geometry_beyond_the_depth_limit_is_a_named_error(write_urdf):
+    """Collision geometry on a link 5,001 links below the root: a named error within a second."""
+    import time
+
+    arm = offsetik.Arm.from_urdf(write_urdf(_side_branch(5000, geometry_at_end=True)), tip="tool0")
+    t0 = time.perf_counter()
+    with pytest.raises(URDFParseError, match=r"link 's4999' has <collision> geometry and is 5001 links deep.*MAX_DEPTH"):
+        arm.collides(np.zeros(6))
+    assert time.perf_counter() - t0 < 1.0
+
+
+@pytest.mark.parametrize("where", ["geometry", "limit", "tabs"])
+def test_numbers_with_extra_spaces_load_as_they_read(write_urdf, where):
+    """``length="0.2 "`` made urdfdom drop the link's collision geometry silently (no
+    self-collision checked), ``velocity="1 "`` failed the chain with Pinocchio's bare
+    "does not contain a valid URDF model", tabs in an xyz the same; the values are now written
+    for Pinocchio as offsetik read them: the same arm, the same collision model."""
+    plain = _with_cylinders(serial_urdf(SIX))
+    spaced = {"geometry": _with_cylinders(serial_urdf(SIX), radius=" 0.03 ", length="0.2 "),
+              "limit": plain.replace('velocity="1"', 'velocity="1 "').replace('effort="10"', 'effort=" 10"'),
+              "tabs": plain.replace('xyz="0.35 0 0.02"', 'xyz="0.35\t0  0.02 "')}[where]
+    assert spaced != plain
+    a = offsetik.Arm.from_urdf(write_urdf(spaced, name="spaced.urdf"))
+    b = offsetik.Arm.from_urdf(write_urdf(plain, name="plain.urdf"))
+    assert a.collision_model.self_pairs == b.collision_model.self_pairs != ()
+    for q in a.random_q(20, rng=2):
+        np.testing.assert_array_equal(a.fk(q), b.fk(q))
+        assert a.collisions(q, margin=0.05) == b.collisions(q, margin=0.05)
+
+
+@pytest.mark.parametrize("bad, match", [
+    ('radius="-0.03"', "positive"), ('radius="nan"', "positive"), ('length="1e9"', "at most"),
+])
+def test_collision_geometry_values_are_checked(write_urdf, bad, match):
+    text = _with_cylinders(serial_urdf(SIX)).replace(bad.split("=")[0] + ('="0.03"' if "radius" in bad else '="0.2"'), bad, 1)
+    arm = offsetik.Arm.from_urdf(write_urdf(text))
+    with pytest.raises(URDFParseError, match=f"link 'link1' <collision> <cylinder.*{match}"):
+        arm.collides(np.zeros(6))

@@ -492,8 +492,8 @@ def geometry_xml(tree: UrdfTree, tip: str, kind: str = "collision", roots=()) ->
             continue
         path = _path_to_root(tree, name)
         if len(path) > MAX_DEPTH:
-            raise _fail(tree.path, f"link {name!r} has <{kind}> geometry {len(path)} links below "
-                                   f"the root, more than offsetik's limit of {MAX_DEPTH} "
+            raise _fail(tree.path, f"link {name!r} has <{kind}> geometry and is {len(path)} links "
+                                   f"deep, more than offsetik's limit of {MAX_DEPTH} "
                                    "(offsetik.urdf.MAX_DEPTH); merge its fixed links")
         keep.update(path)
     robot = ET.Element("robot", {"name": tree.name})
