@@ -85,9 +85,9 @@ class _Obstacles:
     one dynamic AABB tree (coal's ``DynamicAABBTreeCollisionManager``), built once and then
     only read (the queries' callbacks are the threads' own: :class:`_Workspace`).
 
-    The tree is built by inserting the obstacles in a fixed pseudo-random order (the insertion
-    is then balanced in expectation, about n log n, even for obstacles laid out along a line;
-    in file order such a row costs n²).  A query costs the depth of the tree plus the
+    The tree is built from all the obstacles at once, given in a fixed pseudo-random order
+    (coal's bulk build; inserted one by one in file order, a row of obstacles along a line
+    would cost n²).  A query costs the depth of the tree plus the
     obstacles whose boxes overlap the arm's: distant obstacles cost nothing.
 
     Attributes
@@ -123,8 +123,7 @@ class _Obstacles:
             obj.computeAABB()
             self.objects.append(obj)
         self.manager = coal.DynamicAABBTreeCollisionManager()
-        for j in np.random.default_rng(0).permutation(n):
-            self.manager.registerObject(self.objects[j])
+        self.manager.registerObjects([self.objects[j] for j in np.random.default_rng(0).permutation(n)])
         self.manager.setup()
 
     @property

@@ -316,9 +316,13 @@ def load_dh_table(path: str | Path) -> DHTable:
     """
     import yaml
 
+    from . import yamlfile
+    from .config import SCENE_MAX_ALIAS_NODES
+
     path = Path(path)
-    try:
-        doc = yaml.safe_load(path.read_text())
+    try:  # aliases bounded as in a scene file (offsetik.yamlfile)
+        doc = yamlfile.load(path.read_text(), max_alias_nodes=SCENE_MAX_ALIAS_NODES,
+                            error=lambda msg: DescriptionError(f"{path}: {msg}"))
     except OSError as exc:
         raise DescriptionError(f"cannot read DH table file {path}: {exc}") from exc
     except yaml.YAMLError as exc:

@@ -350,12 +350,21 @@ def _limits() -> tuple:
 _LIMITS = None
 #: The Python number types a scene file's values come as (bool excluded: it is an int).
 _PLAIN = (float, int)
+#: How many sizes each primitive shape takes.
+_PRIMITIVE_SIZES = {k: len(v) for k, v in SHAPES.items() if v}
 
 
 def _fields(name, shape, size, mesh, where: str) -> tuple:
     """(name, shape, size as a tuple of floats, mesh path or None), checked."""
     SCENE_MAX_LENGTH = _limits()[0]
-
+    n = _PRIMITIVE_SIZES.get(shape) if type(shape) is str else None
+    if n is not None and type(name) is str and name:  # the common case, in a few comparisons
+        t = type(size)
+        if (t is list or t is tuple) and len(size) == n \
+                and all(type(x) in _PLAIN and 0 < x <= SCENE_MAX_LENGTH for x in size):
+            return name, shape, tuple(map(float, size)), None
+        if n == 1 and t in _PLAIN and 0 < size <= SCENE_MAX_LENGTH:
+            return name, shape, (float(size),), None
     if not isinstance(name, str) or not name:
         raise SceneError(f"{where}: name must be a non-empty string, got {_brief(name)}", key="name",
                          value=name)

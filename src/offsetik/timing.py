@@ -559,9 +559,13 @@ def read_joint_limits(path, joint_names) -> dict:
     """
     import yaml
 
+    from . import yamlfile
+    from .config import SCENE_MAX_ALIAS_NODES
+
     p = Path(path)
-    try:
-        doc = yaml.safe_load(p.read_text(encoding="utf-8"))
+    try:  # aliases bounded as in a scene file (offsetik.yamlfile)
+        doc = yamlfile.load(p.read_text(encoding="utf-8"), max_alias_nodes=SCENE_MAX_ALIAS_NODES,
+                            error=lambda msg: InvalidInputError(f"{p}: {msg}"))
     except (OSError, yaml.YAMLError) as exc:
         raise InvalidInputError(f"cannot read joint limits {p}: {exc}") from exc
     table = doc.get("joint_limits") if isinstance(doc, dict) else None
@@ -595,7 +599,7 @@ def urdf_velocity_limits(arm) -> np.ndarray:
     TimingError
         A joint has no positive velocity limit (give ``velocity=`` instead).
     """
-    v = np.asarray(arm.model.velocityLimit, dtype=float)[np.asarray(arm._idx_v)]
+    v = np.array(arm.velocity_limits, dtype=float)
     bad = [arm.joint_names[j] for j in range(6) if not (np.isfinite(v[j]) and v[j] > 0)]
     if bad:
         raise TimingError(f"the URDF gives no positive <limit velocity> for {', '.join(bad)}: "
@@ -847,7 +851,7 @@ class _ToolSpeedConstraint:
                 qs = path(gridpoints, 1)
                 xmax = np.full(len(gridpoints), np.inf)
                 for i, (q, d) in enumerate(zip(Q, qs)):
-                    tw = arm._jacobian(np.ascontiguousarray(q)) @ d
+                    tw = arm.jacobian(np.ascontiguousarray(q)) @ d
                     if v_max is not None:
                         xmax[i] = min(xmax[i], (v_max / max(np.linalg.norm(tw[:3]), 1e-300)) ** 2)
                     if w_max is not None:
@@ -1005,7 +1009,7 @@ def _sample(stretches, dt, dt_ns, v, a, j, v_tool, w_tool, arm):
             worst[1:] = np.maximum(worst[1:], rj)
         if v_tool is not None or w_tool is not None:
             for n in range(len(t)):
-                tw = arm._jacobian(np.ascontiguousarray(q[n])) @ qd[n]
+                tw = arm.jacobian(np.ascontiguousarray(q[n])) @ qd[n]
                 if v_tool is not None:
                     worst[n] = max(worst[n], float(np.linalg.norm(tw[:3])) / v_tool)
                 if w_tool is not None:

@@ -121,76 +121,90 @@ def _scalars(loader):
 
 
 def _from_events(loader, limit: int, error, too_many):
-    """The document built from the parser's events, aliases counted as they come."""
+    """The document built from the parser's events, aliases counted as they come.
+
+    ``nodes`` counts the nodes of the document with every alias expanded, as they come;
+    an anchored node stands for the count between its start and its end, and an alias adds
+    that many."""
     from yaml import events as E
 
+    scalar_event, alias_event, end_events = E.ScalarEvent, E.AliasEvent, (E.SequenceEndEvent,
+                                                                          E.MappingEndEvent)
+    starts = {E.SequenceStartEvent: False, E.MappingStartEvent: True}
+    is_float, is_int = _PLAIN_FLOAT.match, _PLAIN_INT.match
     try:
         scalar = _scalars(loader)
         get = loader.get_event
         get()  # the stream's start
-        ev = get()
-        if isinstance(ev, E.StreamEndEvent):
+        if isinstance(get(), E.StreamEndEvent):
             return None
         anchors: dict = {}  # anchor -> (value, nodes it stands for)
         opened: set = set()  # anchors of the collections being read
-        stack: list = []  # [container, anchor, nodes, key or _NO_KEY, is_mapping]
-        repeated = distinct = 0
+        stack: list = []  # the enclosing collections: (container, is_mapping, key, anchor, start)
+        cur, is_map, key = None, False, _NO_KEY
+        nodes = distinct = 0
         root = None
         while True:
             ev = get()
             kind = type(ev)
-            if kind is E.ScalarEvent:
+            if kind is scalar_event:
                 if ev.tag is not None and ev.tag != "!":
                     raise _Unusual("tag")
-                value, size = scalar(ev.value, ev.implicit[0]), 1
+                value = ev.value
+                if ev.implicit[0]:
+                    value = float(value) if is_float(value) else int(value) if is_int(value) \
+                        else scalar(value, True)
+                nodes += 1
                 distinct += 1
                 if ev.anchor is not None:
                     if ev.anchor in anchors or ev.anchor in opened:
                         raise _Unusual("duplicate anchor")
                     anchors[ev.anchor] = (value, 1)
-            elif kind is E.AliasEvent:
+            elif kind is alias_event:
                 if ev.anchor in opened:
                     raise _recursive(error)
                 if ev.anchor not in anchors:
                     raise _Unusual("undefined alias")
                 value, size = anchors[ev.anchor]
-                repeated += size
-                if repeated > limit:
+                nodes += size
+                if nodes - distinct > limit:
                     raise too_many(limit, distinct, partial=True)
-            elif kind is E.SequenceStartEvent or kind is E.MappingStartEvent:
+            elif kind in starts:
                 if ev.tag is not None and ev.tag != "!":
                     raise _Unusual("tag")
-                if ev.anchor is not None:
-                    if ev.anchor in anchors or ev.anchor in opened:
+                anchor = ev.anchor
+                if anchor is not None:
+                    if anchor in anchors or anchor in opened:
                         raise _Unusual("duplicate anchor")
-                    opened.add(ev.anchor)
-                mapping = kind is E.MappingStartEvent
-                stack.append([{} if mapping else [], ev.anchor, 1, _NO_KEY, mapping])
+                    opened.add(anchor)
+                stack.append((cur, is_map, key, anchor, nodes))
+                is_map = starts[kind]
+                cur, key = ({} if is_map else []), _NO_KEY
+                nodes += 1
                 distinct += 1
                 continue
-            elif kind is E.SequenceEndEvent or kind is E.MappingEndEvent:
-                value, anchor, size, _, _ = stack.pop()
+            elif kind in end_events:
+                value = cur
+                cur, is_map, key, anchor, start = stack.pop()
                 if anchor is not None:
                     opened.discard(anchor)
-                    anchors[anchor] = (value, size)
+                    anchors[anchor] = (value, nodes - start)
             elif kind is E.DocumentEndEvent:
                 break
             else:
                 raise _Unusual(kind.__name__)
-            if not stack:
-                root = value
-                continue
-            top = stack[-1]
-            top[2] += size
-            if not top[4]:
-                top[0].append(value)
-            elif top[3] is _NO_KEY:
+            if not is_map:
+                if cur is None:
+                    root = value
+                else:
+                    cur.append(value)
+            elif key is _NO_KEY:
                 if isinstance(value, (list, dict)):
                     raise _Unusual("complex key")
-                top[3] = value
+                key = value
             else:
-                top[0][top[3]] = value
-                top[3] = _NO_KEY
+                cur[key] = value
+                key = _NO_KEY
         if not isinstance(get(), E.StreamEndEvent):
             raise _Unusual("several documents")
         return root
