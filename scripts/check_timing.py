@@ -30,6 +30,7 @@ import numpy as np
 
 import offsetik
 from offsetik import paths
+from offsetik.poses import _exp_so3, geodesic
 
 DT = 0.002
 #: largest distance between consecutive points of the random paths (m): the geometric path
@@ -58,7 +59,7 @@ def random_path(arm, rng):
             if not hold:
                 w = rng.normal(size=3)
                 w *= rng.uniform(0.05, 0.6) / np.linalg.norm(w)
-                T1[:3, :3] = paths._exp_so3(w[None])[0] @ T0[:3, :3]
+                T1[:3, :3] = _exp_so3(w[None])[0] @ T0[:3, :3]
             poses = paths.line(T0, T1, n, orientation="hold" if hold else "slerp")
             spec = {"kind": "line", "T0": T0, "T1": T1, "hold": hold}
         else:
@@ -93,7 +94,7 @@ def path_error(arm, spec, q):
         if spec["hold"]:
             R = np.broadcast_to(spec["T0"][:3, :3], T[:, :3, :3].shape)
         else:
-            R = paths._slerp(spec["T0"][:3, :3], spec["T1"][:3, :3], lam)
+            R = geodesic(spec["T0"][:3, :3], spec["T1"][:3, :3], lam)
     else:
         v = p - spec["c"]
         h = v @ spec["normal"]

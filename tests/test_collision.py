@@ -435,7 +435,7 @@ def test_scene_file_round_trip_yaml_and_json(tmp_path):
     ({"name": "x", "sphere": 0}, "x.sphere", "positive"),
     ({"name": "x", "cylinder": [0.1]}, "x.cylinder", "2 positive"),
     ({"name": "x", "sphere": 0.1, "pose": [[1, 0.1, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]},
-     "x.pose", "not a rigid transform"),
+     "x.pose", "pose: its rotation is not a rotation matrix"),
     ({"name": "x", "sphere": 0.1, "pose": {"xyz": [1, 2]}}, "x.pose.xyz", "3 numbers"),
     ({"name": "x", "mesh": "missing.stl"}, "x.mesh", "mesh file not found"),
     ({"name": "x"}, "x.shape", "exactly one shape"),

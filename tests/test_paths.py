@@ -416,8 +416,8 @@ BAD_TEXT = [
     ("emptylist.json", "[]", "the list of poses is empty"),
     ("obj.json", "{\"points\": []}", "under the key 'poses'"),
     ("shape.json", "[[[1, 0, 0], [0, 1, 0], [0, 0, 1]]]", "must be 4x4 nested lists; got shape \\(1, 3, 3\\)"),
-    ("notrot.json", json.dumps([(2 * np.eye(4)).tolist()]), "entry 0: the last row of a 4x4 pose"),
-    ("scaled.json", json.dumps([np.diag([2.0, 1, 1, 1]).tolist()]), "entry 0: the 3x3 rotation part is not a rotation"),
+    ("notrot.json", json.dumps([(2 * np.eye(4)).tolist()]), r"entry 0: its last row must be \[0, 0, 0, 1\]"),
+    ("scaled.json", json.dumps([np.diag([2.0, 1, 1, 1]).tolist()]), "entry 0: its rotation is not a rotation matrix"),
 ]
 
 

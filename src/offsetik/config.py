@@ -35,6 +35,12 @@ NUMERIC_ROUND = 16
 
 #: Between ORTHO_TOL and this, the rotation is re-orthonormalised with a warning; above, rejected.
 ORTHO_REPAIR_TOL = 1e-4
+#: Path builders' arguments and pose files: a rotation up to this far from orthonormal
+#: (max |RᵀR − I|) or a quaternion this far from unit norm is normalised (files write few
+#: digits); beyond, rejected.
+NORMALIZE_TOL = 1e-3
+#: Scene obstacles' poses: the largest max |RᵀR − I| accepted (the rotation is used as given).
+SCENE_ORTHO_TOL = 1e-6
 
 #: Largest ``max_iter`` accepted (Newton iterations per start; the default is 30, and an
 #: ``ik_all`` at this bound takes about half a second).
@@ -86,9 +92,9 @@ TIMING_REFINE_ROUNDS = 4
 TIMING_SAME_POINT = 1e-9
 
 __all__ = sorted([*KERNEL, "KERNEL", "KERNEL_DOCS", "MAX_ITER", "MAX_POINTS", "MAX_TOL", "MAX_WORKERS",
-                  "MESSAGE_VALUE_CHARS", "NUMERIC_ITER", "NUMERIC_RETRY_STARTS", "NUMERIC_ROUND",
+                  "MESSAGE_VALUE_CHARS", "NORMALIZE_TOL", "NUMERIC_ITER", "NUMERIC_RETRY_STARTS", "NUMERIC_ROUND",
                   "NUMERIC_STARTS", "ORTHO_REPAIR_TOL", "ORTHO_TOL", "SCENE_MAX_ALIAS_NODES",
-                  "SCENE_MAX_ANGLE", "SCENE_MAX_BYTES", "SCENE_MAX_LENGTH", "TIMING_ACCELERATION_TIME",
+                  "SCENE_MAX_ANGLE", "SCENE_MAX_BYTES", "SCENE_MAX_LENGTH", "SCENE_ORTHO_TOL", "TIMING_ACCELERATION_TIME",
                   "TIMING_CORNER_ANGLE", "TIMING_DT", "TIMING_GRID_ERROR", "TIMING_GRID_MAX",
                   "TIMING_GRID_MIN", "TIMING_PATH_TOL", "TIMING_REFINE_ROUNDS",
                   "TIMING_SAME_POINT"])

@@ -91,12 +91,15 @@ from pathlib import Path
 
 import numpy as np
 
+from .checks import RepairPolicy
+from .config import ORTHO_TOL
 from .errors import InvalidInputError, MapChunkError, MissingDependencyError
 from .mapstore import FORMAT
 
 __all__ = [
     "COLUMNS",
     "FORMAT",
+    "ORIENTATIONS",
     "CapabilityMap",
     "VoxelGrid",
     "capability_map",
@@ -121,6 +124,9 @@ MIN_POSES_PER_CHUNK = 2000
 #: Seconds to wait for a local cluster's workers to stop before closing its scheduler.
 SHUTDOWN_WAIT = 10.0
 #: Super-Fibonacci constants (Alexa 2022): φ = √2 and ψ, the real root of ψ⁴ = ψ + 4.
+#: Orientations given as rotations: used as given, up to ORTHO_TOL (1e-9) from orthonormal
+#: (a map stores them, and its digest is of them).
+ORIENTATIONS = RepairPolicy(exact=ORTHO_TOL, repair=ORTHO_TOL)
 _PHI = math.sqrt(2.0)
 _PSI = 1.533751168755204288118041
 #: Golden ratio (cone spin).
@@ -495,14 +501,12 @@ def _rotations(orientations, cone) -> tuple[np.ndarray, dict]:
                    "axis": [float(v) for v in np.asarray(axis, float)], "half_angle": float(half)}
     if cone is not None:
         raise InvalidInputError("cone= needs orientations given as a count, not as rotations")
-    from .checks import real_array
+    from .checks import check_rotations, real_array
 
     R = real_array(orientations, "orientations", "a count or (K, 3, 3) rotations")
     if R.ndim != 3 or R.shape[1:] != (3, 3) or R.shape[0] < 1 or not np.isfinite(R).all():
         raise InvalidInputError(f"orientations must be a count or (K, 3, 3) rotations, got shape {np.shape(orientations)}")
-    dev = np.abs(np.einsum("kji,kjl->kil", R, R) - np.eye(3)).max()
-    if dev > 1e-9 or (np.linalg.det(R) < 0).any():
-        raise InvalidInputError(f"orientations must be rotation matrices (max |RᵀR − I| = {dev:.2e})")
+    R = check_rotations(R, ORIENTATIONS, lambda i: f"orientations[{i}]")
     return np.ascontiguousarray(R), {"method": "given", "n": int(R.shape[0])}
 
 

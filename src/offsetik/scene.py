@@ -37,10 +37,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .checks import real_array
+from .checks import RepairPolicy, check_poses, real_array
+from .config import SCENE_ORTHO_TOL
 from .errors import InvalidInputError, SceneError
 
-__all__ = ["Obstacle", "POSE_ORTHO_TOL", "SHAPES", "Scene"]
+__all__ = ["Obstacle", "POSE_ORTHO_TOL", "SCENE", "SHAPES", "Scene"]
 
 #: Obstacle shapes and the sizes each one takes (metres).
 SHAPES = {
@@ -51,8 +52,10 @@ SHAPES = {
     "mesh": (),
 }
 
-#: Max |RᵀR − I| of an obstacle's rotation.
-POSE_ORTHO_TOL = 1e-6
+#: Max |RᵀR − I| of an obstacle's rotation (``offsetik.config.SCENE_ORTHO_TOL``).
+POSE_ORTHO_TOL = SCENE_ORTHO_TOL
+#: An obstacle's pose: its rotation used as given, up to POSE_ORTHO_TOL from orthonormal.
+SCENE = RepairPolicy(exact=SCENE_ORTHO_TOL, repair=SCENE_ORTHO_TOL)
 
 
 @dataclass(frozen=True)
@@ -480,13 +483,8 @@ def _pose_spec(pose, name: str, where: str):
         raise SceneError(f"{where}: pose translation {T[:3, 3].tolist()} is beyond "
                          f"{SCENE_MAX_LENGTH:g} m (offsetik.config.SCENE_MAX_LENGTH): the "
                          "scene is in metres", key=key, value=T.tolist())
-    R = T[:3, :3]
-    dev = float(np.abs(R.T @ R - np.eye(3)).max())
-    if dev > POSE_ORTHO_TOL or np.linalg.det(R) < 0 or np.abs(T[3] - (0, 0, 0, 1)).max() > 1e-9:
-        raise SceneError(f"{where}: pose is not a rigid transform (max |RᵀR − I| = {dev:.3g}, "
-                         f"det R = {np.linalg.det(R):.6g}, last row {T[3].tolist()})",
-                         key=key, value=T.tolist())
-    return T
+    return check_poses(T[None], SCENE, f"{where}: pose",
+                       error=lambda msg: SceneError(msg, key=key, value=T.tolist()))[0]
 
 
 def _is_rows(pose) -> bool:

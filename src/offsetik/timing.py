@@ -791,7 +791,7 @@ def _refined(arm, Q, P, first, tol):
     from scipy.interpolate import CubicSpline
 
     from . import config
-    from .paths import _slerp
+    from .poses import geodesic
 
     for _ in range(config.TIMING_REFINE_ROUNDS):
         st = _Stretch(Q, first)
@@ -818,7 +818,7 @@ def _refined(arm, Q, P, first, tol):
             if i in bad_set:
                 T = np.eye(4)
                 T[:3, 3] = ref(0.5 * (c[i] + c[i + 1]))
-                T[:3, :3] = _slerp(P[i, :3, :3], P[i + 1, :3, :3], np.array([0.5]))[0]
+                T[:3, :3] = geodesic(P[i, :3, :3], P[i + 1, :3, :3], np.array([0.5]))[0]
                 r = arm.ik(T, q_ref=q_mid[i], tol=tol)
                 step = np.abs(Q[i + 1] - Q[i]).max()
                 if r.success and max(np.abs(r.q - Q[i]).max(), np.abs(r.q - Q[i + 1]).max()) <= step:

@@ -180,12 +180,10 @@ def _build_path(arm, args, q_start):
     else:
         if args.cw and args.ccw:
             raise InvalidInputError("give at most one of --cw and --ccw")
-        normal = paths._vector(args.normal, "--normal", unit=True)
-        e1, _ = paths._circle_basis(normal, None)
-        radius = paths._positive(args.radius, "--radius")
-        centre = T0.copy()
-        centre[:3, 3] -= radius * e1  # the circle passes through the start pose (angle 0)
-        poses = paths.circle(centre, radius, normal, n, clockwise=args.cw, closed=True)
+        radius, normal = args.radius, np.asarray(args.normal, dtype=float)
+        # the circle passes through the start pose (angle 0)
+        poses = paths.circle(T0, radius, normal, n, clockwise=args.cw, closed=True, anchor="start")
+        normal = normal / np.linalg.norm(normal)
         desc = (f"circle r = {radius:g} m about normal ({', '.join(f'{x:g}' for x in normal)}) "
                 f"through the start pose, {'clockwise' if args.cw else 'counter-clockwise'}, "
                 f"{n} points + closing point")
