@@ -20,20 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .caller import keyword_options
 from . import collision as _collision
-from .errors import (
-    ChainError,
-    InvalidInputError,
-    LinkNotFoundError,
-    URDFParseError,
-    UnsupportedJointError,
-)
-from .urdf import MAX_ANGLE, chain_between, chain_xml, default_tip, parse_urdf
+from .caller import keyword_options
+from .chain import arm_chain
+from .errors import InvalidInputError, LinkNotFoundError, URDFParseError
+from .urdf import chain_xml, parse_urdf
 
 __all__ = ["Arm", "JointInfo"]
-
-_REVOLUTE = ("revolute", "continuous")
 
 
 @dataclass(frozen=True)
@@ -120,54 +113,8 @@ class Arm:
 
         path = Path(urdf_path)
         tree = parse_urdf(path)
-        locked = _check_locked_arg(locked)
-        self.tip_choice = None
-        if tip is None:
-            choice = default_tip(tree, locked, base)
-            tip = choice.tip
-            self.tip_choice = choice.reason
-        chain, base = chain_between(tree, base, tip)
-        locked = _lock_values(tree, chain, base, tip, locked)
-        moving = [j for j in chain if j.movable and j.name not in locked]
-        kinds = {}
-        for j in moving:
-            kinds[j.type] = kinds.get(j.type, 0) + 1
-        bad = [j for j in moving if j.type not in _REVOLUTE]
-        if bad:
-            names = ", ".join(f"{j.name} ({j.type})" for j in bad)
-            raise UnsupportedJointError(
-                f"the chain {base!r} -> {tip!r} has non-revolute joints: {names}; "
-                "offsetik solves 6-revolute arms (choose a tip/base that excludes them, or lock "
-                "them with locked={name: value})"
-            )
-        mimic = [j for j in moving if j.mimic is not None]
-        if mimic:
-            raise UnsupportedJointError(
-                f"the chain {base!r} -> {tip!r} has mimic joints: "
-                f"{', '.join(j.name for j in mimic)}; a chain joint must be independent"
-            )
-        if len(moving) != 6:
-            found = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items())) or "none"
-            names = ", ".join(j.name for j in moving) or "-"
-            more = (f"; lock {len(moving) - 6} of them with locked={{name: value}} "
-                    "(--lock NAME=VALUE)") if len(moving) > 6 else ""
-            raise ChainError(
-                f"the chain {base!r} -> {tip!r} has {len(moving)} moving joints ({found}: "
-                f"{names}); offsetik needs exactly 6 revolute joints{more}"
-            )
-        for j in moving:
-            if j.type == "revolute" and max(abs(j.lower), abs(j.upper)) > MAX_ANGLE:
-                raise URDFParseError(
-                    f"URDF {path}: joint {j.name!r} has the limits [{j.lower:g}, {j.upper:g}] rad, "
-                    f"beyond {MAX_ANGLE:g} rad (offsetik.urdf.MAX_ANGLE); if it turns freely, "
-                    "make it continuous"
-                )
-            if j.type == "revolute" and j.lower == j.upper:
-                raise URDFParseError(
-                    f"URDF {path}: joint {j.name!r} has the range [{j.lower:g}, {j.upper:g}] rad: it "
-                    "cannot move (a <limit> without lower and upper is [0, 0] by the URDF "
-                    "specification); give its limits, make it continuous, or lock it"
-                )
+        ch = arm_chain(tree, tip, base, locked)
+        tip, base, locked, moving, self.tip_choice = ch.tip, ch.base, ch.locked, ch.moving, ch.tip_choice
 
         # Pinocchio builds the chain from the root to the tip only (see offsetik.urdf)
         try:
@@ -292,7 +239,7 @@ class Arm:
             The URDF file.
         tip : str, optional
             Link whose pose is solved for.  Default: the end of the serial chain (see
-            :func:`offsetik.urdf.default_tip`; ``arm.tip_choice`` says which and why).
+            :func:`offsetik.chain.default_tip`; ``arm.tip_choice`` says which and why).
         base : str, optional
             Link that poses are expressed in.  Default: the URDF's root link.
         package_dirs : list of str, optional
@@ -844,41 +791,3 @@ def _shift_to(S: np.ndarray, i: int, c: np.ndarray) -> np.ndarray:
     p = np.cross(w, S[:3, i])
     r = c - p
     return r - np.dot(r, w) * w
-
-
-def _check_locked_arg(locked) -> dict:
-    """``locked`` as a dict of joint name -> finite float (InvalidInputError otherwise)."""
-    if locked is None:
-        return {}
-    if not isinstance(locked, dict):
-        raise InvalidInputError(f"locked must be a dict of joint name -> angle (radians), got {locked!r}")
-    out = {}
-    for name, value in locked.items():
-        if not isinstance(name, str):
-            raise InvalidInputError(f"locked: joint names must be strings, got {name!r}")
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-                or not math.isfinite(value):
-            raise InvalidInputError(f"locked: the value of joint {name!r} must be a finite number "
-                                    f"(radians), got {value!r}")
-        out[name] = float(value)
-    return out
-
-
-def _lock_values(tree, chain, base: str, tip: str, locked: dict) -> dict:
-    """Check that every locked joint is a movable joint of the chain, within its limits."""
-    on_chain = {j.name: j for j in chain if j.movable}
-    known = {j.name: j for j in tree.joints}
-    for name, value in locked.items():
-        listed = ", ".join(on_chain) or "-"
-        if name not in known:
-            raise ChainError(f"cannot lock joint {name!r}: the URDF has no such joint; the chain "
-                             f"{base!r} -> {tip!r} has {listed}")
-        if name not in on_chain:
-            why = "it is fixed" if not known[name].movable else "it is not on the chain"
-            raise ChainError(f"cannot lock joint {name!r}: {why} {base!r} -> {tip!r}, whose movable "
-                             f"joints are {listed}")
-        j = on_chain[name]
-        if j.lower is not None and not (j.lower <= value <= j.upper):
-            raise ChainError(f"cannot lock joint {name!r} at {value:g} rad: outside its limits "
-                             f"[{j.lower:g}, {j.upper:g}]")
-    return dict(locked)
