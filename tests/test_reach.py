@@ -76,7 +76,7 @@ def serial_store(hsr, tmp_path_factory):
 
 
 def worker_counter(client, name: str) -> int:
-    return sum(client.run(lambda: __import__("offsetik.reach").reach.LOADS[name]).values())
+    return sum(client.run(lambda: __import__("offsetik.mapjobs").mapjobs.LOADS[name]).values())
 
 
 # ----------------------------------------------------------------------------- sampling
@@ -176,14 +176,16 @@ def test_200_voxels_count_like_ik_all_pose_by_pose(hsr, tmp_path):
 
 
 def test_a_failing_chunk_is_reported_by_its_voxel_range(hsr, tmp_path, monkeypatch):
-    real = reach._solve_voxels
+    from offsetik import mapjobs
+
+    real = mapjobs.solve_voxels
 
     def flaky(arm, R, P, *a):
         if np.allclose(P[0], reach.VoxelGrid.from_box(BOX, VOXEL).centres([8])[0]):
             raise ValueError("boom")
         return real(arm, R, P, *a)
 
-    monkeypatch.setattr(reach, "_solve_voxels", flaky)
+    monkeypatch.setattr(mapjobs, "solve_voxels", flaky)
     with pytest.raises(MapChunkError, match=r"voxels 8\.\.11 failed: ValueError: boom"):
         small_map(hsr, tmp_path / "m.zarr", client="serial")
     m = reach.load_map(tmp_path / "m.zarr")  # the chunks before it are kept
@@ -215,7 +217,7 @@ def test_dask_map_equals_the_serial_map_byte_for_byte(hsr, tmp_path, cluster, se
     assert m.complete and seen[-1] == (12, 12) and seen[0] == (0, 12)
     assert store_files(out) == store_files(serial_store)
     # each worker loaded the arm once (by the plugin), not once per chunk
-    loads = client.run(lambda: __import__("offsetik.reach").reach.LOADS["count"])
+    loads = client.run(lambda: __import__("offsetik.mapjobs").mapjobs.LOADS["count"])
     assert sorted(loads.values()) == [1, 1]
 
 
@@ -386,17 +388,17 @@ def test_a_scene_map_counts_only_the_collision_free_solutions(hsr, scene_store, 
 def test_a_scene_map_on_dask_equals_the_serial_one_and_ships_the_scene_once(
         hsr, tmp_path, cluster, scene_store):
     _, client = cluster
-    loads = client.run(lambda: __import__("offsetik.reach").reach.LOADS["count"])
+    loads = client.run(lambda: __import__("offsetik.mapjobs").mapjobs.LOADS["count"])
     out = tmp_path / "dask.zarr"
     m = small_map(hsr, out, client=client, scene=offsetik.Scene.load(DEMO_SCENE))
     assert m.complete
     assert store_files(out) == store_files(scene_store)
-    after = client.run(lambda: __import__("offsetik.reach").reach.LOADS["count"])
+    after = client.run(lambda: __import__("offsetik.mapjobs").mapjobs.LOADS["count"])
     # one load of the job (arm + scene) per worker, by the plugin, not one per chunk
     assert all(after[w] - loads.get(w, 0) == 1 for w in after)
     sha = offsetik.Scene.load(DEMO_SCENE).sha256()
     held = client.run(lambda: [job[2].sha256() for job in
-                               __import__("offsetik.reach").reach._JOBS.values() if job[2] is not None])
+                               __import__("offsetik.mapjobs").mapjobs.JOBS.values() if job[2] is not None])
     assert all(v == [sha] for v in held.values())
 
 

@@ -1,10 +1,13 @@
-"""The Dask worker plugin of :mod:`offsetik.reach` (imported only when a map runs on Dask)."""
+"""The Dask worker plugin of :mod:`offsetik.reach` (imported only when a map runs on Dask).
+
+It reads :mod:`offsetik.mapjobs` (the per-process side of a map), not :mod:`offsetik.reach`,
+which imports it: no cycle."""
 
 from __future__ import annotations
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from . import reach
+from . import mapjobs
 
 
 class ArmPlugin(WorkerPlugin):
@@ -27,5 +30,5 @@ class ArmPlugin(WorkerPlugin):
 
     def setup(self, worker) -> None:
         """Register the job and load the arm in this worker process."""
-        reach._PAYLOADS[self.key] = self.payload
-        reach._job_for(self.key)
+        mapjobs.register(self.key, self.payload)
+        mapjobs.job(self.key)

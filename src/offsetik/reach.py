@@ -91,9 +91,11 @@ from pathlib import Path
 
 import numpy as np
 
+from . import mapjobs
 from .checks import RepairPolicy
 from .config import ORTHO_TOL
-from .errors import InvalidInputError, MapChunkError, MissingDependencyError
+from .errors import InvalidInputError, MissingDependencyError
+from .mapjobs import COLUMNS, LOADS  # noqa: F401  (the columns; reach.LOADS as before)
 from .mapstore import FORMAT
 
 __all__ = [
@@ -111,8 +113,6 @@ __all__ = [
     "workspace_box",
 ]
 
-#: The statistics columns, in order (``manipulability`` only when asked for).
-COLUMNS = ("reachable", "index", "solutions", "solutions_per_reachable", "manipulability")
 #: Poses (voxels × orientations) aimed at per chunk when ``chunk`` is not given: one kernel call
 #: of about 10-25 s on one core, long enough that Dask's per-task cost (~1 ms) is negligible.
 POSES_PER_CHUNK = 40000
@@ -314,107 +314,6 @@ class VoxelGrid:
     def attrs(self) -> dict:
         """The grid as JSON-ready attributes."""
         return {"origin": list(self.origin), "voxel": self.voxel, "shape": list(self.shape)}
-
-
-# ============================================================================ per worker
-#: job key -> (arm, rotations): what each process has loaded (once per process).
-_JOBS: dict = {}
-#: job key -> payload, registered by the worker plugin (or in this process for serial runs).
-_PAYLOADS: dict = {}
-#: What this process did for maps: arms loaded (``count``: once per worker) and chunks
-#: computed (``blocks``).
-LOADS = {"count": 0, "blocks": 0}
-
-
-def _job_for(key: str):
-    job = _JOBS.get(key)
-    if job is None:
-        payload = _PAYLOADS.get(key)
-        if payload is None:
-            raise MapChunkError(f"this worker has no arm for map job {key[:12]}: the worker "
-                                "plugin that ships it was not registered (use capability_map)")
-        job = _load_job(payload)
-        _JOBS[key] = job
-    return job
-
-
-def _load_job(payload: dict):
-    """(arm, rotations, scene, margin) of a map job, loaded in this process.
-
-    The arm is read from the client's URDF file when this process sees it with the same
-    contents (a local cluster: meshes resolve as on the client), otherwise from the shipped
-    text, with the client's package folders for ``package://`` meshes."""
-    import tempfile
-
-    from .model import Arm
-
-    scene = payload.get("scene")
-    with tempfile.TemporaryDirectory(prefix="offsetik-map-") as tmp:
-        path = Path(tmp) / "robot.urdf"
-        original = payload.get("urdf_path")
-        if original is not None and Path(original).is_file() \
-                and Path(original).read_text(encoding="utf-8") == payload["urdf"]:
-            path = Path(original)
-        else:
-            path.write_text(payload["urdf"], encoding="utf-8")
-        srdf = None
-        if payload.get("srdf") is not None:
-            srdf = Path(tmp) / "robot.srdf"
-            srdf.write_text(payload["srdf"], encoding="utf-8")
-        arm = Arm.from_urdf(path, tip=payload["tip"], base=payload["base"],
-                            package_dirs=payload.get("package_dirs"), srdf=srdf,
-                            locked=payload.get("locked") or None)
-        if scene is not None:
-            arm.collision_model  # reads the URDF's collision geometry and the SRDF: now
-    LOADS["count"] += 1
-    R = np.asarray(payload["rotations"], dtype=float)
-    R.setflags(write=False)
-    return arm, R, scene, float(payload.get("margin", 0.0))
-
-
-def _block_stats(ids, *, key: str, grid: VoxelGrid, tol: float, max_iter: int,
-                 manipulability: bool) -> np.ndarray:
-    """Statistics (n, S) float32 of the voxels ``ids``: one call of the batch kernel."""
-    ids = np.asarray(ids)
-    if ids.size == 0:
-        return np.zeros((0, len(_columns(manipulability))), np.float32)
-    lo, hi = int(ids[0]), int(ids[-1])
-    LOADS["blocks"] += 1
-    try:
-        arm, R, scene, margin = _job_for(key)
-        return _solve_voxels(arm, R, grid.centres(ids), tol, max_iter, manipulability, scene, margin)
-    except MapChunkError:
-        raise
-    except Exception as exc:  # report which chunk failed, keep the cause
-        raise MapChunkError(f"the chunk of voxels {lo}..{hi} failed: {type(exc).__name__}: {exc}") from exc
-
-
-def _solve_voxels(arm, R, P, tol, max_iter, manipulability, scene=None, margin=0.0) -> np.ndarray:
-    """The statistics of the voxels at ``P``: one batch solve of every (voxel, orientation)
-    pose, with ``scene`` its collision-free solutions only."""
-    n, K = P.shape[0], R.shape[0]
-    T = np.zeros((n, K, 4, 4))
-    T[:, :, :3, :3] = R[None]
-    T[:, :, :3, 3] = P[:, None, :]
-    T[:, :, 3, 3] = 1.0
-    res = arm.ik_all_batch(T.reshape(-1, 4, 4), tol=tol, max_iter=max_iter, scene=scene,
-                           margin=margin)
-    c = res.counts.reshape(n, K).astype(np.int64)
-    reachable = (c > 0).sum(axis=1)
-    sols = c.sum(axis=1)
-    cols = [reachable, reachable / K, sols, np.where(reachable > 0, sols / np.maximum(reachable, 1), 0.0)]
-    if manipulability:
-        best = np.zeros(n)
-        if res.total:
-            m = np.array([abs(np.linalg.det(arm.jacobian(q))) for q in res.solutions])
-            voxel_of = np.repeat(np.arange(n * K), res.counts) // K
-            np.maximum.at(best, voxel_of, m)
-        cols.append(best)
-    return np.column_stack(cols).astype(np.float32)
-
-
-def _columns(manipulability: bool) -> tuple:
-    return COLUMNS if manipulability else COLUMNS[:-1]
 
 
 # ============================================================================ the map
@@ -697,7 +596,7 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
     else:
         chunk = _check_count(chunk, "chunk")
     chunk = min(chunk, grid.size)
-    columns = _columns(bool(manipulability))
+    columns = mapjobs.columns(bool(manipulability))
     urdf = _urdf_text(arm)
     urdf_sha = hashlib.sha256(urdf.encode("utf-8")).hexdigest()
     rot_sha = hashlib.sha256(R.tobytes()).hexdigest()
@@ -755,8 +654,8 @@ def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max
                "scene": scene, "margin": float(margin), "locked": dict(attrs["locked"])}
     ids = da.arange(grid.size, chunks=chunk, dtype=np.int64)
     sel = ids.blocks[todo]
-    ncol = len(_columns(manip))
-    stats = sel.map_blocks(_block_stats, key=key, grid=grid, tol=float(tol), max_iter=int(max_iter),
+    ncol = len(mapjobs.columns(manip))
+    stats = sel.map_blocks(mapjobs.block_stats, key=key, grid=grid, tol=float(tol), max_iter=int(max_iter),
                            manipulability=manip, new_axis=1, chunks=(sel.chunks[0], (ncol,)),
                            dtype=np.float32, meta=np.zeros((0, ncol), np.float32))
     inputs = inputs_digest(sealed(attrs))
@@ -770,11 +669,11 @@ def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max
         progress(0, total)
     if isinstance(client, str) and client == "serial":
         # the reference run: the same block function, called in this process without Dask
-        _PAYLOADS[key] = payload
+        mapjobs.register(key, payload)
         for j, c in enumerate(todo):
             a = c * chunk
             ids_j = np.arange(a, min(a + chunk, grid.size), dtype=np.int64)
-            write(j, _block_stats(ids_j, key=key, grid=grid, tol=float(tol), max_iter=int(max_iter),
+            write(j, mapjobs.block_stats(ids_j, key=key, grid=grid, tol=float(tol), max_iter=int(max_iter),
                                   manipulability=manip))
             if progress is not None:
                 progress(j + 1, total)
