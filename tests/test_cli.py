@@ -160,7 +160,7 @@ BAD_CALLS = {
     "xyz-huge": (["solve", "hsr_br606", "--xyz", "1e308", "1e308", "1e308"], "metres"),
     "deep-json": (["track", "hsr_br606", "--poses", "{tmp}/deep.json"], "nested too deeply"),
     "points-huge": (["track", "hsr_br606", "--path", "line", "--points", "1000000000000"], "--points"),
-    "max-iter-huge": (["track", "hsr_br606", "--path", "line", "--max-iter", "100000000000"], "max_iter"),
+    "max-iter-huge": (["track", "hsr_br606", "--path", "line", "--max-iter", "100000000000"], "--max-iter must be"),
     "track-out-missing-dir": (["track", "hsr_br606", "--path", "line", "--points", "3", "--out",
                                "{tmp}/no/o.npz"], "does not exist"),
     "batch-out-missing-dir": (["batch", "hsr_br606", "{tmp}/p.npy", "--out", "{tmp}/no/o.npz"], "does not exist"),
@@ -247,3 +247,43 @@ def test_view_and_solve_take_the_same_pose_flags():
     for T in (_target(a), _target(b), pose_from_args(s, degrees=True)):
         np.testing.assert_allclose(T[:3, :3], Rz @ Ry @ Rx, atol=1e-15)
         np.testing.assert_allclose(T[:3, 3], [0.5, -0.2, 0.7])
+
+
+# ----------------------------------------------------------------------------- solver flags
+_SOLVING = {"solve": ["solve", "hsr_br606", "--xyz", "0.9", "-0.2", "0.9"],
+            "track": ["track", "hsr_br606", "--path", "line", "--points", "3"],
+            "batch": ["batch", "hsr_br606", "p.npy", "--out", "o.npz"],
+            "reach": ["reach", "hsr_br606", "--grid", "2"],
+            "demo": ["demo", "--points", "3"]}
+
+
+@pytest.mark.parametrize("command", sorted(_SOLVING))
+def test_every_solving_command_takes_the_solver_flags_with_the_api_defaults(command):
+    """--tol, --max-iter (and --seed where the solve takes one) come from one helper, with
+    Arm.ik's defaults (read from its signature here, independently of the helper)."""
+    import inspect
+
+    from offsetik.cli import build_parser
+
+    params = inspect.signature(offsetik.Arm.ik).parameters
+    args = build_parser().parse_args(_SOLVING[command])
+    assert args.tol == params["tol"].default == 1e-10
+    assert args.max_iter == params["max_iter"].default == 30
+    if command != "reach":  # a capability map has no seed option
+        assert args.seed == params["seed"].default == "exact"
+    given = build_parser().parse_args(_SOLVING[command] + ["--tol", "1e-9", "--max-iter", "12"])
+    assert (given.tol, given.max_iter) == (1e-9, 12)
+
+
+@pytest.mark.parametrize("command", sorted(_SOLVING))
+@pytest.mark.parametrize("flag, value, words", [("--tol", "0", "--tol must be a positive number"),
+                                                ("--tol", "nan", "--tol must be a positive number"),
+                                                ("--max-iter", "-1", "--max-iter must be a whole number")])
+def test_a_bad_solver_flag_is_refused_before_any_work(command, flag, value, words, capsys, tmp_path,
+                                                      monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    np.save(tmp_path / "p.npy", np.eye(4)[None])
+    assert main(_SOLVING[command] + [flag, value]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and words in err[0], err
+    assert not (tmp_path / "o.npz").exists()

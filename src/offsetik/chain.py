@@ -1,8 +1,7 @@
 """The arm's chain in a URDF tree: its tip, its base, its locked joints and its 6 joints.
 
-:func:`default_tip` finds the end of the serial chain when no tip is given,
-:func:`chain_between` walks from the tip up to the base, and :func:`arm_chain` puts them
-together with the ``locked`` joints and checks what offsetik solves: exactly 6 independent
+:func:`arm_chain` puts together the default tip (:func:`offsetik.urdf.default_tip`), the
+walk from the tip up to the base (:func:`offsetik.urdf.chain_between`) and the ``locked`` joints and checks what offsetik solves: exactly 6 independent
 revolute (or continuous) joints, within :data:`~offsetik.urdf.MAX_ANGLE`.  The tree itself is
 :mod:`offsetik.urdf`'s (read and checked before any of this).
 """
@@ -11,161 +10,14 @@ from __future__ import annotations
 
 import math
 import numbers
-import re
 from dataclasses import dataclass
 
-from .errors import ChainError, InvalidInputError, LinkNotFoundError, URDFParseError, UnsupportedJointError
-from .urdf import MAX_ANGLE, MAX_DEPTH, UrdfJoint, UrdfTree, path_to_root
+from .errors import ChainError, InvalidInputError, URDFParseError, UnsupportedJointError
+from .urdf import MAX_ANGLE, UrdfTree, chain_between, default_tip
 
-__all__ = ["ArmChain", "TipChoice", "arm_chain", "chain_between", "default_tip"]
+__all__ = ["ArmChain", "arm_chain"]
 
 _REVOLUTE = ("revolute", "continuous")
-_GRIPPER = re.compile(r"gripper|finger|claw|jaw|hand", re.IGNORECASE)
-
-
-def chain_between(tree: UrdfTree, base: str | None, tip: str) -> tuple[list, str]:
-    """The joints from ``base`` to ``tip`` (base first) and the base link's name.
-
-    Raises
-    ------
-    LinkNotFoundError
-        ``tip`` or ``base`` is not a link of the file.
-    ChainError
-        ``base`` is not an ancestor of ``tip``, or the chain is deeper than :data:`MAX_DEPTH`.
-    """
-    if base is None:
-        base = tree.root
-    for role, name in (("tip", tip), ("base", base)):
-        if name not in tree.link_elements:
-            raise LinkNotFoundError(
-                f"{role} link {name!r} is not in the URDF; its links are: {', '.join(tree.links)}",
-                link=name, available=tree.links)
-    depth = path_to_root(tree, tip)
-    if len(depth) > MAX_DEPTH:
-        raise URDFParseError(
-            f"URDF {tree.path}: the chain from the root to {tip!r} is {len(depth)} links deep, more "
-            f"than offsetik's limit of {MAX_DEPTH} (offsetik.urdf.MAX_DEPTH); merge its fixed links")
-    chain, link = [], tip
-    while link != base:
-        joint = tree.parent_joint.get(link)
-        if joint is None:
-            raise ChainError(f"base link {base!r} is not an ancestor of tip link {tip!r}: "
-                             f"walking up from {tip!r} reached the root {tree.root!r}")
-        chain.append(joint)
-        link = joint.parent
-    chain.reverse()
-    return chain, base
-
-
-@dataclass(frozen=True)
-class TipChoice:
-    """The tip link chosen when none was given.
-
-    Attributes
-    ----------
-    tip : str
-        The link.
-    reason : str
-        One sentence saying why (printed by ``offsetik info``).
-    """
-
-    tip: str
-    reason: str
-
-
-def _gripper_like(j: UrdfJoint) -> bool:
-    return j.mimic is not None or j.type == "prismatic" or bool(_GRIPPER.search(j.name)) \
-        or bool(_GRIPPER.search(j.child))
-
-
-def _arm_below(tree: UrdfTree, start: str) -> dict:
-    """Link -> whether its subtree holds a revolute joint that is not gripper-like."""
-    order, stack = [], [start]
-    while stack:
-        link = stack.pop()
-        order.append(link)
-        stack.extend(j.child for j in tree.children[link])
-    below: dict = {}
-    for link in reversed(order):
-        below[link] = any(below[j.child] or (j.type in ("revolute", "continuous") and not _gripper_like(j))
-                          for j in tree.children[link])
-    return below
-
-
-def default_tip(tree: UrdfTree, locked=(), base: str | None = None) -> TipChoice:
-    """The end of the serial chain: the link reached through the arm's movable joints.
-
-    Walking down from the root, fixed joints (and ``locked`` ones) extend the current
-    candidate; a movable joint after at least one arm joint that belongs to a gripper
-    (a mimic or prismatic joint, or one whose name or child says gripper, finger, hand, claw
-    or jaw, with no other revolute joint below it) ends the arm there.  Among the ends found, those with 6 arm joints are preferred,
-    then those with the most; one that is an ancestor of another is dropped.  ``tool0`` (the
-    ROS-Industrial tool frame) is taken when it ends the same arm: when the end found lies
-    beyond it through fixed joints (a camera on the flange), or to break a tie.
-
-    Parameters
-    ----------
-    tree : UrdfTree
-    locked : iterable of str
-        Joints locked by the user (counted as fixed).
-    base : str, optional
-        Where the walk starts (default: the root).
-
-    Raises
-    ------
-    ChainError
-        When the choice is ambiguous; the message lists the candidates and asks for ``tip``.
-    """
-    locked = set(locked)
-    start = tree.root if base is None or base not in tree.link_elements else base
-    below = _arm_below(tree, start)
-    # per link: (arm joints above it, candidate end, inside a gripper)
-    state = {start: (0, start, False)}
-    stack = [start]
-    leaves = []
-    while stack:
-        link = stack.pop()
-        count, cand, grip = state[link]
-        if not tree.children[link]:
-            leaves.append(link)
-        for j in tree.children[link]:
-            if grip:
-                state[j.child] = (count, cand, True)
-            elif j.type == "fixed" or j.name in locked:
-                state[j.child] = (count, j.child, False)
-            elif count > 0 and _gripper_like(j) and not below[j.child]:
-                state[j.child] = (count, cand, True)
-            else:
-                state[j.child] = (count + (j.type in ("revolute", "continuous")), j.child, False)
-            stack.append(j.child)
-    ends = {}
-    for leaf in leaves:
-        count, cand, _ = state[leaf]
-        if count > 0:
-            ends[cand] = count
-    if not ends and start != tree.root:  # nothing below the base: let the chain walk say why
-        return default_tip(tree, locked)
-    if not ends:
-        raise ChainError(f"URDF {tree.path} has no revolute joints below {start!r}")
-    best = [c for c, n in ends.items() if n == 6] or \
-        [c for c, n in ends.items() if n == max(ends.values())]
-    ancestors = set()
-    for c in best:
-        ancestors.update(path_to_root(tree, c)[1:])
-    best = sorted(c for c in best if c not in ancestors)
-    tool0 = state.get("tool0")
-    if tool0 is not None and not tool0[2] and tool0[1] == "tool0" and \
-            all(tool0[0] == ends[c] and (c == "tool0" or "tool0" in path_to_root(tree, c)
-                                         or len(best) > 1) for c in best):
-        best = ["tool0"]  # the ROS-Industrial tool frame, when it ends the same arm
-    if len(best) > 1:
-        listed = ", ".join(f"{c} ({ends[c]} joints)" for c in best)
-        raise ChainError(f"URDF {tree.path}: the end of the arm is ambiguous; choose the tip link "
-                         f"with tip=... (--tip): candidates are {listed}")
-    tip = best[0]
-    n = state[tip][0]
-    return TipChoice(tip, f"tip {tip!r} chosen as the end of the serial chain ({n} movable joints "
-                          f"from {start!r}); choose another with tip=... (--tip)")
 
 
 @dataclass(frozen=True)

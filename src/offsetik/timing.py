@@ -591,6 +591,10 @@ def read_joint_limits(path, joint_names) -> dict:
     return out
 
 
+#: The fields of a TrajectoryResult that time_parameterize reads.
+_TRACKED = ("q", "success", "reasons", "restarted", "joint_step", "robot", "poses", "tol")
+
+
 def urdf_velocity_limits(arm) -> np.ndarray:
     """The URDF's ``<limit velocity>`` of the arm's 6 joints (rad/s), in chain order.
 
@@ -912,9 +916,10 @@ def time_parameterize(result, arm, *, dt: float | None = None, velocity_scale: f
         toppra is not installed (``pip install "offsetik[timing]"``).
     """
     from . import config
-    from .trajectory import TrajectoryResult
 
-    if not isinstance(result, TrajectoryResult):
+    # what a TrajectoryResult (arm.track(...)) holds; read by name, so that this module does
+    # not import offsetik.trajectory (whose TrajectoryResult.timed calls this function)
+    if not all(hasattr(result, f) for f in _TRACKED):
         raise InvalidInputError(f"result must be a TrajectoryResult (arm.track(...)), got {type(result).__name__}")
     if result.robot and getattr(arm, "name", result.robot) != result.robot:
         raise InvalidInputError(f"the path was solved for {result.robot!r}, not {arm.name!r}")

@@ -8,7 +8,9 @@ from __future__ import annotations
 import argparse
 
 __all__ = ["add_pose_arguments", "add_progress_arguments", "add_robot_argument",
-           "add_scene_argument", "check_scene_margin", "load_robot", "load_scene", "pose_from_args"]
+           "add_scene_argument", "add_solver_arguments", "check_scene_margin",
+           "check_solver_arguments", "load_robot", "load_scene", "pose_from_args", "quat_matrix",
+           "rpy_matrix", "solver_defaults"]
 
 
 def add_robot_argument(parser: argparse.ArgumentParser) -> None:
@@ -45,6 +47,48 @@ def add_progress_arguments(parser) -> None:
                      help="always draw a progress bar on stderr")
     bar.add_argument("--no-progress", dest="progress", action="store_false",
                      help="never draw a progress bar")
+
+
+def solver_defaults() -> dict:
+    """The defaults of the solve options ``tol`` (metres + radians), ``max_iter`` and ``seed``:
+    those of :meth:`offsetik.Arm.ik`, read from its signature (one source)."""
+    import inspect
+
+    from ..model import Arm
+
+    params = inspect.signature(Arm.ik).parameters
+    return {k: params[k].default for k in ("tol", "max_iter", "seed")}
+
+
+def add_solver_arguments(parser, *, max_iter: bool = True, seed: bool = True) -> None:
+    """Add the solver flags ``--tol``, ``--max-iter`` and ``--seed`` (each command that solves
+    takes them, with the API's defaults: :func:`solver_defaults`); ``parser`` may be an
+    argument group.  Check them with :func:`check_solver_arguments`."""
+    from ..solver import SEEDS
+
+    d = solver_defaults()
+    parser.add_argument("--tol", type=float, default=d["tol"],
+                        help=f"tolerance on |dP| + |dAng|, metres + radians (default {d['tol']:g})")
+    if max_iter:
+        parser.add_argument("--max-iter", type=int, default=d["max_iter"],
+                            help=f"Newton iterations per start (default {d['max_iter']})")
+    if seed:
+        parser.add_argument("--seed", choices=SEEDS, default=d["seed"],
+                            help=f"analytic seed (default {d['seed']})")
+
+
+def check_solver_arguments(args: argparse.Namespace) -> None:
+    """Refuse a bad ``--tol``/``--max-iter``/``--seed`` before any work, naming the flag
+    (:class:`~offsetik.errors.InvalidInputError`)."""
+    from ..errors import InvalidInputError
+    from ..solver import check_options
+
+    d = solver_defaults()
+    try:
+        check_options(args.tol, getattr(args, "max_iter", d["max_iter"]), getattr(args, "seed", d["seed"]))
+    except InvalidInputError as exc:
+        text = str(exc)
+        raise InvalidInputError("--" + ("max-iter" + text[8:] if text.startswith("max_iter") else text)) from exc
 
 
 def add_scene_argument(parser, margin: str = "--margin") -> None:
@@ -127,7 +171,6 @@ def pose_from_args(args, degrees: bool = False):
     import numpy as np
 
     from ..errors import InvalidInputError
-    from .solve import quat_matrix, rpy_matrix
 
     for flag in ("xyz", "rpy", "quat"):
         vals = getattr(args, flag, None)
@@ -140,3 +183,37 @@ def pose_from_args(args, degrees: bool = False):
     elif getattr(args, "rpy", None) is not None:
         T[:3, :3] = rpy_matrix(*(np.radians(args.rpy) if degrees else args.rpy))
     return T
+
+
+def rpy_matrix(r: float, p: float, y: float):
+    """Rotation Rz(y)·Ry(p)·Rx(r) (URDF's rpy convention), the ``--rpy`` of every command."""
+    import math
+
+    import numpy as np
+
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
+
+
+def quat_matrix(w: float, x: float, y: float, z: float):
+    """Rotation matrix of a unit quaternion (w, x, y, z), the ``--quat`` of every command
+    (:class:`~offsetik.errors.InvalidInputError` for a norm more than 1e-6 from 1)."""
+    import math
+
+    import numpy as np
+
+    from ..errors import InvalidInputError
+
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if not math.isfinite(n) or abs(n - 1.0) > 1e-6:
+        raise InvalidInputError(f"--quat must be a unit quaternion, its norm is {n:.6g}")
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])

@@ -50,7 +50,6 @@ marked in ``success`` / have ``counts == 0``), 1 on an error.
 from __future__ import annotations
 
 import json
-import math
 import shutil
 import sys
 import time
@@ -63,7 +62,8 @@ from ..files import check_output
 from ..paths import quaternion_to_matrix
 from ..trajectory import ProgressBar
 from ..parts import PartsWriter
-from . import add_progress_arguments, add_robot_argument, add_scene_argument, load_robot, load_scene
+from . import (add_progress_arguments, add_robot_argument, add_scene_argument, add_solver_arguments,
+               check_solver_arguments, load_robot, load_scene)
 
 #: Fields of the default (ik) output: name -> (dtype, trailing shape).
 IK_FIELDS = {
@@ -107,11 +107,7 @@ def register(parser) -> None:
                         help="threads sharing the robot (the kernel releases the GIL; default 1)")
     parser.add_argument("--chunk", type=int, default=DEFAULT_CHUNK,
                         help=f"poses read and solved at a time (default {DEFAULT_CHUNK})")
-    parser.add_argument("--tol", type=float, default=1e-10,
-                        help="tolerance on |dP| + |dAng|, metres + radians (default 1e-10)")
-    parser.add_argument("--max-iter", type=int, default=30, help="Newton iterations per start (default 30)")
-    parser.add_argument("--seed", choices=("exact", "paper"), default="exact",
-                        help="analytic seed (default exact)")
+    add_solver_arguments(parser)
     parser.add_argument("--resume", action="store_true",
                         help="continue a run that stopped (error, Ctrl-C, kill) from the poses "
                              "it kept in OUT.parts/")
@@ -266,19 +262,13 @@ def _solve_chunks(arm, path, n, read, args, writer, bar, scene=None):
 
 
 def _check_args(args) -> None:
-    from .. import solver
     from ..config import MAX_WORKERS
 
     if not 1 <= args.chunk <= 10_000_000:
         raise InvalidInputError(f"--chunk must be in [1, 10000000], got {args.chunk}")
     if not 1 <= args.workers <= MAX_WORKERS:
         raise InvalidInputError(f"--workers must be in [1, {MAX_WORKERS}], got {args.workers}")
-    if not (args.tol > 0 and math.isfinite(args.tol)):
-        raise InvalidInputError(f"--tol must be a positive number, got {args.tol}")
-    try:
-        solver.check_options(args.tol, args.max_iter, args.seed)
-    except InvalidInputError as exc:
-        raise InvalidInputError(f"--{exc}") from exc
+    check_solver_arguments(args)
 
 
 def _remove_stale_temporaries(out: Path) -> None:

@@ -12,6 +12,8 @@ import time
 
 import numpy as np
 
+from . import add_solver_arguments, check_solver_arguments
+
 POSE_A_DEG = (20.0, 90.0, 30.0, 10.0, -90.0, 0.0)
 POSE_B_DEG = (-80.0, 50.0, 15.0, -80.0, 0.0, 10.0)
 
@@ -19,10 +21,7 @@ POSE_B_DEG = (-80.0, 50.0, 15.0, -80.0, 0.0, 10.0)
 def register(parser) -> None:
     """Add the arguments of ``offsetik demo``."""
     parser.add_argument("--points", type=int, default=1000, help="trajectory points (default 1000)")
-    parser.add_argument("--tol", type=float, default=1e-10,
-                        help="tolerance on |dP| + |dAng| (metres + radians), default 1e-10")
-    parser.add_argument("--seed", choices=("exact", "paper"), default="exact",
-                        help="analytic seed (default exact)")
+    add_solver_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("--out", default=None, help="save the solved trajectory (.npz) for the viewer")
     parser.add_argument("--view", action="store_true", help="show the solved trajectory in the browser")
@@ -40,6 +39,7 @@ def run(args) -> int:
     """Solve the trajectory and print the summary table."""
     from ..bundled import load
 
+    check_solver_arguments(args)
     if args.points < 2:
         from ..errors import InvalidInputError
 
@@ -47,7 +47,8 @@ def run(args) -> int:
     arm = load("hsr_br606")
     qs = quintic_joint_path(np.radians(POSE_A_DEG), np.radians(POSE_B_DEG), args.points)
     poses = np.array([arm.fk(q) for q in qs])
-    arm.ik(poses[0], tol=args.tol, seed=args.seed)  # build the solver before timing
+    opts = {"tol": args.tol, "max_iter": args.max_iter, "seed": args.seed}
+    arm.ik(poses[0], **opts)  # the first call's imports, before timing
     n = len(poses)
     out_q = np.zeros((n, 6))
     ok = np.zeros(n, bool)
@@ -58,12 +59,12 @@ def run(args) -> int:
     match = np.zeros(n, bool)
     for i, T in enumerate(poses):
         t0 = time.perf_counter()
-        r = arm.ik(T, tol=args.tol, seed=args.seed)
+        r = arm.ik(T, **opts)
         times[i] = time.perf_counter() - t0
         out_q[i], ok[i], iters[i], perr[i], oerr[i] = r.q, r.success, r.iterations, r.position_error, r.orientation_error
         match[i] = bool(np.max(np.abs(r.q - qs[i])) < 1e-6)
     t0 = time.perf_counter()
-    tracked = arm.track(poses, qs[0], tol=args.tol, progress=False)
+    tracked = arm.track(poses, qs[0], progress=False, **opts)
     track_time = time.perf_counter() - t0
     track_same = int(np.sum(np.max(np.abs(tracked.q - qs), axis=1) < 1e-6))
     summary = {

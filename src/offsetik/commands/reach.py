@@ -36,7 +36,8 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..paths import quaternion_to_matrix
 from ..reach import workspace_box
-from . import add_progress_arguments, add_robot_argument, add_scene_argument, load_robot, load_scene
+from . import (add_progress_arguments, add_robot_argument, add_scene_argument, add_solver_arguments,
+               check_solver_arguments, load_robot, load_scene, solver_defaults)
 
 #: The "tool pointing down" rotation: tool z along base −z (a half turn about x).
 DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
@@ -57,8 +58,7 @@ def register(parser) -> None:
     parser.add_argument("--margin", type=float, default=0.05,
                         help="grow the box by this fraction of its size on each side (default 0.05)")
     parser.add_argument("--rng", type=int, default=0, help="random seed (default 0)")
-    parser.add_argument("--tol", type=float, default=1e-10,
-                        help="tolerance, metres + radians (default 1e-10)")
+    add_solver_arguments(parser, seed=False)
     parser.add_argument("--workers", type=int, default=None,
                         help="threads (default 1); with --voxel: local Dask worker processes "
                              "(default: one per core)")
@@ -141,6 +141,7 @@ def run(args) -> int:
     from ..files import check_output, save_npz
     from .batch import want_progress
 
+    check_solver_arguments(args)
     if args.workers is not None and args.workers < 1:
         raise InvalidInputError(f"--workers must be >= 1, got {args.workers}")
     if args.scene is None and args.collision_margin != 0.0:
@@ -157,7 +158,8 @@ def run(args) -> int:
     T, pts, box = reach_poses(arm, args.grid, args.random, args.orientation, args.margin, args.rng)
     m = T.shape[0]
     bar = ProgressBar(f"reach {arm.name}", interval=0.2) if want_progress(args, m) else None
-    res = arm.ik_all_batch(T, tol=args.tol, workers=args.workers if args.workers > 1 else None,
+    res = arm.ik_all_batch(T, tol=args.tol, max_iter=args.max_iter,
+                           workers=args.workers if args.workers > 1 else None,
                            progress=bar, scene=scene, margin=args.collision_margin)
     counts = res.counts.astype(np.int32)
     hist = np.bincount(counts, minlength=1)
@@ -249,8 +251,11 @@ def _map_command(args) -> str:
         cmd += ["--chunk", str(args.chunk)]
     if args.manipulability:
         cmd.append("--manipulability")
-    if args.tol != 1e-10:
+    defaults = solver_defaults()
+    if args.tol != defaults["tol"]:
         cmd += ["--tol", repr(args.tol)]
+    if args.max_iter != defaults["max_iter"]:
+        cmd += ["--max-iter", str(args.max_iter)]
     if args.scene is not None:
         cmd += ["--scene", args.scene, "--collision-margin", repr(args.collision_margin)]
     return shlex.join(cmd)
@@ -286,7 +291,8 @@ def run_map(args) -> int:
                                  manipulability=args.manipulability, client=args.scheduler,
                                  workers=args.workers, chunk=args.chunk, resume=args.resume,
                                  overwrite=args.overwrite, scene=scene,
-                                 margin=args.collision_margin, tol=args.tol, progress=bar,
+                                 margin=args.collision_margin, tol=args.tol,
+                                 max_iter=args.max_iter, progress=bar,
                                  command=_map_command(args))
     except KeyboardInterrupt:
         print(f"\ninterrupted: the chunks written so far are kept in {args.out}; "

@@ -8,8 +8,9 @@ import math
 import numpy as np
 
 from ..errors import InvalidInputError
-from . import (add_pose_arguments, add_robot_argument, add_scene_argument, load_robot, load_scene,
-               pose_from_args)
+from . import (add_pose_arguments, add_robot_argument, add_scene_argument, add_solver_arguments,
+               check_solver_arguments, load_robot, load_scene, pose_from_args)
+from . import quat_matrix, rpy_matrix  # noqa: F401  (commands.solve.rpy_matrix, as before)
 
 
 def register(parser) -> None:
@@ -20,33 +21,9 @@ def register(parser) -> None:
     parser.add_argument("--all", action="store_true", help="print every solution (ik_all)")
     parser.add_argument("--ref", nargs=6, type=float, metavar="Q",
                         help="reference configuration: the solution nearest to it comes first")
-    parser.add_argument("--tol", type=float, default=1e-10,
-                        help="tolerance on |dP| + |dAng| (metres + radians), default 1e-10")
+    add_solver_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print JSON")
     add_scene_argument(parser)
-
-
-def rpy_matrix(r: float, p: float, y: float) -> np.ndarray:
-    """Rotation Rz(y)·Ry(p)·Rx(r) (URDF's rpy convention)."""
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ])
-
-
-def quat_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
-    """Rotation matrix of a unit quaternion (w, x, y, z)."""
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    if not math.isfinite(n) or abs(n - 1.0) > 1e-6:
-        raise InvalidInputError(f"--quat must be a unit quaternion, its norm is {n:.6g}")
-    w, x, y, z = w / n, x / n, y / n, z / n
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
 
 
 def _row(r) -> dict:
@@ -67,6 +44,7 @@ def _row(r) -> dict:
 
 def run(args) -> int:
     """Solve and print; exit 1 when the pose has no solution."""
+    check_solver_arguments(args)
     T = pose_from_args(args, degrees=args.deg)
     if args.ref is not None and not np.isfinite(args.ref).all():
         raise InvalidInputError(f"--ref values must be finite numbers, got {args.ref}")
@@ -74,14 +52,16 @@ def run(args) -> int:
     ref = None
     if args.ref is not None:
         ref = np.radians(args.ref) if args.deg else np.array(args.ref)
-    scene = {} if args.scene is None else {"scene": load_scene(args), "margin": args.margin}
+    opts = {"tol": args.tol, "max_iter": args.max_iter, "seed": args.seed}
+    if args.scene is not None:
+        opts.update(scene=load_scene(args), margin=args.margin)
     if args.all:
-        results = arm.ik_all(T, ref, tol=args.tol, **scene)
+        results = arm.ik_all(T, ref, **opts)
         ok = bool(results)
         if not results:
-            results = [arm.ik(T, ref, tol=args.tol, **scene)]
+            results = [arm.ik(T, ref, **opts)]
     else:
-        results = [arm.ik(T, ref, tol=args.tol, **scene)]
+        results = [arm.ik(T, ref, **opts)]
         ok = results[0].success
     if args.json:
         print(json.dumps({"robot": arm.name, "joint_names": list(arm.joint_names),

@@ -27,7 +27,8 @@ import sys
 import numpy as np
 
 from ..errors import InvalidInputError
-from . import add_progress_arguments, add_robot_argument, add_scene_argument, load_robot, load_scene
+from . import (add_progress_arguments, add_robot_argument, add_scene_argument, add_solver_arguments,
+               check_solver_arguments, load_robot, load_scene)
 
 #: default points: per side for a rectangle, in total for a line or circle
 _DEFAULT_POINTS = {"rectangle": 20, "line": 100, "circle": 100}
@@ -70,11 +71,9 @@ def register(parser) -> None:
     geo.add_argument("--normal", nargs=3, type=float, metavar=("NX", "NY", "NZ"),
                      default=[0.0, 0.0, 1.0], help="circle: plane normal (default 0 0 1)")
     sol = parser.add_argument_group("solver")
-    sol.add_argument("--tol", type=float, default=1e-10,
-                     help="tolerance, metres + radians (default 1e-10)")
+    add_solver_arguments(sol)
     sol.add_argument("--max-step", type=float, default=None,
                      help="largest joint change between consecutive points, radians (default 0.5)")
-    sol.add_argument("--max-iter", type=int, default=None, help="Newton iterations per solve")
     add_scene_argument(sol)
     tim = parser.add_argument_group("timed trajectory (--timed; the timing extra)")
     tim.add_argument("--timed", action="store_true",
@@ -203,6 +202,7 @@ def run(args) -> int:
     from ..paths import load_poses
     from ..trajectory import PROGRESS_MIN_POINTS, ProgressBar
 
+    check_solver_arguments(args)
     if args.out:  # refuse an unwritable --out before solving
         from ..files import check_output
 
@@ -232,13 +232,10 @@ def run(args) -> int:
     else:
         show = args.progress
     progress = ProgressBar(label=f"track {arm.name}") if show else None
-    options = {}
-    if args.max_iter is not None:
-        options["max_iter"] = args.max_iter
+    options = {"tol": args.tol, "max_iter": args.max_iter, "seed": args.seed}
     if args.scene is not None:
         options.update(scene=load_scene(args), margin=args.margin)
-    result = arm.track(poses, q_ref, tol=args.tol, max_step=args.max_step, progress=progress,
-                       **options)
+    result = arm.track(poses, q_ref, max_step=args.max_step, progress=progress, **options)
     timed, timing_error = None, None
     if args.timed:
         from ..errors import TimingError
