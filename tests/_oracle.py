@@ -27,18 +27,26 @@ import numpy as np
 TWO_PI = 2.0 * math.pi
 
 # ----------------------------------------------------------------------------- HSR-BR606
-#: Table I of the paper (rows (a_{i-1}, alpha_{i-1}, d_i), metres).
-HSR_ROWS = (
+#: Table I of the paper as it prints it, millimetres: rows (a_{i-1}, alpha_{i-1}, d_i).  The one
+#: HSR table of the tests (conftest.py and every test read it from here).
+HSR_ROWS_MM = (
     (0.0, 0.0, 0.0),
-    (0.0, math.pi / 2, 0.096),
-    (0.726, 0.0, 0.1265),
-    (0.0, math.pi / 2, 0.6305),
-    (0.0, -math.pi / 2, 0.091),
-    (0.0, math.pi / 2, 0.122),
+    (0.0, math.pi / 2, 96.0),
+    (726.0, 0.0, 126.5),
+    (0.0, math.pi / 2, 630.5),
+    (0.0, -math.pi / 2, 91.0),
+    (0.0, math.pi / 2, 122.0),
 )
-#: Table II (radians).
-HSR_LOWER = np.radians([-155.0, 2.0, -218.5, -90.0, -96.5, -180.0])
-HSR_UPPER = np.radians([155.0, 178.0, 38.5, 90.0, 96.5, 180.0])
+#: ... in metres (each length the double nearest its value: 96 / 1000 is 0.096).
+HSR_ROWS = tuple((a / 1000.0, al, d / 1000.0) for a, al, d in HSR_ROWS_MM)
+#: The lengths by name, metres.
+HSR_D2, HSR_A2, HSR_D3, HSR_D4, HSR_D5, HSR_D6 = (
+    HSR_ROWS[1][2], HSR_ROWS[2][0], HSR_ROWS[2][2], HSR_ROWS[3][2], HSR_ROWS[4][2], HSR_ROWS[5][2])
+#: Table II (degrees, then radians).
+HSR_LOWER_DEG = (-155.0, 2.0, -218.5, -90.0, -96.5, -180.0)
+HSR_UPPER_DEG = (155.0, 178.0, 38.5, 90.0, 96.5, 180.0)
+HSR_LOWER = np.radians(HSR_LOWER_DEG)
+HSR_UPPER = np.radians(HSR_UPPER_DEG)
 
 #: The same arm with the wrist offset removed (d5 = 0): axes 4, 5, 6 meet (Pieper).
 HSR_SPHERICAL_ROWS = tuple((a, al, 0.0 if i == 4 else d) for i, (a, al, d) in enumerate(HSR_ROWS))

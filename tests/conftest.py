@@ -24,20 +24,12 @@ ROBOTS = REPO / "robots"
 ODD_FRAMES_URDF = MODELS / "odd_frames.urdf"
 
 # ----------------------------------------------------------------------------- HSR-BR606
-# Table I of the paper, typed here independently of robots/hsr_br606.yaml (millimetres):
-# MDH rows (a_{i-1}, alpha_{i-1}, d_i).
-HSR_MDH_MM = (
-    (0.0, 0.0, 0.0),
-    (0.0, math.pi / 2, 96.0),
-    (726.0, 0.0, 126.5),
-    (0.0, math.pi / 2, 630.5),
-    (0.0, -math.pi / 2, 91.0),
-    (0.0, math.pi / 2, 122.0),
-)
-HSR_MDH_M = tuple((a / 1000.0, alpha, d / 1000.0) for a, alpha, d in HSR_MDH_MM)
-# Table II, degrees.
-HSR_LOWER_DEG = (-155.0, 2.0, -218.5, -90.0, -96.5, -180.0)
-HSR_UPPER_DEG = (155.0, 178.0, 38.5, 90.0, 96.5, 180.0)
+# Table I and Table II of the paper, typed once in _oracle.py (independently of
+# robots/hsr_br606.yaml): MDH rows (a_{i-1}, alpha_{i-1}, d_i) in millimetres and metres,
+# the limits in degrees.
+from _oracle import HSR_LOWER_DEG, HSR_UPPER_DEG  # noqa: E402,F401
+from _oracle import HSR_ROWS as HSR_MDH_M  # noqa: E402
+from _oracle import HSR_ROWS_MM as HSR_MDH_MM  # noqa: E402,F401
 
 
 # ----------------------------------------------------------------------------- transforms

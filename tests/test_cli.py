@@ -39,7 +39,7 @@ def test_info_table(capsys):
         assert f"{HSR_UPPER_DEG[i]:.2f}" in lines[name]
         assert "revolute" in lines[name]
     # and the radians column
-    assert f"{math.radians(-218.5):.4f}" in lines["joint3"]
+    assert f"{math.radians(HSR_LOWER_DEG[2]):.4f}" in lines["joint3"]
 
 
 def test_info_json(capsys, hsr):

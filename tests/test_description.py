@@ -23,6 +23,7 @@ from conftest import (
     sdh_fk,
 )
 from _oracle import UR5_SDH  # (a_i, alpha_i, d_i), metres: Universal Robots' UR5 table
+from _oracle import HSR_ROWS_MM as HSR_MDH_MM
 from offsetik.description import DHRow, DHTable, load_dh_table
 
 
@@ -48,7 +49,7 @@ limits:
 def _mdh_yaml(length_unit, scale, angle_unit="rad", alphas=("0", "pi/2", "0", "pi/2", "-pi/2", "pi/2"),
               name="hsr_units"):
     """The HSR table written with lengths multiplied by ``scale`` (to be read in ``length_unit``)."""
-    lengths_mm = [(0, 0), (0, 96), (726, 126.5), (0, 630.5), (0, 91), (0, 122)]
+    lengths_mm = [(a, d) for a, _, d in HSR_MDH_MM]
     rows = "\n".join(
         f"    - {{a: {a * scale:.10g}, alpha: {al}, d: {d * scale:.10g}}}"
         for (a, d), al in zip(lengths_mm, alphas, strict=True)

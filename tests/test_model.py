@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import offsetik
+import _oracle as O
 from _oracle import UR5_SDH
 from conftest import (
     HSR_LOWER_DEG,
@@ -61,9 +62,9 @@ def test_hsr_fk_known_value_by_hand(hsr):
     T = hsr.fk(np.radians([0, 90, 0, 0, 0, 0]))
     expected = np.array(
         [
-            [0.0, 0.0, 1.0, 0.6305 + 0.122],
-            [0.0, -1.0, 0.0, -(0.096 + 0.1265) - 0.091],
-            [1.0, 0.0, 0.0, 0.726],
+            [0.0, 0.0, 1.0, O.HSR_D4 + O.HSR_D6],
+            [0.0, -1.0, 0.0, -(O.HSR_D2 + O.HSR_D3) - O.HSR_D5],
+            [1.0, 0.0, 0.0, O.HSR_A2],
             [0.0, 0.0, 0.0, 1.0],
         ]
     )
@@ -131,7 +132,7 @@ def test_eq6_wrist_centre_of_simplified_structure(hsr, rng):
     """Eq. (6) with the corrected Y row, for the virtual wrist (d5 = 0), docs/errata.md item 1."""
     rows = list(HSR_MDH_MM)
     rows[4] = (0.0, -math.pi / 2, 0.0)  # d5 = 0: axes 4, 5, 6 meet at one point
-    a2, d2, d3, d4, d6 = 726.0, 96.0, 126.5, 630.5, 122.0
+    a2, d2, d3, d4, d6 = (1000.0 * x for x in (O.HSR_A2, O.HSR_D2, O.HSR_D3, O.HSR_D4, O.HSR_D6))
     for q in _hsr_random(rng, 100):
         T = mdh_fk(rows, q)
         p, a = T[:3, 3], T[:3, 2]

@@ -504,7 +504,7 @@ def reach_sphere_distance(T: np.ndarray) -> float:
     at in-plane distance rho = sqrt(|O4|^2 - (d2+d3)^2) <= a2 + d4 from axis 2 (which passes
     through the base origin), i.e. inside the sphere |O4| <= R = sqrt((a2+d4)^2 + (d2+d3)^2).
     """
-    d2, a2, d3, d4, d5, d6 = 0.096, 0.726, 0.1265, 0.6305, 0.091, 0.122
+    d2, a2, d3, d4, d5, d6 = O.HSR_D2, O.HSR_A2, O.HSR_D3, O.HSR_D4, O.HSR_D5, O.HSR_D6
     n, o, a, p = T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3]
     t = np.linspace(-math.pi, math.pi, 20001)
     o4 = p - d6 * a - d5 * (np.outer(np.sin(t), n) + np.outer(np.cos(t), o))
@@ -526,7 +526,7 @@ def test_out_of_reach(hsr):
     # radially (|O4| - R); for |O4| >= R the two differ by
     #   (R - L) - (|O4| - rho) in [0, c^2 / (R + L)],  c = d2 + d3, L = a2 + d4,
     # i.e. by at most 0.018 m here.  Either is a fair "how far out".
-    c, L = 0.096 + 0.1265, 0.726 + 0.6305
+    c, L = O.HSR_D2 + O.HSR_D3, O.HSR_A2 + O.HSR_D4
     R = math.hypot(L, c)
     assert d - 1e-4 <= x <= d + c * c / (R + L) + 1e-4, (x, d)
     assert hsr.ik_all(T) == []

@@ -96,7 +96,7 @@ def test_hsr_ik_all_contains_q(q):
 
 def _ur5_known_bad(q) -> bool:
     """Configurations in the two regions where the solver is known to miss solutions,
-    each pinned by an xfail regression test in test_exhaustive.py:
+    each pinned by an xfail regression test in test_scan.py:
 
     * the elbow within 1 mrad of stretched or folded (sin theta3 ~ 0): the elbow-up and
       elbow-down solutions, ~2 theta3 apart, come back as one (test_known_missed_poses,

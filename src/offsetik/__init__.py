@@ -43,7 +43,7 @@ from .model import Arm, JointInfo
 from .paths import PoseNormalizationWarning, load_poses, save_poses
 from .results import IKResult, Reason
 from .solver import OrthonormalizationWarning, ReferenceWarning
-from .timing import TimedTrajectory
+from .timed import TimedTrajectory
 from .trajectory import TrajectoryResult
 from .viewer import MeshNotFoundWarning, Viewer, view_trajectory
 from .wrist import SolverClass, WristGeometry

@@ -1,5 +1,5 @@
-"""The virtual arm (the kernel's closed form, ``offsetik._core.virtual_solve``): closed-form IK
-with the offset removed.
+"""The kernel's analytic seeds (``src/kernel/seed.cpp``): the virtual arm's closed form
+(``offsetik._core.virtual_solve``), the IK with the offset removed.
 
 Checked on the HSR-BR606 with d5 = 0 (a Pieper arm whose FK the test writes from Table I):
 the closed form must return the 8 branches, one of them the generating configuration,
@@ -19,7 +19,7 @@ from offsetik import _core
 from offsetik.solver import AnalyticSolution
 
 SPH = O.Chain.from_mdh(O.HSR_SPHERICAL_ROWS, O.HSR_LOWER, O.HSR_UPPER)
-D2, A2, D3, D4, D6 = 0.096, 0.726, 0.1265, 0.6305, 0.122
+D2, A2, D3, D4, D6 = O.HSR_D2, O.HSR_A2, O.HSR_D3, O.HSR_D4, O.HSR_D6
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Completeness of ``Arm.ik_all`` (the kernel's theta6 search, ``src/kernel/scan.cpp``).
+"""The kernel's theta6 scan (``src/kernel/scan.cpp``): the completeness of ``Arm.ik_all``.
 
 The reference is the test's own oracle (:func:`_oracle.all_solutions`): damped Newton on
 the test's forward kinematics from hundreds of random starts, deduplicated modulo 2 pi.
@@ -23,7 +23,7 @@ N_STARTS = 600
 
 @pytest.fixture(scope="module")
 def other_arm(tmp_path_factory):
-    path = tmp_path_factory.mktemp("exhaustive") / "other_offset.urdf"
+    path = tmp_path_factory.mktemp("scan") / "other_offset.urdf"
     path.write_text(O.chain_urdf(OTHER_CHAIN, "other_offset"))
     return offsetik.Arm.from_urdf(path)
 
@@ -271,7 +271,7 @@ UNLIMITED_MISSED = [
 @pytest.fixture(scope="module")
 def unlimited_hsr(tmp_path_factory):
     chain = O.Chain.from_mdh(O.HSR_ROWS)
-    path = tmp_path_factory.mktemp("exhaustive") / "hsr_unlimited.urdf"
+    path = tmp_path_factory.mktemp("scan") / "hsr_unlimited.urdf"
     path.write_text(O.chain_urdf(chain, "hsr_unlimited", continuous=True))
     return offsetik.Arm.from_urdf(path), chain
 
@@ -483,7 +483,7 @@ def test_ur5_elbow_stretched_and_folded(ur5, ur5_chain, theta3):
 def _shoulder_q(q2: float, q1=0.3, wrist=(0.4, 0.7, -0.2)) -> np.ndarray:
     """An HSR configuration whose wrist centre O4 lies exactly at the shoulder-offset radius
     d2 + d3 from axis 1: from Eq. (6) that needs d4 s23 + a2 c2 = 0."""
-    a2, d4 = 0.726, 0.6305
+    a2, d4 = O.HSR_A2, O.HSR_D4
     q3 = math.asin(-a2 * math.cos(q2) / d4) - q2
     return np.array([q1, q2, q3, *wrist])
 
