@@ -234,3 +234,76 @@ def test_every_public_callable_is_classified():
     covered = {e.split(" (")[0] for e in ENTRY} | set(NO_ARRAYS)
     missing = sorted(_public() - covered)
     assert not missing, f"classify these in ENTRY or NO_ARRAYS: {missing}"
+
+
+# ----------------------------------------------------------------------------- rotations and poses
+def _perturbed(rng, n: int, size: float) -> np.ndarray:
+    """Random rotations (QR of Gaussian matrices, det +1) plus symmetric errors of ``size``."""
+    Q = np.linalg.qr(rng.normal(size=(n, 3, 3)))[0]
+    Q[np.linalg.det(Q) < 0, :, 0] *= -1.0
+    E = rng.normal(size=(n, 3, 3)) * size
+    return Q + 0.5 * (E + np.swapaxes(E, 1, 2)) @ Q
+
+
+def _dev(R: np.ndarray) -> np.ndarray:
+    return np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2))
+
+
+def test_one_rotation_check_keeps_repairs_or_refuses_by_its_policy():
+    """Within ``exact``: the array itself; within ``repair``: the polar factor (written here by
+    SVD); beyond, or a reflection: the named error with the first bad index."""
+    from offsetik.checks import RepairPolicy, check_rotations
+
+    rng = np.random.default_rng(3)
+    policy = RepairPolicy(exact=1e-9, repair=1e-4)
+    clean = _perturbed(rng, 20, 1e-14)
+    assert check_rotations(clean, policy, "R") is clean
+    rough = _perturbed(rng, 20, 1e-6)
+    assert (_dev(rough) > 1e-9).all() and (_dev(rough) < 1e-4).all()
+    U, _, Vt = np.linalg.svd(rough)
+    fixed = check_rotations(rough, policy, "R")
+    np.testing.assert_allclose(fixed, U @ Vt, atol=1e-15)
+    assert (_dev(fixed) < 1e-14).all() and fixed is not rough
+    bad = rough.copy()
+    bad[7] = _perturbed(rng, 1, 1e-2)[0]
+    with pytest.raises(InvalidInputError, match=r"R\[7\] is not a rotation matrix .*accepted up to 0.0001"):
+        check_rotations(bad, policy, lambda i: f"R[{i}]")
+    mirror = clean.copy()
+    mirror[2] = -mirror[2]
+    with pytest.raises(InvalidInputError, match=r"R\[2\] is not a rotation matrix .*det = -1"):
+        check_rotations(mirror, policy, lambda i: f"R[{i}]")
+
+
+def test_a_loud_repair_warns_once_and_a_quiet_one_does_not():
+    import warnings
+
+    from offsetik.checks import RepairPolicy, check_rotations
+
+    class Loud(UserWarning):
+        pass
+
+    rng = np.random.default_rng(4)
+    policy = RepairPolicy(exact=1e-12, repair=1e-3, quiet=1e-9, warning=Loud)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_rotations(_perturbed(rng, 5, 1e-11), policy, "R")  # repaired quietly
+    with pytest.warns(Loud, match=r"^3 rotation\(s\) re-orthonormalised") as record:
+        check_rotations(np.concatenate([_perturbed(rng, 3, 1e-6), _perturbed(rng, 2, 1e-14)]),
+                        policy, "R")
+    assert len(record) == 1
+
+
+def test_one_pose_check_names_the_last_row_and_the_translation():
+    from offsetik.checks import RepairPolicy, check_poses
+
+    policy = RepairPolicy(exact=1e-9, repair=1e-9)
+    T = np.tile(np.eye(4), (3, 1, 1))
+    T[1, 3, 3] = 1.0 + 1e-10  # within LAST_ROW_TOL: written exactly
+    out = check_poses(T, policy, lambda i: f"T[{i}]", max_translation=10.0)
+    assert out[1, 3, 3] == 1.0 and out is not T
+    T[2, 3, 0] = 1e-6
+    with pytest.raises(InvalidInputError, match=r"T\[2\]: its last row must be \[0, 0, 0, 1\]"):
+        check_poses(T, policy, lambda i: f"T[{i}]")
+    T[2, 3, 0], T[0, 1, 3] = 0.0, 11.0
+    with pytest.raises(InvalidInputError, match=r"T\[0\]: its translation .* is beyond 10 m"):
+        check_poses(T, policy, lambda i: f"T[{i}]", max_translation=10.0)
