@@ -79,7 +79,9 @@ def _recursive(error):
 
 
 def _scalars(loader):
-    """A function building one scalar event's value as PyYAML's safe loader does."""
+    """(cache, scalar): ``scalar(text)`` builds a plain scalar's value as PyYAML's safe loader
+    does and keeps it in ``cache`` (text -> value: keys and repeated numbers are read once;
+    every value it holds is immutable)."""
     from yaml.nodes import ScalarNode
 
     table = loader.yaml_implicit_resolvers
@@ -87,37 +89,33 @@ def _scalars(loader):
     bools = loader.bool_values
     build = {_TAG + "int": loader.construct_yaml_int, _TAG + "float": loader.construct_yaml_float,
              _TAG + "timestamp": loader.construct_yaml_timestamp}
-    words: dict = {}  # plain scalars that are neither numbers nor timestamps, by their text
+    cache: dict = {}
 
-    def scalar(value: str, plain: bool):
-        if not plain:
-            return value
+    def scalar(value: str):
         if _PLAIN_FLOAT.match(value):
-            return float(value)
-        if _PLAIN_INT.match(value):
-            return int(value)
-        hit = words.get(value, words)
-        if hit is not words:
-            return hit
-        tag = _TAG + "str"
-        for t, regexp in table.get(value[:1], []) + wildcard:
-            if regexp.match(value):
-                tag = t
-                break
-        if tag in build:
-            return build[tag](ScalarNode(tag, value))
-        if tag == _TAG + "str":
-            out = value
-        elif tag == _TAG + "null":
-            out = None
-        elif tag == _TAG + "bool":
-            out = bools[value.lower()]
-        else:  # merge keys (<<) and the like: PyYAML's own rules
-            raise _Unusual(tag)
-        words[value] = out
+            out = float(value)
+        elif _PLAIN_INT.match(value):
+            out = int(value)
+        else:
+            tag = _TAG + "str"
+            for t, regexp in table.get(value[:1], []) + wildcard:
+                if regexp.match(value):
+                    tag = t
+                    break
+            if tag in build:
+                out = build[tag](ScalarNode(tag, value))
+            elif tag == _TAG + "str":
+                out = value
+            elif tag == _TAG + "null":
+                out = None
+            elif tag == _TAG + "bool":
+                out = bools[value.lower()]
+            else:  # merge keys (<<) and the like: PyYAML's own rules
+                raise _Unusual(tag)
+        cache[value] = out
         return out
 
-    return scalar
+    return cache, scalar
 
 
 def _from_events(loader, limit: int, error, too_many):
@@ -131,9 +129,9 @@ def _from_events(loader, limit: int, error, too_many):
     scalar_event, alias_event, end_events = E.ScalarEvent, E.AliasEvent, (E.SequenceEndEvent,
                                                                           E.MappingEndEvent)
     starts = {E.SequenceStartEvent: False, E.MappingStartEvent: True}
-    is_float, is_int = _PLAIN_FLOAT.match, _PLAIN_INT.match
     try:
-        scalar = _scalars(loader)
+        cache, scalar = _scalars(loader)
+        cached = cache.get
         get = loader.get_event
         get()  # the stream's start
         if isinstance(get(), E.StreamEndEvent):
@@ -151,9 +149,10 @@ def _from_events(loader, limit: int, error, too_many):
                 if ev.tag is not None and ev.tag != "!":
                     raise _Unusual("tag")
                 value = ev.value
-                if ev.implicit[0]:
-                    value = float(value) if is_float(value) else int(value) if is_int(value) \
-                        else scalar(value, True)
+                if ev.implicit[0]:  # plain: resolved (a quoted scalar is the string)
+                    text, value = value, cached(value, _NO_KEY)
+                    if value is _NO_KEY:
+                        value = scalar(text)
                 nodes += 1
                 distinct += 1
                 if ev.anchor is not None:
