@@ -151,18 +151,23 @@ def check_arm(name, n, n_oracle, seed):
                 if not any(O.same_mod_2pi(o, r.q, 1e-6) for o in oracle):
                     spurious += 1
                     near = min((float(O.angle_diff(o, r.q).max()) for o in oracle), default=math.inf)
-                    cases.append((k, "spurious", f"{r.q.round(6).tolist()} (nearest oracle solution {near:.2e} rad away)"))
+                    dp, da = O.pose_errors(chain.fk(r.q), t)
+                    cases.append((k, "spurious", f"{r.q.round(6).tolist()} (nearest oracle solution {near:.2e} rad "
+                                  f"away; its pose error {dp:.1e} m {da:.1e} rad, σ_min {sigma_min(chain, r.q):.2e})"))
             reps = [x for o in oracle for x in _turns(O.wrap(o), arm.lower, arm.upper)]
             for scale in (0.02, 0.6):
                 ref = q + rng.normal(0.0, scale, 6)
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
                     r = arm.ik(t, q_ref=ref)
-                best = min((float(np.linalg.norm(x - ref)) for x in reps), default=math.inf)
+                best_x = min(reps, key=lambda x: float(np.linalg.norm(x - ref)), default=None)
+                best = math.inf if best_x is None else float(np.linalg.norm(best_x - ref))
                 if not (r.success and r.complete and np.linalg.norm(r.q - ref) <= best + 1e-9):
                     nearest_bad += 1
+                    same = "" if best_x is None else f", {float(np.abs(r.q - best_x).max()):.1e} rad from it"
                     cases.append((k, "nearest", f"ref {ref.round(6).tolist()}: got {r.q.round(6).tolist()} at "
-                                  f"{np.linalg.norm(r.q - ref):.6g}, oracle's nearest at {best:.6g} ({r.reason.value})"))
+                                  f"{np.linalg.norm(r.q - ref):.9g}, oracle's nearest at {best:.9g}{same}, "
+                                  f"σ_min {sigma_min(chain, r.q):.2e} ({r.reason.value})"))
     return {"arm": name, "method": arm.solver_class.method, "label": arm.solver_class.label,
             "n": n, "generating_missed": gen_miss, "bad": bad, "incomplete": incomplete,
             "oracle_poses": min(n, n_oracle), "oracle_solutions": total_oracle, "missed": miss,

@@ -70,4 +70,4 @@ def test_a_set_stop_token_ends_the_kernel_loop(hsr):
     token.set()
     assert token.is_set
     with pytest.raises(KeyboardInterrupt):
-        _core.ik_many(hsr._kernel, T, None, 1e-10, 30, 0, True, False, token)
+        _core.ik_many(hsr.kernel, T, None, 1e-10, 30, 0, True, False, token)

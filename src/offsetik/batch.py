@@ -261,7 +261,7 @@ def _check_qref(arm, q_ref, n: int):
         raise InvalidInputError(f"q_ref must have shape (6,) or ({n}, 6), got {Q.shape}")
     if not np.isfinite(Q).all():
         raise InvalidInputError("q_ref contains NaN or inf")
-    solver = arm._solver()
+    solver = arm.solver
     far = np.flatnonzero(((Q < arm.lower - 2 * math.pi) | (Q > arm.upper + 2 * math.pi)).any(axis=1))
     if far.size:  # warn about the first one, as arm.ik would
         solver.check_reference(Q[far[0]], "q_ref" if Q.strides[0] == 0 else f"q_ref[{far[0]}]")
@@ -307,7 +307,7 @@ def _store(out, details, others, i: int, r: IKResult) -> None:
 def _kernel_stage(arm, T, Qr, tol, max_iter, seed, nearest, best_effort, workers):
     """The kernel's ik for every pose, failures diagnosed (threads over chunks when workers
     > 1; a StopToken ends the other threads' loops when the main thread is interrupted)."""
-    k = arm._kernel
+    k = arm.kernel
     code = _solver_mod._SEED_CODE[seed]
     stop = _core.StopToken()
 
@@ -328,7 +328,7 @@ def _solve_serial(arm, T, repair, Qr, tol, max_iter, seed, best_effort, progress
     details: dict = {}
     others: dict = {}
     total = n if total is None else total
-    solver = arm._solver()
+    solver = arm.solver
     if n:
         st = _kernel_stage(arm, T, Qr, tol, max_iter, seed, nearest, best_effort, workers)
         status = st["status"]
@@ -452,7 +452,7 @@ def _run_chunks(fn, bounds, workers: int, progress=None, offset=0, total=None, s
 def _all_serial(arm, T, Qr, tol, max_iter, seed, progress, offset=0, total=None, workers=1):
     n = T.shape[0]
     total = n if total is None else total
-    k = arm._kernel
+    k = arm.kernel
     code = _solver_mod._SEED_CODE[seed]
     stop = _core.StopToken()
 

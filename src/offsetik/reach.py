@@ -91,12 +91,17 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InvalidInputError, MapChunkError, MissingDependencyError
+from . import mapjobs
+from .checks import RepairPolicy
+from .config import ORTHO_TOL
+from .errors import InvalidInputError, MissingDependencyError
+from .mapjobs import COLUMNS, LOADS  # noqa: F401  (the columns; reach.LOADS as before)
 from .mapstore import FORMAT
 
 __all__ = [
     "COLUMNS",
     "FORMAT",
+    "ORIENTATIONS",
     "CapabilityMap",
     "VoxelGrid",
     "capability_map",
@@ -108,8 +113,6 @@ __all__ = [
     "workspace_box",
 ]
 
-#: The statistics columns, in order (``manipulability`` only when asked for).
-COLUMNS = ("reachable", "index", "solutions", "solutions_per_reachable", "manipulability")
 #: Poses (voxels × orientations) aimed at per chunk when ``chunk`` is not given: one kernel call
 #: of about 10-25 s on one core, long enough that Dask's per-task cost (~1 ms) is negligible.
 POSES_PER_CHUNK = 40000
@@ -121,6 +124,9 @@ MIN_POSES_PER_CHUNK = 2000
 #: Seconds to wait for a local cluster's workers to stop before closing its scheduler.
 SHUTDOWN_WAIT = 10.0
 #: Super-Fibonacci constants (Alexa 2022): φ = √2 and ψ, the real root of ψ⁴ = ψ + 4.
+#: Orientations given as rotations: used as given, up to ORTHO_TOL (1e-9) from orthonormal
+#: (a map stores them, and its digest is of them).
+ORIENTATIONS = RepairPolicy(exact=ORTHO_TOL, repair=ORTHO_TOL)
 _PHI = math.sqrt(2.0)
 _PSI = 1.533751168755204288118041
 #: Golden ratio (cone spin).
@@ -310,108 +316,6 @@ class VoxelGrid:
         return {"origin": list(self.origin), "voxel": self.voxel, "shape": list(self.shape)}
 
 
-# ============================================================================ per worker
-#: job key -> (arm, rotations): what each process has loaded (once per process).
-_JOBS: dict = {}
-#: job key -> payload, registered by the worker plugin (or in this process for serial runs).
-_PAYLOADS: dict = {}
-#: What this process did for maps: arms loaded (``count``: once per worker) and chunks
-#: computed (``blocks``).
-LOADS = {"count": 0, "blocks": 0}
-
-
-def _job_for(key: str):
-    job = _JOBS.get(key)
-    if job is None:
-        payload = _PAYLOADS.get(key)
-        if payload is None:
-            raise MapChunkError(f"this worker has no arm for map job {key[:12]}: the worker "
-                                "plugin that ships it was not registered (use capability_map)")
-        job = _load_job(payload)
-        _JOBS[key] = job
-    return job
-
-
-def _load_job(payload: dict):
-    """(arm, rotations, scene, margin) of a map job, loaded in this process.
-
-    The arm is read from the client's URDF file when this process sees it with the same
-    contents (a local cluster: meshes resolve as on the client), otherwise from the shipped
-    text, with the client's package folders for ``package://`` meshes."""
-    import tempfile
-
-    from .model import Arm
-
-    scene = payload.get("scene")
-    with tempfile.TemporaryDirectory(prefix="offsetik-map-") as tmp:
-        path = Path(tmp) / "robot.urdf"
-        original = payload.get("urdf_path")
-        if original is not None and Path(original).is_file() \
-                and Path(original).read_text(encoding="utf-8") == payload["urdf"]:
-            path = Path(original)
-        else:
-            path.write_text(payload["urdf"], encoding="utf-8")
-        srdf = None
-        if payload.get("srdf") is not None:
-            srdf = Path(tmp) / "robot.srdf"
-            srdf.write_text(payload["srdf"], encoding="utf-8")
-        arm = Arm.from_urdf(path, tip=payload["tip"], base=payload["base"],
-                            package_dirs=payload.get("package_dirs"), srdf=srdf,
-                            locked=payload.get("locked") or None)
-        arm._kernel  # build the kernel's constants now, once
-        if scene is not None:
-            arm._collision_model()  # reads the URDF's collision geometry and the SRDF: now
-    LOADS["count"] += 1
-    R = np.asarray(payload["rotations"], dtype=float)
-    R.setflags(write=False)
-    return arm, R, scene, float(payload.get("margin", 0.0))
-
-
-def _block_stats(ids, *, key: str, grid: VoxelGrid, tol: float, max_iter: int,
-                 manipulability: bool) -> np.ndarray:
-    """Statistics (n, S) float32 of the voxels ``ids``: one call of the batch kernel."""
-    ids = np.asarray(ids)
-    if ids.size == 0:
-        return np.zeros((0, len(_columns(manipulability))), np.float32)
-    lo, hi = int(ids[0]), int(ids[-1])
-    LOADS["blocks"] += 1
-    try:
-        arm, R, scene, margin = _job_for(key)
-        return _solve_voxels(arm, R, grid.centres(ids), tol, max_iter, manipulability, scene, margin)
-    except MapChunkError:
-        raise
-    except Exception as exc:  # report which chunk failed, keep the cause
-        raise MapChunkError(f"the chunk of voxels {lo}..{hi} failed: {type(exc).__name__}: {exc}") from exc
-
-
-def _solve_voxels(arm, R, P, tol, max_iter, manipulability, scene=None, margin=0.0) -> np.ndarray:
-    """The statistics of the voxels at ``P``: one batch solve of every (voxel, orientation)
-    pose, with ``scene`` its collision-free solutions only."""
-    n, K = P.shape[0], R.shape[0]
-    T = np.zeros((n, K, 4, 4))
-    T[:, :, :3, :3] = R[None]
-    T[:, :, :3, 3] = P[:, None, :]
-    T[:, :, 3, 3] = 1.0
-    res = arm.ik_all_batch(T.reshape(-1, 4, 4), tol=tol, max_iter=max_iter, scene=scene,
-                           margin=margin)
-    c = res.counts.reshape(n, K).astype(np.int64)
-    reachable = (c > 0).sum(axis=1)
-    sols = c.sum(axis=1)
-    cols = [reachable, reachable / K, sols, np.where(reachable > 0, sols / np.maximum(reachable, 1), 0.0)]
-    if manipulability:
-        best = np.zeros(n)
-        if res.total:
-            m = np.array([abs(np.linalg.det(arm.jacobian(q))) for q in res.solutions])
-            voxel_of = np.repeat(np.arange(n * K), res.counts) // K
-            np.maximum.at(best, voxel_of, m)
-        cols.append(best)
-    return np.column_stack(cols).astype(np.float32)
-
-
-def _columns(manipulability: bool) -> tuple:
-    return COLUMNS if manipulability else COLUMNS[:-1]
-
-
 # ============================================================================ the map
 @dataclasses.dataclass(frozen=True)
 class CapabilityMap:
@@ -496,14 +400,12 @@ def _rotations(orientations, cone) -> tuple[np.ndarray, dict]:
                    "axis": [float(v) for v in np.asarray(axis, float)], "half_angle": float(half)}
     if cone is not None:
         raise InvalidInputError("cone= needs orientations given as a count, not as rotations")
-    from .checks import real_array
+    from .checks import check_rotations, real_array
 
     R = real_array(orientations, "orientations", "a count or (K, 3, 3) rotations")
     if R.ndim != 3 or R.shape[1:] != (3, 3) or R.shape[0] < 1 or not np.isfinite(R).all():
         raise InvalidInputError(f"orientations must be a count or (K, 3, 3) rotations, got shape {np.shape(orientations)}")
-    dev = np.abs(np.einsum("kji,kjl->kil", R, R) - np.eye(3)).max()
-    if dev > 1e-9 or (np.linalg.det(R) < 0).any():
-        raise InvalidInputError(f"orientations must be rotation matrices (max |RᵀR − I| = {dev:.2e})")
+    R = check_rotations(R, ORIENTATIONS, lambda i: f"orientations[{i}]")
     return np.ascontiguousarray(R), {"method": "given", "n": int(R.shape[0])}
 
 
@@ -665,11 +567,12 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
         Dask or Zarr is not installed.
     """
     from . import __version__, mapstore
-    from .batch import _check_options
-    from .collision import Scene, check_margin
+    from .collision import check_margin
+    from .scene import Scene
+    from .solver import check_options
 
     da, zarr = _need_scale()
-    _check_options(tol, max_iter, "exact")
+    check_options(tol, max_iter, "exact")
     margin = check_margin(margin)
     if scene is not None and not isinstance(scene, Scene):
         raise InvalidInputError(f"scene must be an offsetik.Scene, got {type(scene).__name__}")
@@ -693,7 +596,7 @@ def capability_map(arm, region=None, voxel: float = 0.05, orientations=50, *, ou
     else:
         chunk = _check_count(chunk, "chunk")
     chunk = min(chunk, grid.size)
-    columns = _columns(bool(manipulability))
+    columns = mapjobs.columns(bool(manipulability))
     urdf = _urdf_text(arm)
     urdf_sha = hashlib.sha256(urdf.encode("utf-8")).hexdigest()
     rot_sha = hashlib.sha256(R.tobytes()).hexdigest()
@@ -736,7 +639,7 @@ def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max
              client, workers, retries, progress, scene, margin):
     """Run the missing chunks on Dask and write each into the store as it arrives."""
     from .mapstore import inputs_digest, sealed, write_chunk
-    from .viewer import _package_roots
+    from .urdf import package_roots
 
     srdf = None if arm.srdf_path is None else Path(arm.srdf_path).read_text(encoding="utf-8")
     key = hashlib.sha256("\0".join([attrs["urdf_sha256"], arm.tip, str(arm.base), rot_sha,
@@ -747,12 +650,12 @@ def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max
     # small picklable description: obstacles, sizes, poses; meshes by path)
     payload = {"urdf": urdf, "tip": arm.tip, "base": arm.base, "rotations": R,
                "urdf_path": str(arm.urdf_path), "srdf": srdf,
-               "package_dirs": [str(d) for d in _package_roots(Path(arm.urdf_path), arm.package_dirs)],
+               "package_dirs": [str(d) for d in package_roots(arm.urdf_path, arm.package_dirs)],
                "scene": scene, "margin": float(margin), "locked": dict(attrs["locked"])}
     ids = da.arange(grid.size, chunks=chunk, dtype=np.int64)
     sel = ids.blocks[todo]
-    ncol = len(_columns(manip))
-    stats = sel.map_blocks(_block_stats, key=key, grid=grid, tol=float(tol), max_iter=int(max_iter),
+    ncol = len(mapjobs.columns(manip))
+    stats = sel.map_blocks(mapjobs.block_stats, key=key, grid=grid, tol=float(tol), max_iter=int(max_iter),
                            manipulability=manip, new_axis=1, chunks=(sel.chunks[0], (ncol,)),
                            dtype=np.float32, meta=np.zeros((0, ncol), np.float32))
     inputs = inputs_digest(sealed(attrs))
@@ -766,11 +669,11 @@ def _compute(da, root, todo, grid, chunk, R, urdf, arm, attrs, rot_sha, tol, max
         progress(0, total)
     if isinstance(client, str) and client == "serial":
         # the reference run: the same block function, called in this process without Dask
-        _PAYLOADS[key] = payload
+        mapjobs.register(key, payload)
         for j, c in enumerate(todo):
             a = c * chunk
             ids_j = np.arange(a, min(a + chunk, grid.size), dtype=np.int64)
-            write(j, _block_stats(ids_j, key=key, grid=grid, tol=float(tol), max_iter=int(max_iter),
+            write(j, mapjobs.block_stats(ids_j, key=key, grid=grid, tol=float(tol), max_iter=int(max_iter),
                                   manipulability=manip))
             if progress is not None:
                 progress(j + 1, total)

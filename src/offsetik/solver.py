@@ -276,7 +276,7 @@ class Solver:
     def __init__(self, arm):
         self.arm = arm
         self.wrist = arm.wrist
-        self._k = arm._kernel
+        self._k = arm.kernel
         self._offset = self.wrist.kind == "offset"  # the kernel's θ6 search applies
         self._lower = np.asarray(arm.lower)
         self._upper = np.asarray(arm.upper)

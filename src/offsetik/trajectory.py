@@ -551,7 +551,7 @@ def track(
     check_options(tol, max_iter, seed)
     tol = float(tol)
     if q0 is not None:
-        arm._solver().check_reference(q0, "q_start")
+        arm.solver.check_reference(q0, "q_start")
     if max_step is None:
         max_step = DEFAULT_MAX_STEP
     try:
@@ -621,7 +621,7 @@ def _track_points(arm, T_all, q0, tol, max_step, callback, ik_options, first=Non
     reasons: list[str] = []
     branches: list[str] = []
 
-    solver = arm._solver()
+    solver = arm.solver
     if "scene" in ik_options:
         def ik(T, q_ref, **kw):  # every point's solution collision-free (arm.ik with the scene)
             return arm.ik(T, q_ref, **kw)

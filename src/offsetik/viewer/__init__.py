@@ -44,14 +44,14 @@ geometry: meshes found and made drawable, the skeleton), :mod:`~offsetik.viewer.
 from __future__ import annotations
 
 from ..errors import ViewerError
-from .core import Viewer
+from .core import Viewer, view_trajectory
 from .maps import MAP_LEGEND_BINS, MAP_POINT_SIZE, map_colours
 from .meshes import (MeshNotFoundWarning, _build_visuals, _package_roots, collada_for_meshcat,
                      missing_mesh_hint)
 from .server import (ExposedServerWarning, MeshcatServer, _make_window, _request_web_url,
                      _scene_commands, start_server)
 from .style import ROOT
-from .trajectories import CLOCK_STEP, PLAY_FRAME, SEVEN_SEGMENTS, load_trajectory, view_trajectory
+from .trajectories import CLOCK_STEP, PLAY_FRAME, SEVEN_SEGMENTS, load_trajectory
 
 __all__ = [
     "ExposedServerWarning",

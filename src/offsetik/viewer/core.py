@@ -4,6 +4,7 @@ solutions drawn into it."""
 from __future__ import annotations
 
 import math
+import sys
 import time
 
 import numpy as np
@@ -15,9 +16,9 @@ from .meshes import MeshNotFoundWarning, _build_visuals, _reach, _visualizer_cla
 from .server import MeshcatServer, _make_window, _request_web_url, _require_meshcat, _scene_commands, start_server
 from .style import (FRAME_DISTANCE, FRAME_SAMPLES, _AXIS_RGB, _CAMERA_DIRECTION, _COLLIDING_RGBA,
                     _OBSTACLE_COLOR, ROOT, _hex, _translation)
-from .trajectories import _as_poses, _as_q_array
+from .trajectories import _as_poses, _as_q_array, load_trajectory
 
-__all__ = ["Viewer"]
+__all__ = ["Viewer", "view_trajectory"]
 
 # ============================================================================ the viewer
 class Viewer:
@@ -386,7 +387,7 @@ class Viewer:
         """A red sphere where the deepest colliding pair of ``q`` touches."""
         import meshcat.geometry as mg
 
-        p = self.arm._collision_model().contact_point(q, scene)
+        p = self.arm.collision_model.contact_point(q, scene)
         p = np.zeros(3) if p is None else p
         self.vis[path].set_object(mg.Sphere(0.03 * self._reach),
                                   mg.MeshLambertMaterial(color=_hex(_COLLIDING_RGBA)))
@@ -510,3 +511,47 @@ class Viewer:
         url = getattr(getattr(self, "_window", None), "web_url", "?")
         return f"Viewer({self.arm.name!r}, url={url!r})"
 
+
+@keyword_options
+def view_trajectory(arm, trajectory, *, poses=None, success=None, fps: float = 30.0,
+                    viewer: Viewer | None = None, zmq_url: str | None = None,
+                    open: bool = False, block: bool = False, file=None) -> Viewer:
+    """Show a solved trajectory of ``arm`` in the browser, animated.
+
+    Parameters
+    ----------
+    arm : Arm
+    trajectory : TrajectoryResult, path to .npz, mapping or array_like (N, 6)
+        Anything :func:`load_trajectory` reads.  ``poses``/``success`` given here override
+        the ones it holds.
+    poses, success : optional
+        Target poses (N, 4, 4) and success flags (N,).
+    fps : float
+        Animation samples per second.
+    viewer : Viewer, optional
+        Draw into this viewer; by default a new one (and server) is made.
+    zmq_url : str, optional
+        For a new viewer: connect to this meshcat server instead of starting one.
+    open : bool
+        Open the page in the web browser.
+    block : bool
+        Print the page URL, then serve until Ctrl-C and close the viewer.
+    file : file-like, optional
+        Where ``block`` prints the URL (default: stdout).
+
+    Returns
+    -------
+    Viewer
+    """
+    q, p, s = load_trajectory(trajectory)
+    poses = p if poses is None else poses
+    success = s if success is None else success
+    if viewer is None:
+        viewer = Viewer(arm, zmq_url=zmq_url)
+    viewer.show_trajectory(q, poses, success, fps=fps)
+    if open:
+        viewer.open()
+    if block:
+        print(viewer.url, file=file or sys.stdout, flush=True)
+        viewer.serve_forever()
+    return viewer

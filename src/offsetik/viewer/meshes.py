@@ -5,7 +5,6 @@ missing."""
 from __future__ import annotations
 
 import copy
-import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -13,6 +12,7 @@ import numpy as np
 
 from ..caller import warn
 from ..errors import ViewerError
+from ..urdf import missing_mesh_hint, package_roots, resolve_mesh
 from .style import _ARM_RGBA, _JOINT_RGBA, _rotation_z_to
 
 __all__ = ["MeshNotFoundWarning", "collada_for_meshcat", "missing_mesh_hint"]
@@ -23,59 +23,37 @@ class MeshNotFoundWarning(UserWarning):
 
 
 # ============================================================================ geometry
-def _package_roots(urdf_path: Path, package_dirs) -> list[Path]:
-    """Folders that may hold ``package://NAME/...``: the given ones, ROS_PACKAGE_PATH, and the
-    URDF's ancestors (a package usually sits above its ``urdf/`` folder)."""
-    roots = [Path(d) for d in package_dirs or ()]
-    roots += [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
-    roots += list(urdf_path.parent.parents)
-    return roots
+# the package folders, the mesh lookup and the missing-mesh hint are the URDF reader's (the
+# collision model uses them too): offsetik.urdf.package_roots, resolve_mesh, missing_mesh_hint
+_package_roots = package_roots
+_resolve_mesh = resolve_mesh
 
 
-def missing_mesh_hint(text: str, searched) -> str:
-    """What to add to an error or warning ``text`` about a mesh that was not found: which
-    option or variable gives the folder of a ``package://`` mesh ("" if ``text`` names none)."""
-    if "package://" not in text:
-        return ""
-    where = ", ".join(str(p) for p in searched) or "none"
-    return ("; a package://NAME/... mesh is looked for in NAME/ under each package folder: give "
-            "the folder that holds NAME/ with --package-dir DIR (the offsetik commands), "
-            "package_dirs=[DIR] (offsetik.Arm.from_urdf, offsetik.load) or the ROS_PACKAGE_PATH "
-            f"variable (folders searched: {where})")
+def _visual_urdf(arm) -> tuple[str, list[str], bool]:
+    """The URDF text Pinocchio reads for the visuals: the part of the tree that carries them
+    (:func:`offsetik.urdf.geometry_xml`: the chain, the links with a ``<visual>`` and those
+    between them and the root, so that a side branch of thousands of bare links costs
+    nothing), every mesh path absolute and the visuals whose mesh is missing removed; the
+    missing meshes (``"link: filename"``); whether any visual is left."""
+    from ..urdf import geometry_xml
 
-
-def _resolve_mesh(filename: str, urdf_dir: Path, roots: list[Path]) -> Path | None:
-    if filename.startswith("package://"):
-        rest = filename[len("package://"):]
-        for root in roots:
-            if (root / rest).is_file():
-                return (root / rest).resolve()
-        return None
-    path = Path(filename[len("file://"):] if filename.startswith("file://") else filename)
-    if not path.is_absolute():
-        path = urdf_dir / path
-    return path.resolve() if path.is_file() else None
-
-
-def _visual_urdf(urdf_path: Path, package_dirs) -> tuple[str, list[str], bool]:
-    """The URDF text with every mesh path made absolute and visuals whose mesh is missing
-    removed; the missing meshes (``"link: filename"``); whether any visual is left."""
-    tree = ET.parse(urdf_path)
-    roots = _package_roots(urdf_path, package_dirs)
+    roots = package_roots(arm.urdf_path, arm.package_dirs)
+    root = ET.fromstring(geometry_xml(arm.urdf_tree, arm.tip, "visual", roots))
+    urdf_dir = Path(arm.urdf_path).parent
     missing = []
     kept = 0
-    for link in tree.getroot().iter("link"):
+    for link in root.iter("link"):
         for visual in list(link.findall("visual")):
             mesh = visual.find("geometry/mesh")
             if mesh is not None:
-                found = _resolve_mesh(mesh.get("filename", ""), urdf_path.parent, roots)
+                found = resolve_mesh(mesh.get("filename", ""), urdf_dir, roots)
                 if found is None:
                     missing.append(f"{link.get('name')}: {mesh.get('filename')}")
                     link.remove(visual)
                     continue
                 mesh.set("filename", str(found))
             kept += 1
-    return ET.tostring(tree.getroot(), encoding="unicode"), missing, kept > 0
+    return ET.tostring(root, encoding="unicode"), missing, kept > 0
 
 
 def _add_skeleton(model, geom, tip_frame: int, radius: float) -> None:
@@ -119,8 +97,8 @@ def _build_visuals(arm, skeleton: bool | None):
     import pinocchio as pin
 
     path = Path(arm.urdf_path)
-    full = pin.buildModelFromUrdf(str(path))
-    text, missing, has_visuals = _visual_urdf(path, arm.package_dirs)
+    text, missing, has_visuals = _visual_urdf(arm)
+    full = pin.buildModelFromXML(text)
     try:
         geom = pin.buildGeomFromUrdfString(full, text, pin.GeometryType.VISUAL,
                                            package_dirs=[str(p) for p in arm.package_dirs])
@@ -134,9 +112,11 @@ def _build_visuals(arm, skeleton: bool | None):
         hint = missing_mesh_hint(listed, _package_roots(path, arm.package_dirs))
         warn(f"{len(missing)} visual mesh(es) of {path.name} not found: {listed}; drawing a "
              f"kinematic skeleton{hint}", MeshNotFoundWarning)
-    lock = [full.getJointId(name) for name in arm.locked_joints]
+    lock = [full.getJointId(name) for name in arm.locked_joints if full.existJointName(name)]
     q0 = pin.neutral(full)
     for name, value in getattr(arm, "locked_values", {}).items():  # joints locked by the user
+        if not full.existJointName(name):
+            continue
         jm = full.joints[full.getJointId(name)]
         q0[jm.idx_q:jm.idx_q + jm.nq] = (np.cos(value), np.sin(value)) if jm.nq == 2 else value
     if lock:

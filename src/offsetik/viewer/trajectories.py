@@ -16,9 +16,9 @@ from ..errors import InvalidInputError
 from .style import _ACHIEVED_RGB, _CAMERA_DIRECTION, _FAILED_RGB, _PLANNED_COLOR, ROOT, _translation
 
 if TYPE_CHECKING:
-    from .core import Viewer
+    from .core import Viewer  # annotations only: core imports this module, not the reverse
 
-__all__ = ["load_trajectory", "view_trajectory"]
+__all__ = ["load_trajectory"]
 
 # ============================================================================ inputs
 def _as_q_array(q, name="q") -> np.ndarray:
@@ -281,51 +281,3 @@ def _clock(node, duration: float, reach: float, fps: float, at) -> dict:
     point.set_object(mg.Box([th, th, th / 2]), mat)
     point.set_transform(_translation((n_int - 0.5 + 0.25) * pitch, -h / 2, 0.0))
     return clips
-
-
-
-@keyword_options
-def view_trajectory(arm, trajectory, *, poses=None, success=None, fps: float = 30.0,
-                    viewer: Viewer | None = None, zmq_url: str | None = None,
-                    open: bool = False, block: bool = False, file=None) -> Viewer:
-    """Show a solved trajectory of ``arm`` in the browser, animated.
-
-    Parameters
-    ----------
-    arm : Arm
-    trajectory : TrajectoryResult, path to .npz, mapping or array_like (N, 6)
-        Anything :func:`load_trajectory` reads.  ``poses``/``success`` given here override
-        the ones it holds.
-    poses, success : optional
-        Target poses (N, 4, 4) and success flags (N,).
-    fps : float
-        Animation samples per second.
-    viewer : Viewer, optional
-        Draw into this viewer; by default a new one (and server) is made.
-    zmq_url : str, optional
-        For a new viewer: connect to this meshcat server instead of starting one.
-    open : bool
-        Open the page in the web browser.
-    block : bool
-        Print the page URL, then serve until Ctrl-C and close the viewer.
-    file : file-like, optional
-        Where ``block`` prints the URL (default: stdout).
-
-    Returns
-    -------
-    Viewer
-    """
-    q, p, s = load_trajectory(trajectory)
-    poses = p if poses is None else poses
-    success = s if success is None else success
-    if viewer is None:
-        from .core import Viewer
-
-        viewer = Viewer(arm, zmq_url=zmq_url)
-    viewer.show_trajectory(q, poses, success, fps=fps)
-    if open:
-        viewer.open()
-    if block:
-        print(viewer.url, file=file or sys.stdout, flush=True)
-        viewer.serve_forever()
-    return viewer
