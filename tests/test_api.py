@@ -181,11 +181,7 @@ def test_every_module_imports_on_its_own():
 #: issue-20 work on those files (each needs a public name there): the test fails on any
 #: other, and on one of these once it is gone (so that the list only shrinks).
 PRIVATE_READS_LEFT = {
-    "offsetik/batch.py": {"_solver_mod._real_array", "_solver_mod._SEED_CODE"},
-    "offsetik/cli.py": {"args._module", "parser._actions"},  # argparse lists a parser's options nowhere else
-    "offsetik/commands/view.py": {"from ..viewer import _request_web_url"},
-    "offsetik/solver.py": {"IKResult._solved"},
-    "offsetik/trajectory.py": {"from .solver import _real_array"},
+    "offsetik/cli.py": {"parser._actions"},  # argparse lists a parser's options nowhere else
 }
 
 

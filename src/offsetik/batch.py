@@ -27,6 +27,7 @@ import numpy as np
 from . import _core
 from . import solver as _solver_mod
 from .caller import keyword_options
+from .checks import real_array
 from .errors import InvalidInputError
 from .results import IKResult, Reason
 
@@ -241,7 +242,7 @@ def validate_poses(poses, name: str = "poses", offset: int = 0) -> tuple[np.ndar
         orthonormal within ``ORTHO_REPAIR_TOL`` or has det < 0.  The message names the
         first bad pose (its index plus ``offset``).
     """
-    T = _solver_mod._real_array(poses, name, "an (N, 4, 4) array of poses")
+    T = real_array(poses, name, "an (N, 4, 4) array of poses")
     if T.ndim != 3 or T.shape[1:] != (4, 4):
         raise InvalidInputError(f"{name} must have shape (N, 4, 4), got {T.shape}")
     return _solver_mod.check_poses(T, name, offset)
@@ -254,7 +255,7 @@ def _check_options(tol, max_iter, seed):
 def _check_qref(arm, q_ref, n: int):
     if q_ref is None:
         return None
-    Q = _solver_mod._real_array(q_ref, "q_ref", "(6,) or (N, 6) joint angles in radians")
+    Q = real_array(q_ref, "q_ref", "(6,) or (N, 6) joint angles in radians")
     if Q.shape == (6,):
         Q = np.broadcast_to(Q, (n, 6))
     elif Q.shape != (n, 6):
@@ -308,7 +309,7 @@ def _kernel_stage(arm, T, Qr, tol, max_iter, seed, nearest, best_effort, workers
     """The kernel's ik for every pose, failures diagnosed (threads over chunks when workers
     > 1; a StopToken ends the other threads' loops when the main thread is interrupted)."""
     k = arm.kernel
-    code = _solver_mod._SEED_CODE[seed]
+    code = _solver_mod.SEED_CODE[seed]
     stop = _core.StopToken()
 
     def run(a, b):
@@ -453,7 +454,7 @@ def _all_serial(arm, T, Qr, tol, max_iter, seed, progress, offset=0, total=None,
     n = T.shape[0]
     total = n if total is None else total
     k = arm.kernel
-    code = _solver_mod._SEED_CODE[seed]
+    code = _solver_mod.SEED_CODE[seed]
     stop = _core.StopToken()
 
     def run(a, b):

@@ -119,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
             continue
         p = sub.add_parser(name, help=_HELP.get(name), description=_HELP.get(name))
         module.register(p)
-        p.set_defaults(_module=module, _parser=p)
+        p.set_defaults(command_module=module, _parser=p)
     return parser
 
 
@@ -148,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
         from .commands import check_scene_margin
 
         check_scene_margin(args)
-        return int(args._module.run(args) or 0)
+        return int(args.command_module.run(args) or 0)
     except UsageError as exc:  # a command's own use of its parser's error
         print(f"{exc.prog}: error: {_one_line(exc)}", file=sys.stderr)
         return 1

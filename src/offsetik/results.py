@@ -81,19 +81,6 @@ class IKResult:
     collision: tuple = ()
     extra: dict = field(default_factory=dict, compare=False, repr=False)
 
-    @classmethod
-    def _solved(cls, q, success, iterations, position_error, orientation_error, branch, reason,
-                singular) -> "IKResult":
-        """The result of a solved pose, built without the frozen ``__init__``'s per-field
-        ``object.__setattr__`` (the solver's hot path; equal to ``IKResult(...)`` with the
-        other fields at their defaults)."""
-        r = object.__new__(cls)
-        r.__dict__.update(q=q, success=success, iterations=iterations,
-                          position_error=position_error, orientation_error=orientation_error,
-                          branch=branch, reason=reason, detail="", singular=singular,
-                          complete=True, collision=(), extra={})
-        return r
-
     def __bool__(self) -> bool:
         """Truth follows :attr:`success`: ``if arm.ik(T):`` is true only for a solved pose."""
         return bool(self.success)
@@ -112,3 +99,16 @@ class IKResult:
                     f"orientation together (the complete search finds none"
                     + (f"; {self.detail})" if self.detail else ")"))
         return f"{self.reason.value}: {self.detail}" if self.detail else self.reason.value
+
+
+def new_solved(q, success, iterations, position_error, orientation_error, branch, reason,
+               singular) -> IKResult:
+    """The :class:`IKResult` of a solved pose, built without the frozen ``__init__``'s
+    per-field ``object.__setattr__`` (the solver's hot path; equal to ``IKResult(...)`` with
+    the other fields at their defaults)."""
+    r = object.__new__(IKResult)
+    r.__dict__.update(q=q, success=success, iterations=iterations,
+                      position_error=position_error, orientation_error=orientation_error,
+                      branch=branch, reason=reason, detail="", singular=singular,
+                      complete=True, collision=(), extra={})
+    return r

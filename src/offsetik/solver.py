@@ -42,6 +42,8 @@ from dataclasses import dataclass
 from . import _core
 from .caller import warn
 from .errors import InvalidInputError
+from . import results as _results
+from .checks import real_array
 from .results import IKResult, Reason
 
 __all__ = [
@@ -69,7 +71,8 @@ from .config import (  # noqa: E402
 )
 
 SEEDS = ("exact", "paper")
-_SEED_CODE = {"exact": 0, "paper": 1}
+#: The kernel's code of each analytic seed (``seed=`` of :meth:`offsetik.Arm.ik`).
+SEED_CODE = {"exact": 0, "paper": 1}
 _TWO_PI = 2.0 * math.pi
 
 
@@ -142,7 +145,7 @@ def parse_pose(T) -> tuple[np.ndarray, np.ndarray]:
             return fast
     if hasattr(T, "homogeneous") and hasattr(T, "rotation"):
         T = T.homogeneous
-    A = _real_array(T, "pose", "a (4, 4) array or pinocchio.SE3")
+    A = real_array(T, "pose", "a (4, 4) array or pinocchio.SE3")
     if A.shape != (4, 4):
         raise InvalidInputError(f"pose must have shape (4, 4), got {A.shape}")
     A, repair = check_poses(A[None], "pose")
@@ -157,14 +160,6 @@ def parse_pose(T) -> tuple[np.ndarray, np.ndarray]:
             OrthonormalizationWarning,
         )
     return np.ascontiguousarray(R), A[0, :3, 3].copy()
-
-
-def _real_array(x, name: str, what: str) -> np.ndarray:
-    """``x`` as a float array, or :class:`InvalidInputError` for anything that is not real
-    numbers (complex, object, str, bytes, ragged)."""
-    from .checks import real_array
-
-    return real_array(x, name, what)
 
 
 def check_poses(T: np.ndarray, name: str = "poses", offset: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -312,7 +307,7 @@ class Solver:
         if seed not in SEEDS:
             raise InvalidInputError(f"seed must be one of {SEEDS}, got {seed!r}")
         h = None if hint is None else np.ascontiguousarray(hint, dtype=float)
-        d = _core.seeds(self._k, _pose44(R, p), _SEED_CODE[seed], h)
+        d = _core.seeds(self._k, _pose44(R, p), SEED_CODE[seed], h)
         return [AnalyticSolution(tuple(d["q"][b].tolist()), b, float(d["excess"][b]), bool(d["singular"][b]))
                 for b in range(8)]
 
@@ -338,7 +333,7 @@ class Solver:
         qr = None if q_ref is None else self.arm.check_q(q_ref, "q_ref")
         if qr is not None and check_ref:
             self.check_reference(qr)
-        args = (qr, float(tol), int(max_iter), _SEED_CODE[seed], bool(nearest), bool(best_effort))
+        args = (qr, float(tol), int(max_iter), SEED_CODE[seed], bool(nearest), bool(best_effort))
         r = None
         if type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4):
             r = _core.ik_one(self._k, T, *args)  # the kernel checks the common case itself
@@ -350,7 +345,7 @@ class Solver:
         """The :class:`~offsetik.results.IKResult` of the kernel's answer ``r`` for one pose
         (``offsetik._core.PoseResult``): a solution, or the kernel's failure diagnosis worded."""
         if r.status == _SOLVED:
-            res = IKResult._solved(r.q, r.position_error + r.orientation_error < tol, r.iterations,
+            res = _results.new_solved(r.q, r.position_error + r.orientation_error < tol, r.iterations,
                                    r.position_error, r.orientation_error, BRANCH_LABELS[r.branch],
                                    Reason.ANALYTIC if r.reason == _ANALYTIC else Reason.CONVERGED, r.singular)
             return res if r.complete else dataclasses.replace(res, complete=False)
@@ -441,7 +436,7 @@ class Solver:
         if not (type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4)
                 and _core.pose_is_clean(T)):
             T = _pose44(*parse_pose(T))  # names what is wrong, or repairs and warns
-        a = _core.solve_all(self._k, T, qr, float(tol), int(max_iter), _SEED_CODE[seed], bool(extra_seeds))
+        a = _core.solve_all(self._k, T, qr, float(tol), int(max_iter), SEED_CODE[seed], bool(extra_seeds))
         out = [self._result(s.q, s.iterations, s.position_error, s.orientation_error, tol,
                             BRANCH_LABELS[s.branch], singular=s.singular, complete=a.complete)
                for s in a.found]

@@ -459,9 +459,10 @@ def _track_poses(poses) -> np.ndarray:
     """The path as a float (N, 4, 4) array, checked by the pose check of ``arm.ik``
     (:func:`offsetik.solver.check_poses`); rotations off orthonormal by rounding are
     re-orthonormalised with one warning for the whole path."""
-    from .solver import OrthonormalizationWarning, _real_array, check_poses
+    from .checks import real_array
+    from .solver import OrthonormalizationWarning, check_poses
 
-    T = _real_array(poses, "poses", "an (N, 4, 4) array of poses")
+    T = real_array(poses, "poses", "an (N, 4, 4) array of poses")
     if T.shape == (4, 4):
         T = T[None]
     if T.ndim != 3 or T.shape[1:] != (4, 4):

@@ -285,7 +285,7 @@ def _check_trajectory(path, arm) -> None:
 
 def run(args) -> int:
     """Serve the scene until Ctrl-C (or draw and exit with ``--once``)."""
-    from ..viewer import Viewer, _request_web_url, start_server
+    from ..viewer import Viewer, request_web_url, start_server
 
     once = args.once or os.environ.get(ONCE_ENV, "") not in ("", "0")
     if args.zmq_url is not None and args.port is not None:
@@ -301,7 +301,7 @@ def run(args) -> int:
             if not once:  # --once stops the server: its URL would be dead
                 print(server.web_url, flush=True)
         else:
-            print(_request_web_url(args.zmq_url, timeout=10.0), flush=True)
+            print(request_web_url(args.zmq_url, timeout=10.0), flush=True)
         viewer = Viewer(arm, zmq_url=args.zmq_url, server=server,
                         skeleton=True if args.skeleton else None)
         _draw(viewer, arm, args, out)

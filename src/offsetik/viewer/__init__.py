@@ -48,7 +48,7 @@ from .core import Viewer, view_trajectory
 from .maps import MAP_LEGEND_BINS, MAP_POINT_SIZE, map_colours
 from .meshes import (MeshNotFoundWarning, _build_visuals, _package_roots, collada_for_meshcat,
                      missing_mesh_hint)
-from .server import (ExposedServerWarning, MeshcatServer, _make_window, _request_web_url,
+from .server import (ExposedServerWarning, MeshcatServer, _make_window, request_web_url,
                      _scene_commands, start_server)
 from .style import ROOT
 from .trajectories import CLOCK_STEP, PLAY_FRAME, SEVEN_SEGMENTS, load_trajectory

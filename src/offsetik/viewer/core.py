@@ -13,7 +13,7 @@ from ..caller import keyword_options, warn
 from ..errors import InvalidInputError
 from . import maps, trajectories
 from .meshes import MeshNotFoundWarning, _build_visuals, _reach, _visualizer_class, collada_for_meshcat
-from .server import MeshcatServer, _make_window, _request_web_url, _require_meshcat, _scene_commands, start_server
+from .server import MeshcatServer, _make_window, request_web_url, _require_meshcat, _scene_commands, start_server
 from .style import (FRAME_DISTANCE, FRAME_SAMPLES, _AXIS_RGB, _CAMERA_DIRECTION, _COLLIDING_RGBA,
                     _OBSTACLE_COLOR, ROOT, _hex, _translation)
 from .trajectories import _as_poses, _as_q_array, load_trajectory
@@ -76,7 +76,7 @@ class Viewer:
             if server is not None:
                 zmq_url, web_url = server.zmq_url, server.web_url
             else:
-                web_url = _request_web_url(zmq_url, self._timeout)
+                web_url = request_web_url(zmq_url, self._timeout)
             self._window = _make_window(zmq_url, web_url, self._timeout)
             self.vis = meshcat.Visualizer(window=self._window)
             self._clear_server_scene()

@@ -230,7 +230,7 @@ def _tail(stream, n: int = 1500) -> str:
     return f"; its stderr ends with:\n{text[-n:]}" if text else ""
 
 
-def _request_web_url(zmq_url: str, timeout: float) -> str:
+def request_web_url(zmq_url: str, timeout: float) -> str:
     """Ask the server at ``zmq_url`` for its page URL, or raise :class:`ViewerError`."""
     import zmq
 
