@@ -14,6 +14,11 @@ options    an out-of-range numeric option (``max_iter``, ``tol``, ``workers``, p
 far        a finite pose with a huge translation whose result (from ``ik``, ``ik_all``,
            ``ik_batch``, ``ik_all_batch`` or ``track``) holds NaN/inf, a success or a
            solution; a named error is fine.
+far-ref    a reachable pose with a finite reference configuration far out (one to six of its
+           angles at ±10^U(0, 308) rad, accepted with a ReferenceWarning) for which ``ik``,
+           ``ik(nearest=False)``, ``ik_all``, ``ik_batch`` or ``ik_all_batch`` (22 poses
+           a call; each pose counts as a call) returns a success whose angles do not reproduce
+           the pose by Pinocchio's FK (1e-9 m + rad) or leave the limits (issue 20).
 one-path   a malformed input (complex, object, str, bytes, bool, slightly or clearly
            non-orthonormal rotations, complex q_ref) on which the five entry points do not
            all give the same outcome (accepted / named error), or an unnamed exception.
@@ -124,6 +129,46 @@ def fuzz_far(arm, rng, n):
         for fn in (ik, ik_all, ik_batch, ik_all_batch, track):
             tried += 1
             failed += _outcome(fn) not in ("ok", "named")
+    return tried, failed
+
+
+# ------------------------------------------------------------------------ far reference
+def fuzz_far_ref(arm, rng, n):
+    def wrong(q, T):
+        M = arm.fk(q)
+        dp = float(np.linalg.norm(M[:3, 3] - T[:3, 3]))
+        da = float(np.linalg.norm(M[:3, :3] - T[:3, :3]))  # ≥ the angle/√2, no acos rounding
+        return not (dp + da < 1e-9 and arm.within_limits(q))
+
+    def far_ref(q):
+        ref = q.copy()
+        k = rng.choice(6, size=rng.integers(1, 7), replace=False)
+        ref[k] = rng.choice((-1.0, 1.0), size=len(k)) * 10 ** rng.uniform(0, 308, size=len(k))
+        return ref
+
+    tried = failed = 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for _ in range(n):
+            q = arm.random_q(None, rng)
+            T = arm.fk(q)
+            ref = far_ref(q)
+            for r in [arm.ik(T, ref), arm.ik(T, ref, nearest=False)]:
+                tried += 1
+                failed += bool(r.success and wrong(r.q, T))
+            tried += 1
+            failed += any(wrong(r.q, T) for r in arm.ik_all(T, ref) if r.success)
+            Q = arm.random_q(22, rng)
+            Ts = arm.fk_batch(Q)
+            refs = np.stack([far_ref(x) for x in Q])
+            b = arm.ik_batch(Ts, q_ref=refs)
+            tried += len(Q)
+            failed += sum(bool(b.success[i] and wrong(b.q[i], Ts[i])) for i in range(len(Q)))
+            if _ % 4 == 0:  # the every-solution batch is the slow one: every 4th round
+                a = arm.ik_all_batch(Ts, q_ref=refs)
+                tried += len(Q)
+                failed += sum(any(wrong(r.q, Ts[i]) for r in a.results_for(i) if r.success)
+                              for i in range(len(Q)))
     return tried, failed
 
 
@@ -329,6 +374,7 @@ def fuzz_start(arm, rng, n):
 CLASSES = {
     "options": (fuzz_options, 40),
     "far": (fuzz_far, 200),
+    "far-ref": (fuzz_far_ref, 2000),
     "one-path": (fuzz_one_path, 200),
     "kill": (fuzz_kill, 10),
     "cli": (fuzz_cli, 100),

@@ -37,7 +37,9 @@ def test_ctrl_c_ends_a_long_call_within_a_second(hsr, call):
     Q = hsr.random_q(64, rng)
     small = np.array([hsr.fk(q) for q in Q])
     before = (hsr.ik_batch(small), hsr.ik_all_batch(small))
-    n = 20_000 if call == "ik_all_batch" else 300_000  # several seconds of work either way
+    # a million poses (issue 20's figure): the pose check alone is seconds of NumPy, which
+    # held Ctrl-C back until it ended when it was one call (now in pieces of CHECK_CHUNK)
+    n = 1_000_000
     T = np.ascontiguousarray(np.resize(small, (n, 4, 4)))
     t0 = time.perf_counter()
     timer = _interrupt_after(DELAY)

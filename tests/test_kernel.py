@@ -88,3 +88,20 @@ def test_kernel_fk_many_rejects_wrong_shapes():
     d = core.fk_many(k, np.zeros((0, 6)), True)
     T, J = d["poses"], d["jacobians"]
     assert T.shape == (0, 4, 4) and J.shape == (0, 6, 6)
+
+
+def test_kernel_exp3_equals_pinocchio_and_inverts_log3():
+    """The kernel's SO(3) exponential (paths' SLERP) against Pinocchio's exp3, from angles of
+    1e-12 rad (its Taylor series) to nearly π, and log3(exp3(v)) = v."""
+    import pinocchio as pin
+
+    rng = np.random.default_rng(11)
+    axes = rng.normal(size=(400, 3))
+    axes /= np.linalg.norm(axes, axis=1)[:, None]
+    V = axes * np.logspace(-12, np.log10(3.1), 400)[:, None]
+    R = core.exp3_many(V)
+    ref = np.array([pin.exp3(v) for v in V])
+    assert np.abs(R - ref).max() < 1e-15 * 10
+    assert np.abs(core.log3_many(R) - V).max() < 1e-12
+    with pytest.raises(Exception, match="rotation vectors"):
+        core.exp3_many(np.zeros((3, 4)))

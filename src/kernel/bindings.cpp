@@ -680,6 +680,20 @@ Out<double> log3_many(In R) {
     return out;
 }
 
+// The kernel's SO(3) exponential of many rotation vectors (N, 3) -> (N, 3, 3): the
+// rotations of offsetik.paths' SLERP.
+Out<double> exp3_many(In V) {
+    check_shape(V, {-1, 3}, "rotation vectors");
+    const size_t n = V.shape(0);
+    auto out = empty<double>({n, 3, 3});
+    for (size_t i = 0; i < n; ++i) {
+        const double* v = V.data() + 3 * i;
+        const Mat3 M = exp3({v[0], v[1], v[2]});
+        std::memcpy(out.data() + 9 * i, M.data(), sizeof(double) * 9);
+    }
+    return out;
+}
+
 // ============================================================================ θ6 scan
 // (offset wrists: for the tests of scan.cpp and comparisons)
 
@@ -938,6 +952,7 @@ NB_MODULE(_core, m) {
           "extra_seeds"_a, "stop"_a.none() = nb::none());
     m.def("wrap_limits", &wrap_limits, "kernel"_a, "q"_a, "ref"_a.none() = nb::none());
     m.def("log3_many", &log3_many, "rotations"_a);
+    m.def("exp3_many", &exp3_many, "rotation_vectors"_a);
     m.def("solver_info", &solver_info, "kernel"_a);
     m.def("branch_labels", &branch_labels);
     m.def("pieper_candidates", &pieper_candidates, "kernel"_a, "pose"_a);

@@ -12,6 +12,9 @@ from __future__ import annotations
 
 from . import _core
 
+#: Poses checked per NumPy call in the pose check of the batch entry points (solver.check_poses):
+#: a million at once holds the interpreter for seconds, so Ctrl-C would wait (poses).
+CHECK_CHUNK = 1 << 15
 #: Every kernel constant by name.
 KERNEL: dict = dict(_core.constants())
 globals().update(KERNEL)
@@ -79,7 +82,7 @@ TIMING_REFINE_ROUNDS = 4
 #: Consecutive path points whose joints differ by less than this (rad) are one point.
 TIMING_SAME_POINT = 1e-9
 
-__all__ = sorted([*KERNEL, "KERNEL", "KERNEL_DOCS", "MAX_ITER", "MAX_POINTS", "MAX_TOL", "MAX_WORKERS",
+__all__ = sorted([*KERNEL, "CHECK_CHUNK", "KERNEL", "KERNEL_DOCS", "MAX_ITER", "MAX_POINTS", "MAX_TOL", "MAX_WORKERS",
                   "MESSAGE_VALUE_CHARS", "NORMALIZE_TOL", "ORTHO_REPAIR_TOL", "ORTHO_TOL",
                   "SCENE_MAX_ALIAS_NODES", "SCENE_MAX_ANGLE", "SCENE_MAX_BYTES", "SCENE_MAX_LENGTH",
                   "SCENE_ORTHO_TOL", "TIMING_ACCELERATION_TIME",

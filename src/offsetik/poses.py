@@ -163,21 +163,12 @@ def as_poses(poses, name: str = "poses") -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- rotations
-def _hat(w: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-
-
 def _exp_so3(w: np.ndarray) -> np.ndarray:
-    """Rodrigues' formula for a (M, 3) stack of rotation vectors -> (M, 3, 3)."""
-    theta = np.linalg.norm(w, axis=1)
-    out = np.empty((len(w), 3, 3))
-    for i, (v, t) in enumerate(zip(w, theta)):
-        K = _hat(v)
-        if t < 1e-8:
-            out[i] = np.eye(3) + K + 0.5 * K @ K
-        else:
-            out[i] = np.eye(3) + (math.sin(t) / t) * K + ((1.0 - math.cos(t)) / (t * t)) * K @ K
-    return out
+    """The rotations exp(ŵ) of a (M, 3) stack of rotation vectors -> (M, 3, 3) (the kernel's
+    Rodrigues formula)."""
+    from . import _core
+
+    return _core.exp3_many(np.ascontiguousarray(w, dtype=float))
 
 
 def slerp(R0, R1, s):

@@ -60,6 +60,7 @@ __all__ = [
 
 # the tuning constants live in offsetik.config (the kernel's are defined in config.hpp)
 from .config import (  # noqa: E402
+    CHECK_CHUNK,
     MAX_ITER,
     MAX_TOL,
     MAX_TRANSLATION,
@@ -203,8 +204,14 @@ def check_poses(T: np.ndarray, name: str = "poses", offset: int = 0) -> tuple[np
         i = int(np.argmax(last > 1e-9))
         raise InvalidInputError(f"{at(i)}: last row must be (0, 0, 0, 1), got {T[i, 3].tolist()}")
     R = T[:, :3, :3]
-    dev = np.abs(np.einsum("nki,nkj->nij", R, R) - np.eye(3)).max(axis=(1, 2))
-    det = np.linalg.det(R)
+    # in pieces of CHECK_CHUNK poses: one NumPy call on a million rotations holds the
+    # interpreter for seconds (Ctrl-C waits for it); a piece takes milliseconds
+    dev = np.empty(n)
+    det = np.empty(n)
+    for a in range(0, n, CHECK_CHUNK):
+        Ra = R[a:a + CHECK_CHUNK]
+        dev[a:a + CHECK_CHUNK] = np.abs(np.einsum("nki,nkj->nij", Ra, Ra) - np.eye(3)).max(axis=(1, 2))
+        det[a:a + CHECK_CHUNK] = np.linalg.det(Ra)
     if (det < 0).any():
         i = int(np.argmax(det < 0))
         raise InvalidInputError(

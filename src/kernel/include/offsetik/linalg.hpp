@@ -71,6 +71,17 @@ inline Mat3 rot(const Vec3& w, double theta) {
             z * x * v - y * s, z * y * v + x * s, c + z * z * v};
 }
 
+// The rotation exp(v̂) of a rotation vector v (axis · angle, radians): Rodrigues' formula,
+// its Taylor series I + v̂ + v̂²/2 below 1e-8 rad (where the axis is lost in rounding).
+inline Mat3 exp3(const Vec3& v) {
+    const double t = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (t >= 1e-8) return rot({v[0] / t, v[1] / t, v[2] / t}, t);
+    const double x = v[0], y = v[1], z = v[2];
+    return {1.0 - 0.5 * (y * y + z * z), -z + 0.5 * x * y,            y + 0.5 * x * z,
+            z + 0.5 * x * y,            1.0 - 0.5 * (x * x + z * z), -x + 0.5 * y * z,
+            -y + 0.5 * x * z,           x + 0.5 * y * z,             1.0 - 0.5 * (x * x + y * y)};
+}
+
 // Angle wrapped into (−π, π].
 inline double wrap(double theta) {
     double t = std::fmod(theta + kPi, kTwoPi);
