@@ -237,6 +237,20 @@ def test_no_module_reads_another_modules_private_names():
 LONG_FILES_LEFT: set = set()
 
 
+def test_no_kernel_source_over_800_lines_without_a_reason():
+    """The C++ kernel too (src/kernel: sources, headers, its tests): a file over 800 lines
+    says why in its opening comment."""
+    kernel = SRC.parents[1] / "src" / "kernel"
+    if not kernel.is_dir():
+        pytest.skip("the kernel's sources are not beside this installed package (a wheel install)")
+    long = {}
+    for f in sorted(kernel.rglob("*")):
+        if f.suffix in (".cpp", ".hpp") and len(lines := f.read_text(encoding="utf-8").splitlines()) > 800:
+            if "800 lines" not in "\n".join(lines[:40]):
+                long[f.relative_to(kernel).as_posix()] = len(lines)
+    assert not long, long
+
+
 def test_no_source_file_over_800_lines_without_a_reason():
     """A longer file says why at its top (a line with "800 lines" in its opening comment or
     docstring)."""

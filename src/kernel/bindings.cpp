@@ -1,5 +1,8 @@
 // The one binding file: offsetik._core, the kernel seen from Python.  Arrays in, arrays out;
 // loops over poses run with the GIL released; C++ errors leave as offsetik's named errors.
+//
+// Over 800 lines for one reason: the brief asks for one binding file, so every bound type
+// and call of the kernel (about sixty, each a short shim) is here, grouped by subject.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>

@@ -8,6 +8,10 @@
 //
 // Layout: per-sample arrays hold branch b, sample i at b * n + i.  Branch b: bit 1 the
 // shoulder sign (s1 = +1 for b < 2), bit 0 the elbow sign (s3 = +1 for even b).
+//
+// Over 800 lines: Scan::candidates is one search (grid, brackets, minima, merge arcs,
+// families) whose phases share the pose's constants and ScanWork's buffers; issue 19's
+// cheaper offset search replaces it, and its split is left to that rewrite.
 #include "offsetik/scan.hpp"
 
 #include <algorithm>

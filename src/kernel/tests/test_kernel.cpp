@@ -7,6 +7,9 @@
 //
 // Build and run: cmake -S . -B build/t -DOFFSETIK_PYTHON=OFF -DOFFSETIK_TESTS=ON &&
 //                cmake --build build/t && ctest --test-dir build/t --output-on-failure
+//
+// Over 800 lines: the tests of the kernel's core (FK, seeds, Newton, the θ6 scan, the
+// every-solution search) share the MDH arm built here; the newer parts have their own files.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
