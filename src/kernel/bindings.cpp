@@ -933,6 +933,14 @@ NB_MODULE(_core, m) {
         .def_prop_ro("branch", [](const OutsideSolution& s) { return branch_code(s.origin, s.branch); });
     nb::class_<AllAnswer>(m, "AllAnswer", "Every in-limit solution of one pose (solve_all).")
         .def_ro("found", &AllAnswer::found)
+        .def_prop_ro(
+            "q",
+            [](const AllAnswer& a) {
+                auto Q = empty<double>({a.found.size(), 6});
+                for (size_t i = 0; i < a.found.size(); ++i) std::memcpy(Q.data() + 6 * i, a.found[i].q, sizeof(double) * 6);
+                return Q;
+            },
+            nb::rv_policy::move, "The angles of every solution in found, one row each (a new (n, 6) array).")
         .def_ro("outside", &AllAnswer::outside)
         .def_ro("min_excess", &AllAnswer::min_excess)
         .def_ro("complete", &AllAnswer::complete);

@@ -102,7 +102,7 @@ class IKResult:
 
 
 def new_solved(q, success, iterations, position_error, orientation_error, branch, reason,
-               singular) -> IKResult:
+               singular, complete=True) -> IKResult:
     """The :class:`IKResult` of a solved pose, built without the frozen ``__init__``'s
     per-field ``object.__setattr__`` (the solver's hot path; equal to ``IKResult(...)`` with
     the other fields at their defaults)."""
@@ -110,5 +110,5 @@ def new_solved(q, success, iterations, position_error, orientation_error, branch
     r.__dict__.update(q=q, success=success, iterations=iterations,
                       position_error=position_error, orientation_error=orientation_error,
                       branch=branch, reason=reason, detail="", singular=singular,
-                      complete=True, collision=(), extra={})
+                      complete=complete, collision=(), extra={})
     return r

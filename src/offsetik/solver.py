@@ -444,9 +444,16 @@ class Solver:
                 and _core.pose_is_clean(T)):
             T = _pose44(*parse_pose(T))  # names what is wrong, or repairs and warns
         a = _core.solve_all(self._k, T, qr, float(tol), int(max_iter), SEED_CODE[seed], bool(extra_seeds))
-        out = [self._result(s.q, s.iterations, s.position_error, s.orientation_error, tol,
-                            BRANCH_LABELS[s.branch], singular=s.singular, complete=a.complete)
-               for s in a.found]
+        # the results built directly, their angles rows of one read-only array (building
+        # them one by one was most of ik_all's time)
+        complete = a.complete
+        Q = a.q
+        Q.setflags(write=False)
+        out = []
+        for i, s in enumerate(a.found):
+            pe, oe = s.position_error, s.orientation_error
+            out.append(_results.new_solved(Q[i], pe + oe < tol, s.iterations, pe, oe, BRANCH_LABELS[s.branch],
+                                           Reason.CONVERGED, s.singular, complete))
         return self._expand(out) if expand_turns else out
 
     def _expand(self, results: list[IKResult]) -> list[IKResult]:
