@@ -11,7 +11,9 @@ joints folded in — nothing of offsetik), then
 * **verified**: every solution returned reproduces the pose by the oracle's FK (1e-10)
   and lies within the limits, and says ``complete=True``;
 * **oracle** (on the first ``--oracle`` poses): ``ik_all`` equals the oracle's brute-force
-  in-limit set (damped Newton from 300 random starts): misses and spurious solutions;
+  in-limit set (damped Newton from 300 random starts): misses and spurious solutions
+  (not a solution by the oracle's FK, or a duplicate); a verified solution the oracle's
+  starts did not reach is counted apart and joins the oracle's set;
 * **nearest** (same poses): ``ik(T, q_ref)`` with q_ref near a solution (0.02 rad) and far
   (0.6 rad) is the in-limit solution nearest q_ref among the oracle's (whole turns of wide
   joints included).
@@ -127,7 +129,7 @@ def check_arm(name, n, n_oracle, seed):
     Q = arm.random_q(n, rng)
     T = chain.fk(Q)
     gen_miss, bad, incomplete, t_all = 0, 0, 0, []
-    miss = spurious = nearest_bad = total_oracle = 0
+    miss = spurious = nearest_bad = total_oracle = oracle_missed = 0
     cases = []  # (pose index, what, detail) of every miss, spurious solution and nearest violation
     for k, (q, t) in enumerate(zip(Q, T)):
         t0 = time.perf_counter()
@@ -147,13 +149,23 @@ def check_arm(name, n, n_oracle, seed):
                 if not any(O.same_mod_2pi(o, r.q, 1e-6) for r in res):
                     miss += 1
                     cases.append((k, "missed", O.wrap(o).round(6).tolist()))
-            for r in res:
+            for j, r in enumerate(res):
                 if not any(O.same_mod_2pi(o, r.q, 1e-6) for o in oracle):
-                    spurious += 1
                     near = min((float(O.angle_diff(o, r.q).max()) for o in oracle), default=math.inf)
                     dp, da = O.pose_errors(chain.fk(r.q), t)
-                    cases.append((k, "spurious", f"{r.q.round(6).tolist()} (nearest oracle solution {near:.2e} rad "
-                                  f"away; its pose error {dp:.1e} m {da:.1e} rad, σ_min {sigma_min(chain, r.q):.2e})"))
+                    twin = any(O.same_mod_2pi(x.q, r.q, 1e-6) for x in res[:j])
+                    # a solution by the oracle's own FK that its 300 starts did not reach is
+                    # the oracle's miss, not a spurious answer: counted apart (and listed)
+                    real = dp + da < 1e-10 and arm.within_limits(r.q) and not twin
+                    if real:
+                        oracle_missed += 1
+                        oracle.append(np.asarray(r.q, dtype=float))
+                    else:
+                        spurious += 1
+                    cases.append((k, "oracle missed" if real else "spurious",
+                                  f"{r.q.round(6).tolist()} (nearest oracle solution {near:.2e} rad away; its "
+                                  f"pose error {dp:.1e} m {da:.1e} rad, σ_min {sigma_min(chain, r.q):.2e}"
+                                  f"{', a duplicate' if twin else ''})"))
             reps = [x for o in oracle for x in _turns(O.wrap(o), arm.lower, arm.upper)]
             for scale in (0.02, 0.6):
                 ref = q + rng.normal(0.0, scale, 6)
@@ -171,7 +183,7 @@ def check_arm(name, n, n_oracle, seed):
     return {"arm": name, "method": arm.solver_class.method, "label": arm.solver_class.label,
             "n": n, "generating_missed": gen_miss, "bad": bad, "incomplete": incomplete,
             "oracle_poses": min(n, n_oracle), "oracle_solutions": total_oracle, "missed": miss,
-            "spurious": spurious, "nearest_violations": nearest_bad,
+            "spurious": spurious, "oracle_missed": oracle_missed, "nearest_violations": nearest_bad,
             "ik_all_median_us": 1e6 * float(np.median(t_all)), "cases": cases}
 
 
@@ -213,13 +225,14 @@ def main(argv=None) -> int:
              f"offsetik {offsetik.__version__}; `python scripts/check_classes.py --n {args.n} "
              f"--oracle {args.oracle} --band {args.band}`", "",
              "| arm | class | poses | generating missed | bad | incomplete | oracle poses (solutions) "
-             "| missed | spurious | nearest violations | ik_all median |", "|---" * 11 + "|"]
+             "| missed | spurious | verified, the oracle missed | nearest violations | ik_all median |",
+             "|---" * 12 + "|"]
     t0 = time.perf_counter()
     for name in args.arms:
         r = check_arm(name, args.n, args.oracle, args.seed)
         lines.append(f"| {name} | {r['label']} ({r['method']}) | {r['n']} | {r['generating_missed']} | "
                      f"{r['bad']} | {r['incomplete']} | {r['oracle_poses']} ({r['oracle_solutions']}) | "
-                     f"{r['missed']} | {r['spurious']} | {r['nearest_violations']} | "
+                     f"{r['missed']} | {r['spurious']} | {r['oracle_missed']} | {r['nearest_violations']} | "
                      f"{r['ik_all_median_us']:.0f} µs |")
         print(lines[-1], flush=True)
         for k, what, detail in r["cases"][:20]:

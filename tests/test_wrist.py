@@ -200,3 +200,17 @@ def test_wrist_as_dict_is_json_ready(hsr):
     d = json.loads(json.dumps(hsr.wrist.as_dict()))
     assert d["kind"] == "offset"
     assert d["offset_length_m"] == pytest.approx(0.091, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", ["ur5", "ur10", "hsr_br606"])
+def test_the_ur_family_is_said_to_be_solved_in_closed_form(name):
+    """The arms whose axes 2, 3, 4 are parallel (by their screws, computed here) are solved
+    by the kernel's three-parallel closed form, and solver_class says so."""
+    import offsetik
+
+    arm = offsetik.load(name)
+    w = arm.screw_axes[3:].T  # (6, 3) unit axes at q = 0
+    parallel = all(np.linalg.norm(np.cross(w[1], w[i])) < 1e-9 for i in (2, 3))
+    sc = arm.solver_class
+    assert (sc.method == "three parallel") == parallel, (name, sc)
+    assert ("closed form" in sc.reason) == parallel and sc.complete

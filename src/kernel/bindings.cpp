@@ -142,6 +142,7 @@ nb::dict solver_info(const Kernel& k) {
     d["seeds"] = k.model().has_seeds();
     d["complete"] = k.model().complete();
     if (const Pieper* pp = k.model().pieper()) d["reversed"] = pp->reversed();
+    d["three_parallel"] = k.model().three_parallel() != nullptr;
     if (!k.model().general()) return d;
     const General& g = *k.model().general();
     d["ok"] = g.ok();

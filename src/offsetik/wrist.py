@@ -259,8 +259,8 @@ class SolverClass:
     reason : str
         Why, in one sentence.
     method : str
-        The kernel's method: ``"spherical"``, ``"offset"``, ``"pieper"``, ``"general"`` or
-        ``"numeric"``.
+        The kernel's method: ``"spherical"``, ``"three parallel"`` (the UR family's closed
+        form), ``"offset"``, ``"pieper"``, ``"general"`` or ``"numeric"``.
     details : dict
         For ``"general"``: the elimination's arrangement (``shift``, ``rev``, ``eig``,
         ``mult``) and its self-test (``tested``, ``recovered``, ``score``).
@@ -310,9 +310,14 @@ def classify_solver(wrist: WristGeometry, info: dict, nearly: tuple = ()) -> Sol
 
 def _classify(wrist: WristGeometry, info: dict) -> SolverClass:
     method = info["kind"]
-    details = {k: v for k, v in info.items() if k not in ("kind", "seeds", "complete")}
+    details = {k: v for k, v in info.items() if k not in ("kind", "seeds", "complete", "three_parallel")}
     if method == "spherical":
         return SolverClass("analytic", True, "spherical wrist: closed form, every solution", method)
+    if method == "offset" and info.get("three_parallel"):
+        return SolverClass("analytic", True, "axes 2, 3, 4 parallel and axes 5, 6 meeting (the UR "
+                                             "family): closed form by subproblems, every solution "
+                                             "(the θ6 search within 1e-4 of its singularities)",
+                           "three parallel")
     if method == "offset":
         return SolverClass("analytic", True, "offset wrist: the analytic seed made complete by "
                                              "the θ6 search, every solution", method)
