@@ -241,7 +241,11 @@ void polish_collect(const Model& model, const Mat3& R, const Vec3& p, const doub
     ScanWork& sw = w.scan;
     std::vector<NewtonResult>& polished = w.polished;
     polished.resize(starts.size());
-    for (size_t k = k0; k < starts.size(); ++k) polished[k] = newton(arm, starts[k].q, R, p, tol, max_iter);
+    for (size_t k = k0; k < starts.size(); ++k) {
+        const Origin o = starts[k].origin;
+        const bool exact = o == Origin::Closed || o == Origin::Pieper || o == Origin::General;
+        polished[k] = newton(arm, starts[k].q, R, p, tol, max_iter, exact);
+    }
     if (scan && any_bracket) repolish(arm, *scan, R, p, opt, starts, polished, scan_pos, sw, w.ibuf, w.ibuf2, w.buf, w);
     for (size_t k = k0; k < polished.size(); ++k) {
         NewtonResult& r = polished[k];

@@ -5,7 +5,7 @@
 namespace offsetik {
 
 NewtonResult newton(const ArmConstants& arm, const double* q0, const Mat3& Rt, const Vec3& pt, double tol,
-                    int max_iter) {
+                    int max_iter, bool likely_exact) {
     NewtonResult r;
     double* q = r.q;
     for (int i = 0; i < 6; ++i) q[i] = q0[i];
@@ -14,6 +14,16 @@ NewtonResult newton(const ArmConstants& arm, const double* q0, const Mat3& Rt, c
     Vec3 p;
     Mat6 J;
     Vec6 dx, dq;
+    if (likely_exact) {
+        fk(arm, q, R, p);
+        const double perr = norm(sub(pt, p)), oerr = norm(log3(matTmul(R, Rt)));
+        if (perr + oerr < tol || max_iter <= 0) {
+            r.iterations = 0;
+            r.pe = perr;
+            r.oe = oerr;
+            return r;
+        }
+    }
     while (true) {
         fk_jacobian(arm, q, R, p, J);
         const Vec3 dp = sub(pt, p);

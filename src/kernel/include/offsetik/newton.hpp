@@ -15,8 +15,11 @@ struct NewtonResult {
     double err() const { return pe + oe; }
 };
 
+// likely_exact: q0 comes from a closed form or an elimination and usually solves the pose
+// already: its error is measured by FK alone first (the Jacobian only if a step is needed;
+// the same answer bit for bit, FK and FK + Jacobian compute the pose alike).
 NewtonResult newton(const ArmConstants& arm, const double* q0, const Mat3& Rt, const Vec3& pt, double tol,
-                    int max_iter);
+                    int max_iter, bool likely_exact = false);
 
 // Smallest singular value of the Jacobian at q.
 double jacobian_sigma_min(const ArmConstants& arm, const double* q);
