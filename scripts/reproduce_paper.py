@@ -454,8 +454,8 @@ def section_32(arm, cfg, plt, out: Path) -> tuple[list[str], dict, dict]:
         for cw in (True, False):
             P = paths.rectangle(T0, RECT_SIDE, RECT_SIDE, n_scan, plane=plane, clockwise=cw)
             tr = arm.track(P, q0, tol=PAPER_TOL, max_step=math.inf)
-            limited = sorted({int(m) for r in np.array(tr.reasons)[~tr.success]
-                              for m in re.findall(r"violates q(\d)", r)})
+            limited = sorted({int(m) + 1 for r in np.array(tr.reasons)[~tr.success]
+                              for m in re.findall(r"violates \w+ \(q\[(\d)\]\)", r)})
             scan.append((plane, cw, tr.n_solved, len(P), limited))
     res["plane_scan"] = [list(s) for s in scan]
     lines += [

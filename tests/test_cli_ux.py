@@ -196,6 +196,25 @@ def test_the_capability_map_says_which_extra_it_needs_before_computing(tmp_path,
     assert not (tmp_path / "m.zarr").exists()  # refused before any computing
 
 
+def test_a_slice_that_fails_after_the_map_is_computed_says_the_map_is_saved(tmp_path, monkeypatch,
+                                                                           capsys):
+    """The picture is the last step: when only it fails (here a plotting error), the command
+    says the map is saved (and where), and the store is complete."""
+    from offsetik import reach
+
+    def broken(*args, **kwargs):
+        raise offsetik.InvalidInputError("the plot broke")
+
+    monkeypatch.setattr(reach, "plot_slice", broken)
+    out = tmp_path / "m.zarr"
+    assert main(["reach", "hsr_br606", "--voxel", "0.25", "--orientations", "4", "--box", "-0.5",
+                 "-0.3", "0.0", "0.5", "0.2", "0.5", "--scheduler", "serial", "--no-progress",
+                 "--out", str(out), "--slice", str(tmp_path / "s.png")]) == 1
+    err = capsys.readouterr().err
+    assert f"the map is saved in {out}" in err and "the plot broke" in err, err
+    assert reach.load_map(out).complete
+
+
 # ----------------------------------------------------------------------------- package folders
 @pytest.fixture(scope="module")
 def copied_ur5(tmp_path_factory):
@@ -268,6 +287,15 @@ def test_demo_takes_a_robot_tip_and_lock(capsys):
     assert main(["demo", "ur5", "--points", "5", "--tip", "wrist_3_link", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["solved"] == 5
     assert arm.tip == "tool0"
+    srs7 = str(MODELS / "srs7.urdf")  # seven joints: the demo runs once one is locked
+    assert main(["demo", srs7, "--points", "5", "--json"]) == 1
+    assert "--lock NAME=VALUE" in capsys.readouterr().err
+    assert main(["demo", srs7, "--lock", "joint3=0", "--points", "5", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    locked = offsetik.Arm.from_urdf(MODELS / "srs7.urdf", locked={"joint3": 0.0})
+    qa = np.clip(np.radians([20, 90, 30, 10, -90, 0]), locked.lower, locked.upper)
+    np.testing.assert_allclose(doc["pose_a_rad"], qa)
+    assert doc["solved"] == 5
 
 
 def test_solve_says_when_its_answer_is_not_proven(capsys):
@@ -310,3 +338,38 @@ def test_print_of_a_trajectory_is_one_line():
     assert "\n" not in text and len(text) < 200, text
     assert "'ur5'" in text and "200 of 200 points solved" in text
     assert str(traj) == text
+    timed = traj.timed(arm, dt=0.004)
+    text = repr(timed)
+    assert "\n" not in text and len(text) < 200, text
+    assert f"{len(timed.t)} samples every 4 ms" in text and f"{timed.t[-1]:.4g} s" in text
+    assert str(timed) == text
+
+
+def test_a_limit_violation_names_the_joint_and_its_place_in_q(capsys):
+    """With a joint locked the chain's 4th joint is the URDF's joint5: the message names the
+    joint and its index in the q the user holds (``joint5 (q[3])``), not ``q4 (joint5)``, and
+    that entry of the reported configuration is outside that joint's limits by the amount said."""
+    import re
+
+    arm = offsetik.Arm.from_urdf(MODELS / "srs7.urdf", locked={"joint3": 0.0})
+    assert arm.joint_names == ("joint1", "joint2", "joint4", "joint5", "joint6", "joint7")
+    rng = np.random.default_rng(0)
+    seen = set()
+    for _ in range(400):
+        r = arm.ik(arm.fk(rng.uniform(-3.5, 3.5, 6)))
+        if r.reason is not offsetik.Reason.OUTSIDE_LIMITS:
+            continue
+        m = re.fullmatch(r"the nearest violates (\w+) \(q\[(\d)\]\) by ([0-9.e+-]+) rad", r.detail)
+        assert m, r.detail
+        name, k, by = m.group(1), int(m.group(2)), float(m.group(3))
+        assert arm.joint_names[k] == name
+        outside = max(float(arm.lower[k]) - r.q[k], r.q[k] - float(arm.upper[k]))
+        assert outside == pytest.approx(by, rel=1e-5)
+        seen.add(k)
+    assert seen - {0, 1}, "no violation past the locked joint was met"
+    T = arm.fk(np.array([0.0, 0.0, 3.0, 0.0, 0.0, 0.0]))  # joint4 beyond its 2.09 rad limit
+    rpy = [math.atan2(T[2, 1], T[2, 2]), -math.asin(T[2, 0]), math.atan2(T[1, 0], T[0, 0])]
+    assert main(["solve", str(MODELS / "srs7.urdf"), "--lock", "joint3=0", "--xyz",
+                 *map(str, T[:3, 3]), "--rpy", *map(str, rpy)]) == 1
+    text = "".join(capsys.readouterr())
+    assert "joint4 (q[2])" in text and "q3 (" not in text, text

@@ -153,7 +153,7 @@ def test_the_limits_message_states_each_fact_once(hsr):
     r = hsr.ik(T)
     assert r.reason is offsetik.Reason.OUTSIDE_LIMITS
     msg = r.message()
-    assert msg.startswith("solutions exist but violate the joint limits: the nearest violates q3 (joint3) by")
+    assert msg.startswith("solutions exist but violate the joint limits: the nearest violates joint3 (q[2]) by")
     assert msg.count("limits") == 1 and msg.count("violate") == 2 and "outside joint limits" not in msg
     far = T.copy()
     far[:3, 3] = (3.0, 0.0, 0.5)

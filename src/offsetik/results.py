@@ -56,7 +56,7 @@ class IKResult:
         Why the solve ended this way.
     detail : str
         Facts behind ``reason``, not repeating it (``"short by 0.12 m (best residual …)"``,
-        ``"the nearest violates q3 (joint3) by 0.05 rad"``), empty when there is nothing to add.
+        ``"the nearest violates joint3 (q[2]) by 0.05 rad"``), empty when there is nothing to add.
     singular : bool
         True when the solution sits on a singularity (e.g. the wrist axes 4 and 6 aligned):
         it is one representative of a family of solutions.
@@ -105,7 +105,7 @@ class IKResult:
 
     def message(self) -> str:
         """One line: the reason, then its detail (``"solutions exist but violate the joint
-        limits: the nearest violates q3 (joint3) by 0.05 rad"``).  A pose a complete search
+        limits: the nearest violates joint3 (q[2]) by 0.05 rad"``).  A pose a complete search
         found no configuration for is said to be out of reach, whatever the reason's code."""
         if self.reason is Reason.NO_SOLUTION and self.complete:
             return (f"{Reason.OUT_OF_REACH.value}: no configuration reaches this position and "

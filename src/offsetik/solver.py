@@ -373,7 +373,9 @@ class Solver:
                                      f"max_iter, or loosen tol")
         if kind == _OUTSIDE_LIMITS:
             which = "the nearest solution found" if self._numeric else "the nearest"
-            return Reason.OUTSIDE_LIMITS, (f"{which} violates q{joint + 1} ({self.arm.joint_names[joint]}) "
+            # the joint by its name and its place in q (0-based, as the user indexes q): with
+            # joints locked, "q4 (panda_joint5)" read as the 4th joint of the URDF
+            return Reason.OUTSIDE_LIMITS, (f"{which} violates {self.arm.joint_names[joint]} (q[{joint}]) "
                                            f"by {violation:.6g} rad")
         if kind == _BEST_EFFORT:
             return Reason.BEST_EFFORT, _reach_detail(excess, pe, oe)
