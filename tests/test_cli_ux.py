@@ -69,6 +69,9 @@ def test_a_misspelt_link_and_robot_get_the_nearest_name(capsys):
     assert "did you mean 'tool0'?" in err and "link6" in err  # the list of links stays
     assert main(["info", "ur55"]) == 1
     assert "did you mean 'ur5'?" in capsys.readouterr().err
+    assert main(["info", "ur5", "--lock", "shoulder_pan=0"]) == 1  # a joint too
+    err = capsys.readouterr().err
+    assert "did you mean 'shoulder_pan_joint'?" in err and "wrist_3_joint" in err
     with pytest.raises(offsetik.LinkNotFoundError, match="did you mean 'tool0'"):
         offsetik.load("ur5", tip="tool_0")
 

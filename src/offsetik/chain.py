@@ -12,6 +12,7 @@ import math
 import numbers
 from dataclasses import dataclass
 
+from .caller import did_you_mean
 from .errors import ChainError, InvalidInputError, URDFParseError, UnsupportedJointError
 from .urdf import MAX_ANGLE, UrdfTree, chain_between, default_tip
 
@@ -142,7 +143,8 @@ def _lock_values(tree, chain, base: str, tip: str, locked: dict) -> dict:
     for name, value in locked.items():
         listed = ", ".join(on_chain) or "-"
         if name not in known:
-            raise ChainError(f"cannot lock joint {name!r}: the URDF has no such joint; the chain "
+            raise ChainError(f"cannot lock joint {name!r}: the URDF has no such joint"
+                             f"{did_you_mean(str(name), on_chain or known)}; the chain "
                              f"{base!r} -> {tip!r} has {listed}")
         if name not in on_chain:
             why = "it is fixed" if not known[name].movable else "it is not on the chain"
