@@ -93,6 +93,24 @@ def test_warnings_are_one_line_without_the_source_line(tmp_path):
     assert not any("sys.exit" in ln or ln.startswith(" ") for ln in lines), proc.stderr
 
 
+def test_a_missing_mesh_warning_is_one_line_and_names_the_option(tmp_path):
+    """``offsetik view`` of a URDF whose ``package://`` mesh is nowhere: the MeshNotFoundWarning
+    is one ``offsetik view: warning:`` line (no source line), naming --package-dir."""
+    text = serial_urdf(["revolute"] * 6, name="ghost").replace(
+        '<link name="link2"/>',
+        '<link name="link2"><visual><geometry>'
+        '<mesh filename="package://ghost_pkg/meshes/link2.stl"/></geometry></visual></link>')
+    urdf = tmp_path / "ghost.urdf"
+    urdf.write_text(text)
+    proc = run("view", urdf, "--once")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    warned = [ln for ln in lines if "warning:" in ln]
+    assert len(warned) == 1 and warned[0].startswith("offsetik view: warning: "), proc.stderr
+    assert "package://ghost_pkg/meshes/link2.stl" in warned[0] and "--package-dir" in warned[0]
+    assert not any("sys.exit" in ln or ln.startswith(" ") for ln in lines), proc.stderr
+
+
 # ----------------------------------------------------------------------------- angles
 def test_rpy_in_degrees_without_deg_is_refused_not_taken_as_radians(capsys):
     assert main(["solve", "hsr_br606", "--xyz", "0.9", "-0.2", "0.9", "--rpy", "180", "0", "0"]) == 1

@@ -211,3 +211,38 @@ def test_installed_console_script(installed):
     info = json.loads(proc.stdout)
     assert len(info["joints"]) == 6
     assert Path(info["urdf"]).resolve().is_relative_to((py.parent.parent).resolve())
+
+
+@pytest.mark.slow
+def test_a_type_checker_sees_the_installed_wheels_types(installed, tmp_path):
+    """PEP 561 as a user meets it: mypy, pointed at the fresh venv's Python (no MYPYPATH, no
+    source checkout), finds offsetik in its site-packages through ``py.typed`` and the
+    kernel's ``_core.pyi`` installed beside the module, and knows what the calls return."""
+    pytest.importorskip("mypy", reason="mypy is in the test extra: pip install -e '.[test]'")
+    py, site_new, _, _ = installed
+    example = tmp_path / "user_code.py"
+    example.write_text(textwrap.dedent(
+        """
+        import numpy as np
+        import offsetik
+        import offsetik._core as core
+
+        arm = offsetik.load("ur5")
+        r = arm.ik(arm.fk(np.zeros(6)))
+        reveal_type(arm)
+        reveal_type(r)
+        reveal_type(core.Kernel)
+        offsetik.load(3)
+        """))
+    (tmp_path / "mypy.ini").write_text("[mypy]\nfollow_imports = silent\nincremental = False\n")
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "MYPYPATH")}
+    proc = subprocess.run([sys.executable, "-m", "mypy", "--config-file", str(tmp_path / "mypy.ini"),
+                           "--python-executable", str(py), "--cache-dir", str(tmp_path / "cache"),
+                           str(example)], capture_output=True, text=True, cwd=tmp_path, env=env,
+                          timeout=600)
+    out = proc.stdout + proc.stderr
+    assert "py.typed" not in out and "library stubs" not in out and "Cannot find" not in out, out
+    for name in ('"offsetik.model.Arm"', '"offsetik.results.IKResult"', "offsetik._core.Kernel"):
+        assert f"Revealed type is {name}" in out or name in out, out
+    assert 'Argument 1 to "load" has incompatible type "int"' in out, out
+    assert (site_new / "offsetik" / "py.typed").is_file() and (site_new / "offsetik" / "_core.pyi").is_file()
