@@ -145,7 +145,7 @@ def test_outside_limits_pose_names_the_joint(capsys):
     code = main(["solve", "hsr_br606", *pose_args(T)])
     out, _ = capsys.readouterr()
     assert code == 1
-    assert "q3 (joint3)" in out
+    assert "joint3 (q[2])" in out
 
 
 def test_urdf_path_and_ur5(capsys, ur5, tmp_path):

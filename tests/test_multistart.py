@@ -133,7 +133,7 @@ def test_limits_handling_as_on_the_analytic_path(deficient, tmp_path):
     assert all(not 0.9 <= s.q[0] <= 0.95 for s in deficient.ik_all(t))
     r = narrow.ik(t)
     assert not r.success and r.reason == Reason.OUTSIDE_LIMITS and not r.complete
-    assert "q1 (joint1)" in r.detail and np.isfinite(r.q).all()
+    assert "joint1 (q[0])" in r.detail and np.isfinite(r.q).all()
     q[0] = 0.92
     r = narrow.ik(deficient.fk(q))
     assert r.success and 0.9 <= r.q[0] <= 0.95

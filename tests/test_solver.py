@@ -575,7 +575,7 @@ def test_outside_limits_names_the_joint(hsr):
     r = hsr.ik(T)
     assert r.success is False
     assert r.reason is Reason.OUTSIDE_LIMITS
-    assert "q3" in r.detail and "joint3" in r.detail
+    assert "joint3 (q[2])" in r.detail
     y = float(r.detail.split(" by ")[1].split()[0])
     assert y == pytest.approx(viol, abs=1e-6)
     pe, oe = HSR_CHAIN.errors(r.q, T)
@@ -600,7 +600,7 @@ def test_q3_just_beyond_its_limit(hsr, q_deg):
     r = hsr.ik(T)
     assert r.success is False
     assert r.reason is Reason.OUTSIDE_LIMITS
-    assert "q3 (joint3)" in r.detail
+    assert "joint3 (q[2])" in r.detail
     assert float(r.detail.split(" by ")[1].split()[0]) == pytest.approx(1e-3, abs=1e-7)
     assert np.max(O.angle_diff(r.q, q)) < 1e-6  # the nearest solution is the generating q
     assert hsr.ik_all(T) == []
