@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
@@ -307,6 +308,34 @@ void test_log3(std::mt19937_64& rng) {
     }
     const Vec3 z = log3(identity3());
     check(z[0] == 0.0 && z[1] == 0.0 && z[2] == 0.0, "log3(I) = 0 exactly");
+}
+
+// fmod_pos is std::fmod bit for bit (the angle wraps use it): random angles of every size,
+// the edges ±b, ±2b and their neighbours, zeros, infinities and NaN.
+void test_fmod_pos() {
+    std::mt19937_64 rng(7);  // its own stream: the other tests' samples stay as they were
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::uniform_real_distribution<double> e(-20.0, 20.0);
+    auto same = [](double x, double y) {
+        return (std::isnan(x) && std::isnan(y)) || std::memcmp(&x, &y, sizeof(double)) == 0;
+    };
+    int bad = 0;
+    long tried = 0;
+    const double bs[3] = {kTwoPi, kPi, 1.0};
+    for (double b : bs) {
+        std::vector<double> xs = {0.0, -0.0, b, -b, 2 * b, -2 * b, INFINITY, -INFINITY, NAN};
+        for (double x : {b, 2 * b})
+            for (double d : {x, -x}) {
+                xs.push_back(std::nextafter(d, 0.0));
+                xs.push_back(std::nextafter(d, d * 2));
+            }
+        for (int i = 0; i < 200000; ++i) xs.push_back(u(rng) * std::pow(10.0, e(rng) / 4.0) * b);
+        for (double a : xs) {
+            ++tried;
+            if (!same(fmod_pos(a, b), std::fmod(a, b))) ++bad;
+        }
+    }
+    check(bad == 0, "fmod_pos equals std::fmod bit for bit", fmt("%d of %ld differ", bad, tried));
 }
 
 void test_lu_solve6(std::mt19937_64& rng) {
@@ -982,6 +1011,7 @@ int main() {
         test_jacobian(arm, rng);
         test_log3(rng);
         test_lu_solve6(rng);
+        test_fmod_pos();
         test_sigma_min6(rng);
         test_newton(arm, rng);
         test_solve_pose(m, rng);

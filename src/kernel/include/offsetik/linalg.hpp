@@ -82,15 +82,28 @@ inline Mat3 exp3(const Vec3& v) {
             -y + 0.5 * x * z,           x + 0.5 * y * z,             1.0 - 0.5 * (x * x + y * y)};
 }
 
+// std::fmod(a, b) for b > 0, bit for bit, without the library call for |a| < 2b (the
+// common case of an angle): there a − b and a + b are exact (Sterbenz), and fmod(−b, b)
+// is −0.
+inline double fmod_pos(double a, double b) {
+    const double x = std::fabs(a);
+    if (x < b) return a;
+    if (x < 2.0 * b) {
+        if (a == -b) return -0.0;
+        return a > 0.0 ? a - b : a + b;
+    }
+    return std::fmod(a, b);
+}
+
 // Angle wrapped into (−π, π].
 inline double wrap(double theta) {
-    double t = std::fmod(theta + kPi, kTwoPi);
+    double t = fmod_pos(theta + kPi, kTwoPi);
     if (t <= 0.0) t += kTwoPi;
     return t - kPi;
 }
 // Python's a % b for b > 0 (result in [0, b)).
 inline double pymod(double a, double b) {
-    double r = std::fmod(a, b);
+    double r = b > 0.0 ? fmod_pos(a, b) : std::fmod(a, b);
     if (r != 0.0 && (r < 0.0) != (b < 0.0)) r += b;
     return r;
 }
