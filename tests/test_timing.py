@@ -1,19 +1,23 @@
 """Timed trajectories (offsetik.timing): limits at every sample, the Cartesian path kept,
 rest at both ends, the optimum, refusals, files, plots, playback and the CLI.
 
-Every check is made here against an independent computation: the arm's FK of the samples
-against the analytic path, finite differences of the samples, toppra called directly on a
-fine grid (scripts/check_timing.py, run as a subprocess), the limits read from the URDF
-with yourdfpy's parse, and a seven-segment decoder for the viewer's readout.
+Every check is made here against an independent computation: the FK of tests/_oracle.py
+(numpy, the URDF read with the standard library) of the samples against the analytic path,
+finite differences of the samples, toppra called directly on a fine grid
+(scripts/check_timing.py, run as a subprocess), the limits read from the URDF with yourdfpy's
+parse, the CSV read back by numpy, the Jacobian's smallest singular value by the oracle for the
+default start, and a seven-segment decoder for the viewer's readout.
 """
 
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from dataclasses import replace
 
+import _oracle as O
 import numpy as np
 import pytest
 from conftest import REPO
@@ -62,8 +66,17 @@ def singular_line(ur5):
     return Tm, res
 
 
-def line_error(arm, q, T0, T1):
-    p = arm.fk_batch(q)[:, :3, 3]
+@pytest.fixture(scope="module")
+def chain(ur5):
+    """The UR5's FK by the oracle (tests/_oracle.py), not by offsetik."""
+    c = O.Chain.from_urdf(ur5.urdf_path, tip=ur5.tip, base=ur5.base)
+    q = ur5.random_q(5, rng=np.random.default_rng(3))
+    assert np.abs(c.fk(q) - np.stack([ur5.fk(x) for x in q])).max() < 1e-9  # the same chain
+    return c
+
+
+def line_error(chain, q, T0, T1):
+    p = chain.fk(q)[:, :3, 3]
     a, b = T0[:3, 3], T1[:3, 3]
     lam = np.clip((p - a) @ (b - a) / ((b - a) @ (b - a)), 0, 1)
     return np.linalg.norm(p - (a + lam[:, None] * (b - a)), axis=1)
@@ -71,26 +84,59 @@ def line_error(arm, q, T0, T1):
 
 # ----------------------------------------------------------------------------- the targets
 def test_random_paths_meet_the_targets_on_every_bundled_arm():
-    """scripts/check_timing.py (200 paths per arm by default; 4 here for CI time)."""
+    """scripts/check_timing.py (200 paths per arm by default; 4 here for CI time): limits at
+    every sample and, by finite differences of q, between them; qd and qdd integrate to q and
+    qd; the oracle's FK of every sample on the analytic line or arc; at rest at both ends; the
+    duration within 2 % of toppra's optimum on a fine grid."""
     out = subprocess.run([sys.executable, str(REPO / "scripts" / "check_timing.py"), "--paths", "4",
-                          "--json"], capture_output=True, text=True, timeout=600)
+                          "--seed", "7", "--json"], capture_output=True, text=True, timeout=900)
     assert out.returncode in (0, 1), out.stderr
     report = json.loads(out.stdout)
     assert set(report) == set(offsetik.bundled_robots())
     for name, r in report.items():
+        assert r["violations"] == [], name
+        assert r["paths"] == 4 and r["samples"] > 4 * 20, name
         assert r["velocity_excess"] <= SLACK and r["acceleration_excess"] <= SLACK, name
-        assert r["position_error_m"] <= 1e-6, name
-        assert r["end_velocity"] == 0.0, name
-        assert 1.0 <= r["duration_ratio_min"] and r["duration_ratio_max"] <= 1.02, name
+        assert r["fd_velocity_excess"] <= SLACK and r["fd_acceleration_excess"] <= SLACK, name
+        assert r["trapezoid_ratio"] <= 1 + SLACK, name
+        assert r["q_from_qd_rad"] <= 1e-4 and r["qd_from_qdd"] <= 1e-2, name
+        assert r["position_error_m"] <= 1e-6 and r["backtrack"] <= 1e-9, name
+        assert r["end_velocity"] == 0.0 and r["end_position_rad"] <= 1e-12, name
+        assert 0.995 <= r["duration_ratio_min"] and r["duration_ratio_max"] <= 1.02, name
     assert out.returncode == 0
 
 
-def test_line_samples_are_on_the_line_at_rest_at_both_ends(ur5, ur5_line):
+def test_check_timing_reports_a_violation():
+    """The check can fail: a trajectory whose samples are 1 % too fast is caught by the
+    velocity checks (at the samples and by finite differences) and by the optimum's."""
+    sys.path.insert(0, str(REPO / "scripts"))
+    import check_timing
+
+    arm = offsetik.load("ur5")
+    chain = check_timing.oracle_chain(arm)
+    spec, tr, _ = check_timing.random_path(arm, chain, np.random.default_rng(11))
+    tt = tr.timed(arm, dt=check_timing.DT)
+    good = check_timing.check_path(chain, spec, tr, tt)
+    assert good["velocity_excess"] <= SLACK and good["position_error_m"] <= 1e-6
+    k = 0.95  # the same samples 5 % sooner: velocities x1.053, accelerations x1.108
+    fast = replace(tt, t=tt.t * k, dt=tt.dt * k, qd=tt.qd / k, qdd=tt.qdd / k**2)
+    bad = check_timing.check_path(chain, spec, tr, fast)
+    assert bad["acceleration_excess"] > 0.05 and bad["fd_acceleration_excess"] > 0.05
+    if good["velocity_excess"] > -0.04:  # the path reaches a velocity limit
+        assert bad["velocity_excess"] > 0 and bad["fd_velocity_excess"] > 0
+    assert bad["position_error_m"] == good["position_error_m"]  # the same positions
+    off = replace(tt, q=tt.q + np.r_[0, 0, 0, 0, 0, 1e-5])  # wrist 3 turned by 10 µrad: on the path
+    assert check_timing.check_path(chain, spec, tr, off)["end_position_rad"] > 1e-6
+    bent = replace(tt, q=tt.q + np.r_[0, 0, 1e-5, 0, 0, 0])  # the elbow: off the path
+    assert check_timing.check_path(chain, spec, tr, bent)["position_error_m"] > 1e-6
+
+
+def test_line_samples_are_on_the_line_at_rest_at_both_ends(ur5, chain, ur5_line):
     T0, T1, res = ur5_line
     tt = res.timed(ur5, dt=0.002)
     assert_within_limits(tt)
-    assert line_error(ur5, tt.q, T0, T1).max() <= 1e-6
-    R = ur5.fk_batch(tt.q)[:, :3, :3]
+    assert line_error(chain, tt.q, T0, T1).max() <= 1e-6
+    R = chain.fk(tt.q)[:, :3, :3]
     cos = (np.einsum("ij,nij->n", T0[:3, :3], R) - 1) / 2
     assert np.arccos(np.clip(cos, -1, 1)).max() <= 1e-6
     assert np.all(tt.qd[0] == 0) and np.all(tt.qd[-1] == 0)
@@ -157,27 +203,64 @@ def test_duration_is_within_two_percent_of_toppras_optimum_on_a_fine_grid(ur5, u
     assert optimum * 0.995 <= tt.duration <= 1.02 * optimum
 
 
-def test_a_line_near_a_wrist_singularity_slows_down_there(ur5, singular_line):
+def test_a_line_near_a_wrist_singularity_slows_down_there(ur5, chain, singular_line):
+    """Issue 21's second target: the line is solved, timed within every limit, stays on the
+    line, and the tool slows near the singularity; at a constant tool speed, even the average
+    one of the timed trajectory, the joints would have to exceed their velocity limits."""
     Tm, res = singular_line
     tt = res.timed(ur5, dt=0.002)
     assert_within_limits(tt)
-    p = ur5.fk_batch(tt.q)[:, :3, 3]
-    speed = np.linalg.norm(np.diff(p, axis=0), axis=1) / tt.dt  # tool speed by FK
+    p = chain.fk(tt.q)[:, :3, 3]
+    speed = np.linalg.norm(np.diff(p, axis=0), axis=1) / tt.dt  # tool speed by the oracle's FK
     k = int(np.argmin(np.abs(tt.q[:, 4])))
     assert abs(tt.q[k, 4]) < 0.02
     assert np.linalg.norm(p[k] - Tm[:3, 3]) < 0.02  # the nearest point is where it was put
     assert speed[min(k, len(speed) - 1)] < 0.1 * speed.max()
-    assert line_error(ur5, tt.q, *[Tm + np.r_[0, d, 0, 0][:, None] * np.eye(4)[3] for d in (-0.1, 0.1)]).max() < 1e-6
+    ends = [Tm + np.r_[0, d, 0, 0][:, None] * np.eye(4)[3] for d in (-0.1, 0.1)]
+    assert line_error(chain, tt.q, *ends).max() < 1e-6
+    # joint rates per metre of tool motion along the solved path (finite differences of its
+    # configurations over the oracle's tool positions), times the average tool speed
+    P = chain.fk(res.q)[:, :3, 3]
+    dq_ds = np.abs(np.diff(res.q, axis=0)) / np.linalg.norm(np.diff(P, axis=0), axis=1)[:, None]
+    average = 0.2 / tt.duration  # m/s
+    need = dq_ds * average / tt.velocity_limit
+    assert need.max() > 1.5  # a constant speed would break a velocity limit by half ...
+    worst = int(np.argmax(need.max(axis=1)))
+    assert np.abs(P[worst] - Tm[:3, 3]).max() < 0.02  # ... at the singularity
+    assert (np.abs(tt.qd) / tt.velocity_limit).max() > 0.99  # the timed one runs at the limit
 
 
-def test_corners_are_stops_and_are_not_rounded(ur5):
+def test_the_readme_plot_is_the_demo_scripts(chain, tmp_path):
+    """docs/timing.png is drawn by scripts/timing_demo.py; the README's caption gives the tool
+    speeds it prints, checked here by the oracle's FK of the trajectory it saves."""
+    pytest.importorskip("matplotlib")
+    png, csv = tmp_path / "t.png", tmp_path / "t.csv"
+    out = subprocess.run([sys.executable, str(REPO / "scripts" / "timing_demo.py"), "--out", str(png),
+                          "--csv", str(csv)], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    readme = (REPO / "README.md").read_text(encoding="utf-8")
+    m = re.search(r"!\[A UR5 line passing 0\.02 rad from the wrist singularity: the tool slows from "
+                  r"([\d.]+) to ([\d.]+) m/s there, wrist 3 at its velocity limit\]\(docs/timing\.png\)", readme)
+    assert m, "the README's timing picture and its caption"
+    assert (REPO / "docs" / "timing.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    tt = TimedTrajectory.load(csv)
+    p = chain.fk(tt.q)[:, :3, 3]
+    speed = np.linalg.norm(np.diff(p, axis=0), axis=1) / tt.dt
+    k = min(int(np.argmin(np.abs(tt.q[:, 4]))), len(speed) - 1)
+    assert f"{speed.max():.2f}" == m.group(1) and f"{speed[k]:.3f}" == m.group(2)
+    assert np.abs(tt.qd[:, 5]).max() >= 0.99 * tt.velocity_limit[5]  # wrist 3 at its limit (1 %)
+    assert f"{speed.max():.3f} m/s at most, {speed[k]:.3f} m/s" in out.stdout
+
+
+def test_corners_are_stops_and_are_not_rounded(ur5, chain):
     q0 = np.radians([-137.0, 43.5, -76.2, -62.7, -131.0, 91.1])
     T0 = ur5.fk(q0)
     res = ur5.track(paths.rectangle(T0, 0.1, 0.1, 50), q0)
     assert res.all_solved
     tt = res.timed(ur5, dt=0.002)
     assert_within_limits(tt)
-    p = ur5.fk_batch(tt.q)[:, :3, 3]
+    p = chain.fk(tt.q)[:, :3, 3]
     corners = res.poses[[0, 49, 99, 149], :3, 3]
     for c in corners:
         k = int(np.argmin(np.linalg.norm(p - c, axis=1)))
@@ -200,10 +283,10 @@ def test_jerk_limits_hold_on_the_sampled_accelerations(ur5, ur5_line):
     assert np.abs(np.diff(plain.qdd, axis=0)).max() / plain.dt > 40.0  # the limit did something
 
 
-def test_tool_speed_limits_hold_by_fk(ur5, ur5_line):
+def test_tool_speed_limits_hold_by_fk(ur5, chain, ur5_line):
     _, _, res = ur5_line
     tt = res.timed(ur5, tool_speed=0.05, tool_angular_speed=0.3, dt=0.004)
-    T = ur5.fk_batch(tt.q)
+    T = chain.fk(tt.q)
     v = np.linalg.norm(np.diff(T[:, :3, 3], axis=0), axis=1) / tt.dt
     assert v.max() <= 0.05 * (1 + SLACK)
     assert v.max() > 0.045  # and it is used: the line runs at the tool limit
@@ -228,6 +311,33 @@ def test_unsolved_points_and_branch_changes_are_refused_naming_the_point(ur5, ur
     with pytest.raises(TimingError) as exc:
         out.timed(ur5)
     assert exc.value.point == int(out.failed[0])
+
+
+#: a UR5 configuration 6e-4 from the shoulder singularity (smallest singular value of J)
+Q_FOLD = np.array([-1.15620487025602, -0.9272208988728359, -1.0861538727578952, 3.263300115028766,
+                   0.3665870734448742, -6.141283269831349])
+
+
+def test_a_path_whose_solutions_fold_at_a_singularity_is_refused_naming_the_point(ur5, chain):
+    """A line starting at a near-singular configuration: the tracker's first step turns the
+    joints by 0.37 rad for 2.3 mm of tool motion (not a restart), and no smooth joint motion
+    between the solved points follows the line there; it is refused, naming point 0, rather
+    than timed off the path.  The same line from 2 cm further on is timed on the path."""
+    J, _ = chain.jacobian(Q_FOLD[None])
+    assert np.linalg.svd(J[0], compute_uv=False)[-1] < 1e-3  # near a singularity (the oracle)
+    T0 = ur5.fk(Q_FOLD)
+    T1 = T0.copy()
+    T1[:3, 3] += [-0.0385, 0.1693, -0.0970]
+    res = ur5.track(paths.line(T0, T1, 77, orientation="hold"), Q_FOLD)
+    assert res.all_solved and not res.restarted.any()
+    with pytest.raises(TimingError, match="near point 0") as exc:
+        res.timed(ur5, dt=0.002)
+    assert exc.value.point == 0 and "singularity" in str(exc.value)
+    later = ur5.track(res.poses[8:], res.q[8])  # 2 cm along the line
+    assert later.all_solved and not later.restarted.any()
+    tt = later.timed(ur5, dt=0.002)
+    assert_within_limits(tt)
+    assert line_error(chain, tt.q, res.poses[8], T1).max() <= 1e-6
 
 
 def test_bad_options_are_named(ur5, ur5_line):
@@ -293,6 +403,16 @@ def test_csv_header_names_joints_and_units(ur5, ur5_line, tmp_path):
     assert header == ["t [s]", *[f"q.{n} [rad]" for n in names], *[f"qd.{n} [rad/s]" for n in names],
                       *[f"qdd.{n} [rad/s^2]" for n in names]]
     assert any(line.startswith("# velocity_limit [rad/s]:") for line in text)
+
+
+def test_csv_values_are_the_samples_read_by_numpy(ur5, ur5_line, tmp_path):
+    """The CSV's numbers, read by numpy (not TimedTrajectory.load), are the samples exactly."""
+    _, _, res = ur5_line
+    tt = res.timed(ur5, dt=0.004, jerk=60.0)
+    data = np.loadtxt(tt.save(tmp_path / "t.csv"), delimiter=",", comments="#", skiprows=1 + sum(
+        1 for line in (tmp_path / "t.csv").read_text().splitlines() if line.startswith("#")))
+    np.testing.assert_array_equal(data, np.column_stack([tt.t, tt.q, tt.qd, tt.qdd]))
+    np.testing.assert_allclose(data[:, 0], np.arange(len(tt)) * 0.004, rtol=0, atol=1e-14)
 
 
 def test_bad_files_are_named(tmp_path):
@@ -414,11 +534,30 @@ def test_track_timed_refuses_an_unsolved_path_naming_the_point(tmp_path, capsys)
     assert main(["track", "ur5", "--path", "line", "--timed", "--out", str(tmp_path / "t.txt")]) == 1
 
 
+def _sigma_min(chain, q, reach):
+    """The smallest singular value of the oracle's Jacobian, linear rows divided by ``reach``."""
+    J, _ = chain.jacobian(np.atleast_2d(q))
+    return np.linalg.svd(np.concatenate([J[:, :3] / reach, J[:, 3:]], axis=1), compute_uv=False)[:, -1]
+
+
 @pytest.mark.parametrize("robot", ["ur3", "ur5", "ur10", "hsr_br606"])
 def test_default_start_solves_the_readme_paths(robot, capsys):
+    """Without --q-start: every point of the README's paths solved, from a printed start that
+    is not the singular middle of the ranges but better conditioned (by the oracle's
+    Jacobian) than 80 % of random in-limit configurations."""
+    arm = offsetik.load(robot)
+    chain = O.Chain.from_urdf(arm.urdf_path, tip=arm.tip, base=arm.base)
+    reach = float(np.linalg.norm(chain.fk(np.zeros(6))[:3, 3]))
+    middle = 0.5 * (np.asarray(arm.lower) + np.asarray(arm.upper))
+    assert _sigma_min(chain, middle, reach)[0] < 1e-9  # why the middle is a bad default
+    random = _sigma_min(chain, arm.random_q(300, rng=np.random.default_rng(5)), reach)
     for extra in (["--path", "rectangle"], ["--path", "rectangle", "--size", "0.3", "0.2", "--plane", "yz"],
                   ["--path", "line"], ["--path", "circle"]):
         rc = main(["track", robot, *extra, "--json"])
         doc = json.loads(capsys.readouterr().out)
         assert rc == 0 and doc["summary"]["failed"] == 0, (robot, extra)
         assert "best-conditioned" in doc["start"]
+        q = np.array(re.search(r"q_start ((?:\S+ ){5}\S+):", doc["start"]).group(1).split(), float)
+        assert np.all(q >= arm.lower) and np.all(q <= arm.upper)
+        sigma = _sigma_min(chain, q, reach)[0]
+        assert sigma > 1e-2 and np.mean(random < sigma) >= 0.8, (robot, extra, sigma)

@@ -41,7 +41,11 @@ time-optimal profile), then slowed the same way until the sampled jerk
 not jerk-time-optimal, but every sample is within every limit.
 
 A path with an unsolved point, or one that restarts (changes branch) at a point, is refused
-with a :class:`~offsetik.errors.TimingError` naming the point.
+with a :class:`~offsetik.errors.TimingError` naming the point; so is a path whose joint spline
+still strays more than 1 µm (10 × TIMING_PATH_TOL) from the Cartesian path after the points
+are added: there the solved configurations jump (the solutions fold near a singularity, in
+steps too small for the tracker to call a restart) and no smooth joint motion between them
+follows the path.
 """
 
 from __future__ import annotations
@@ -63,6 +67,9 @@ _INSTALL = 'pip install "offsetik[timing]"'
 _SLACK = 1e-9
 #: rounds of slowing down before giving up (each one at least reaches the worst sample)
 _MAX_ROUNDS = 60
+#: a stretch whose joint spline still strays from the Cartesian path by more than this many
+#: times TIMING_PATH_TOL after the refinement is refused (10 × 0.1 µm = 1 µm, issue 21's bound)
+_REFUSE = 10
 
 
 # ============================================================================ limits
@@ -341,40 +348,61 @@ class _Stretch:
         return s, (s1 - s0) / w, (sd1 - sd0) / w
 
 
+def _reference(P):
+    """The Cartesian path of a stretch: a cubic spline of the tool positions in their own arc
+    length (good to O(h⁴) on smooth paths) and that arc length at the points, or None when the
+    tool stands still somewhere (nothing to compare with)."""
+    from scipy.interpolate import CubicSpline
+
+    c = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P[:, :3, 3], axis=0), axis=1))])
+    if not np.all(np.diff(c) > 0):
+        return None, c
+    return CubicSpline(c, P[:, :3, 3]), c
+
+
+def _deviation(arm, st, ref, c, at=(0.5,)) -> np.ndarray:
+    """Per interval between points: the largest distance (m) of the FK of the joint spline at
+    the fractions ``at`` of the interval (in s) from the Cartesian path near that interval."""
+    frac = np.linspace(0.0, 1.0, 17)
+    curve = ref(c[:-1, None] + frac[None, :] * np.diff(c)[:, None])  # (N-1, 17, 3)
+    a, b = curve[:, :-1], curve[:, 1:]  # distance from the polyline through them
+    ab = b - a
+    worst = np.zeros(len(c) - 1)
+    for f in at:
+        q = st.spline(st.s_way[:-1] + f * np.diff(st.s_way))
+        p = arm.fk_batch(q)[:, :3, 3]
+        lam = np.clip(np.einsum("nki,nki->nk", p[:, None] - a, ab)
+                      / np.maximum(np.einsum("nki,nki->nk", ab, ab), 1e-300), 0.0, 1.0)
+        off = np.linalg.norm(a + lam[..., None] * ab - p[:, None], axis=2).min(axis=1)
+        worst = np.maximum(worst, off)
+    return worst
+
+
 def _refined(arm, Q, P, first, tol):
     """The stretch's spline, with points added where it leaves the Cartesian path.
 
     Where the FK of the spline's midpoint between two points is more than
-    TIMING_PATH_TOL from the Cartesian path (a cubic spline of the tool positions in their
-    own arc length, good to O(h⁴) on smooth paths), the midpoint's pose (that position,
-    the orientation halfway by SLERP) is solved by ``arm.ik`` nearest the spline's
-    configuration and added, up to TIMING_REFINE_ROUNDS times."""
-    from scipy.interpolate import CubicSpline
-
+    TIMING_PATH_TOL from the Cartesian path (:func:`_reference`), the midpoint's pose (that
+    position, the orientation halfway by SLERP) is solved by ``arm.ik`` nearest the spline's
+    configuration and added, up to TIMING_REFINE_ROUNDS times.  A stretch whose spline is
+    then still farther than ``_REFUSE`` times TIMING_PATH_TOL from the Cartesian path (at a
+    quarter, half or three quarters of an interval) is refused, naming the path point: the
+    configurations jump there (the solutions fold near a singularity), so that no smooth
+    joint motion between them follows the path."""
     from . import config
     from .poses import geodesic
 
+    orig = np.arange(len(Q))  # the path point at or before each point of the stretch
     for _ in range(config.TIMING_REFINE_ROUNDS):
         st = _Stretch(Q, first)
-        if len(Q) < 3:
+        ref, c = _reference(P)
+        if len(Q) < 3 or ref is None:
             return st
-        c = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P[:, :3, 3], axis=0), axis=1))])
-        if not np.all(np.diff(c) > 0):
-            return st  # the tool stands still somewhere: nothing to compare with
-        ref = CubicSpline(c, P[:, :3, 3])
         q_mid = st.spline(0.5 * (st.s_way[:-1] + st.s_way[1:]))
-        p_mid = arm.fk_batch(q_mid)[:, :3, 3]
-        frac = np.linspace(0.0, 1.0, 17)
-        curve = ref(c[:-1, None] + frac[None, :] * np.diff(c)[:, None])  # (N-1, 17, 3)
-        a, b = curve[:, :-1], curve[:, 1:]  # distance from the polyline through them
-        ab = b - a
-        lam = np.clip(np.einsum("nki,nki->nk", p_mid[:, None] - a, ab)
-                      / np.maximum(np.einsum("nki,nki->nk", ab, ab), 1e-300), 0.0, 1.0)
-        off = np.linalg.norm(a + lam[..., None] * ab - p_mid[:, None], axis=2).min(axis=1)
-        bad = np.flatnonzero(off > config.TIMING_PATH_TOL)
+        bad = np.flatnonzero(_deviation(arm, st, ref, c) > config.TIMING_PATH_TOL)
         if not len(bad):
-            return st
-        newQ, newP, bad_set = [Q[0]], [P[0]], set(bad.tolist())
+            break
+        newQ, newP, newO, bad_set = [Q[0]], [P[0]], [orig[0]], set(bad.tolist())
         for i in range(len(Q) - 1):
             if i in bad_set:
                 T = np.eye(4)
@@ -385,12 +413,29 @@ def _refined(arm, Q, P, first, tol):
                 if r.success and max(np.abs(r.q - Q[i]).max(), np.abs(r.q - Q[i + 1]).max()) <= step:
                     newQ.append(r.q)
                     newP.append(T)
+                    newO.append(orig[i])
             newQ.append(Q[i + 1])
             newP.append(P[i + 1])
+            newO.append(orig[i + 1])
         if len(newQ) == len(Q):
-            return st
-        Q, P = np.array(newQ), np.array(newP)
-    return _Stretch(Q, first)
+            break
+        Q, P, orig = np.array(newQ), np.array(newP), np.array(newO)
+    st = _Stretch(Q, first)
+    ref, c = _reference(P)
+    if len(Q) < 3 or ref is None:
+        return st
+    dev = _deviation(arm, st, ref, c, at=(0.25, 0.5, 0.75))
+    if dev.max() > _REFUSE * config.TIMING_PATH_TOL:
+        i = int(np.argmax(dev))
+        k = first + int(orig[i])
+        raise TimingError(
+            f"the path cannot be timed near point {k}: the joints move "
+            f"{float(np.abs(Q[i + 1] - Q[i]).max()):.3g} rad for {float(c[i + 1] - c[i]):.3g} m of "
+            f"tool motion there and no smooth joint motion between the solved points keeps to "
+            f"the path (it strays {float(dev[i]):.2g} m, more than {_REFUSE * config.TIMING_PATH_TOL:.2g} m, "
+            "even with points added: the solutions fold near a singularity); start the path "
+            "away from the singularity, or refine the path there", point=k)
+    return st
 
 
 class _ToolSpeedConstraint:
@@ -465,8 +510,9 @@ def time_parameterize(result, arm, *, dt: float | None = None, velocity_scale: f
     Raises
     ------
     TimingError
-        A point of the path is unsolved or restarted (``.point`` names it), or the URDF has
-        no velocity limit for a joint.
+        A point of the path is unsolved or restarted, or the configurations jump near a point
+        so that no smooth joint motion keeps within 1 µm of the Cartesian path there
+        (``.point`` names it); or the URDF has no velocity limit for a joint.
     InvalidInputError
         A limit or ``dt`` is malformed.
     MissingDependencyError
