@@ -18,8 +18,9 @@ Figures (medians over many repetitions, in this process):
   how often a collision-free one exists when it does;
 * scenes of 10, 1,000 and 10,000 obstacles around the UR5 (the 10 near ones above, the rest
   2 to 50 m away: a hall of boxes, spheres, cylinders and capsules), read from a scene file
-  (JSON; the YAML read is timed too): ``Scene.load`` plus the first query (which builds the
-  obstacles' AABB tree), and the median of later queries of collision-free configurations,
+  (a JSON file and a YAML one, each read ``--load-reps`` times, alternately):
+  ``Scene.load`` plus the first query (which builds the obstacles' AABB tree), medians of
+  wall and CPU seconds, and the median of later queries of collision-free configurations,
   the scene sizes interleaved query by query, as a ratio to the 10-obstacle scene's.
 """
 
@@ -145,8 +146,9 @@ def hall(n: int, seed: int = 0) -> dict:
     return {"obstacles": items}
 
 
-def time_scale(arm, sizes, queries: int, reps: int = 5) -> dict:
-    """Load + first query, and the later collision-free queries, per scene size."""
+def time_scale(arm, sizes, queries: int, reps: int = 5, load_reps: int = 5) -> dict:
+    """Load + first query (JSON and YAML files, ``load_reps`` times each, alternately: medians,
+    wall and CPU seconds), and the later collision-free queries, per scene size."""
     import yaml
 
     arm.collides(np.zeros(6))  # the arm's own collision model: built once, before any scene
@@ -156,21 +158,32 @@ def time_scale(arm, sizes, queries: int, reps: int = 5) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         for n in sizes:
             doc = hall(n)
-            jpath, ypath = Path(tmp) / f"hall{n}.json", Path(tmp) / f"hall{n}.yaml"
-            jpath.write_text(json.dumps(doc))
-            ypath.write_text(yaml.safe_dump(doc, default_flow_style=None))
-            t0 = time.perf_counter()
-            scene = offsetik.Scene.load(jpath)
-            t1 = time.perf_counter()
-            arm.collides(Q[0], scene)  # builds the obstacles' tree
-            t2 = time.perf_counter()
-            t3 = time.perf_counter()
-            offsetik.Scene.load(ypath)
-            t4 = time.perf_counter()
-            scenes[n] = scene
-            out[n] = {"obstacles": len(scene), "json_bytes": jpath.stat().st_size,
-                      "load_s": t1 - t0, "first_query_s": t2 - t1, "load_first_s": t2 - t0,
-                      "yaml_load_s": t4 - t3}
+            files = {"json": Path(tmp) / f"hall{n}.json", "yaml": Path(tmp) / f"hall{n}.yaml"}
+            files["json"].write_text(json.dumps(doc))
+            files["yaml"].write_text(yaml.safe_dump(doc, default_flow_style=None))
+            runs = {f: {"load": [], "first": [], "cpu": []} for f in files}
+            for _ in range(load_reps):
+                for f, path in files.items():  # a new Scene each time: its tree is built again
+                    c0, t0 = time.process_time(), time.perf_counter()
+                    scene = offsetik.Scene.load(path)
+                    t1 = time.perf_counter()
+                    arm.collides(Q[0], scene)  # builds the obstacles' tree
+                    t2, c2 = time.perf_counter(), time.process_time()
+                    runs[f]["load"].append(t1 - t0)
+                    runs[f]["first"].append(t2 - t1)
+                    runs[f]["cpu"].append(c2 - c0)
+                    if f == "json":
+                        scenes[n] = scene
+            med = {f: {k: float(np.median(v)) for k, v in r.items()} for f, r in runs.items()}
+            out[n] = {"obstacles": len(scenes[n]), "json_bytes": files["json"].stat().st_size,
+                      "yaml_bytes": files["yaml"].stat().st_size, "load_reps": load_reps,
+                      "load_s": med["json"]["load"], "first_query_s": med["json"]["first"],
+                      "load_first_s": float(np.median(np.add(runs["json"]["load"], runs["json"]["first"]))),
+                      "load_first_cpu_s": med["json"]["cpu"],
+                      "yaml_load_s": med["yaml"]["load"], "yaml_first_query_s": med["yaml"]["first"],
+                      "yaml_load_first_s": float(np.median(np.add(runs["yaml"]["load"],
+                                                                  runs["yaml"]["first"]))),
+                      "yaml_load_first_cpu_s": med["yaml"]["cpu"]}
     times = {n: [] for n in sizes}
     for _ in range(reps):  # interleaved, so that the machine's drifts hit every size alike
         for q in Q:
@@ -196,11 +209,13 @@ def main(argv=None) -> int:
     parser.add_argument("--scale-queries", type=int, default=300,
                         help="collision-free configurations per scaling row (default 300)")
     parser.add_argument("--scale-only", action="store_true", help="only the scaling rows")
+    parser.add_argument("--load-reps", type=int, default=5,
+                        help="loads of each scene file per scaling row, medians (default 5)")
     args = parser.parse_args(argv)
     sizes = [int(v) for v in args.sizes.split(",")]
     ur5 = offsetik.load("ur5")
     if args.scale_only:
-        scale = time_scale(ur5, sizes, args.scale_queries)
+        scale = time_scale(ur5, sizes, args.scale_queries, load_reps=args.load_reps)
         if args.json:
             print(json.dumps({"scale": scale}, indent=2))
         else:
@@ -216,7 +231,7 @@ def main(argv=None) -> int:
         "ur5_ik_all": time_ik_all(ur5, scene, args.poses, 2),
         "hsr_ik_all": time_ik_all(hsr, demo, args.poses, 3),
         "hsr_demo": demo_figure(args.poses),
-        "scale": time_scale(ur5, sizes, args.scale_queries),
+        "scale": time_scale(ur5, sizes, args.scale_queries, load_reps=args.load_reps),
     }
     if args.json:
         print(json.dumps(out, indent=2))
@@ -244,12 +259,18 @@ def main(argv=None) -> int:
 
 
 def print_scale(scale: dict) -> None:
+    first = next(iter(scale))
     for n, r in scale.items():
         print(f"| UR5 among {n:,} obstacles: Scene.load (JSON, {r['json_bytes'] / 1e3:,.0f} kB) + first "
-              f"query / later collision-free query, median | {r['load_s']:.3f} s + "
-              f"{r['first_query_s']:.3f} s = {r['load_first_s']:.3f} s / {r['later_median_us']:.1f} us "
-              f"= {r['ratio_to_smallest']:.2f}x the {next(iter(scale)):,}-obstacle query "
-              f"(the same file in YAML: load {r['yaml_load_s']:.2f} s) |")
+              f"query, median of {r['load_reps']} / later collision-free query, median | "
+              f"{r['load_s']:.3f} s + {r['first_query_s']:.3f} s = {r['load_first_s']:.3f} s "
+              f"(CPU {r['load_first_cpu_s']:.3f} s) / {r['later_median_us']:.1f} us "
+              f"= {r['ratio_to_smallest']:.2f}x the {first:,}-obstacle query |")
+    for n, r in scale.items():
+        print(f"| UR5 among {n:,} obstacles: Scene.load (YAML, {r['yaml_bytes'] / 1e3:,.0f} kB) + first "
+              f"query, median of {r['load_reps']} | {r['yaml_load_s']:.3f} s + "
+              f"{r['yaml_first_query_s']:.3f} s = {r['yaml_load_first_s']:.3f} s "
+              f"(CPU {r['yaml_load_first_cpu_s']:.3f} s) |")
 
 
 if __name__ == "__main__":

@@ -56,10 +56,12 @@ def ctx(ur5, server):
     from offsetik.viewer import Viewer
 
     T0 = ur5.fk(Q0)
+    end = T0.copy()
+    end[2, 3] += 0.05
     v = Viewer(ur5, server=server)
     try:
         yield {"arm": ur5, "T0": T0, "P": np.stack([T0, T0, T0]), "Q": np.stack([Q0, Q0, Q0]),
-               "viewer": v}
+               "viewer": v, "track": ur5.track(paths.line(T0, end, 10), Q0)}
     finally:
         v.close()
 
@@ -143,6 +145,23 @@ ENTRY = {
     "view_trajectory": lambda c, g: offsetik.view_trajectory(c["arm"], g(c["Q"]), viewer=c["viewer"]),
 }
 
+# the time parameterisation's numbers (trajectory.py, timing.py: issue 21's files)
+_TIMED = {
+    "dt": 0.01, "velocity_scale": 0.5, "velocity": np.full(6, 1.0), "acceleration": np.full(6, 2.0),
+    "jerk": np.full(6, 20.0), "tool_speed": 0.5, "tool_angular_speed": 0.5,
+}
+TIMING_OPEN = ("the time parameterisation (offsetik.trajectory / offsetik.timing, issue 21's files) "
+               "does not pass these through offsetik.checks yet: strings, booleans and objects are "
+               "read as numbers, complex gives NumPy's ComplexWarning")
+for _arg, _good in _TIMED.items():
+    ENTRY[f"TrajectoryResult.timed ({_arg})"] = (
+        lambda c, g, a=_arg, x=_good: c["track"].timed(c["arm"], **{a: g(x)}))
+    ENTRY[f"timing.time_parameterize ({_arg})"] = (
+        lambda c, g, a=_arg, x=_good: offsetik.timing.time_parameterize(c["track"], c["arm"], **{a: g(x)}))
+#: the entry points that take a garbage dtype today, each failing the test below (strict):
+#: the mark is to go when they are fixed
+OPEN = {e: TIMING_OPEN for e in ENTRY if e.startswith(("TrajectoryResult.timed", "timing."))}
+
 
 def _stl():
     from offsetik.bundled import resolve_robot
@@ -150,7 +169,11 @@ def _stl():
     return resolve_robot("ur5")[0].parents[1] / "meshes" / "ur5" / "collision" / "base.stl"
 
 
-@pytest.mark.parametrize("entry", list(ENTRY))
+@pytest.mark.parametrize("entry", [
+    pytest.param(e, marks=pytest.mark.xfail(strict=True, reason=OPEN[e],
+                                               raises=(pytest.fail.Exception, Warning)))
+    if e in OPEN else e
+    for e in ENTRY])
 def test_every_entry_point_refuses_every_garbage_dtype(entry, ctx, tmp_path):
     c = dict(ctx, tmp=tmp_path)
     call = ENTRY[entry]
@@ -207,17 +230,31 @@ NO_ARRAYS = {
     "paths.load_poses": "a file path (its contents: test_paths)",
     "save_poses": "listed as paths.save_poses",
     "view_trajectory": "listed above",
+    "TrajectoryResult.summary": "no argument",
+    "TrajectoryResult.save": "a file path",
+    "TrajectoryResult.load": "a file path (its contents: test_trajectory)",
+    "TimedTrajectory.summary": "no argument",
+    "TimedTrajectory.save": "a file path",
+    "TimedTrajectory.to_ros": "no argument",
+    "TimedTrajectory.load": "a file path (its contents: test_timing)",
+    "TimedTrajectory.from_ros": "a ROS message as a dict (its values: test_timing)",
+    "TimedTrajectory.plot": "a file path and a title",
 }
 
 
 def _public():
     """Every public function and method of the API that could take an array."""
     names = set()
-    for cls, prefix in ((offsetik.Arm, "Arm"), (Scene, "Scene"), (offsetik.Viewer, "Viewer")):
+    for cls, prefix in ((offsetik.Arm, "Arm"), (Scene, "Scene"), (offsetik.Viewer, "Viewer"),
+                        (offsetik.TrajectoryResult, "TrajectoryResult"),
+                        (offsetik.TimedTrajectory, "TimedTrajectory")):
         for n, v in vars(cls).items():
             if not n.startswith("_") and (inspect.isfunction(v) or isinstance(v, classmethod)):
                 names.add(f"{prefix}.{n}")
-    for mod, prefix in ((paths, "paths"), (reach, "reach"), (batch_mod, "batch"), (wrist_mod, "wrist")):
+    from offsetik import timing
+
+    for mod, prefix in ((paths, "paths"), (reach, "reach"), (batch_mod, "batch"), (wrist_mod, "wrist"),
+                        (timing, "timing")):
         for n in mod.__all__:
             v = getattr(mod, n)
             if inspect.isfunction(v):

@@ -137,3 +137,81 @@ def test_plain_documents_never_take_pyyamls_constructor(monkeypatch):
                           default_flow_style=None)
     assert _same(load(text), yaml.safe_load(text))
     assert _same(load("- &p [1.5, 2]\n- *p\n"), [[1.5, 2], [1.5, 2]])
+
+
+# ----------------------------------------------------------------------------- the line reader
+def _lines_or_unusual(text: str):
+    """What the line reader makes of ``text``: ("value", v) or ("unusual",)."""
+    try:
+        return ("value", yamlfile._from_lines(text, yaml.CSafeLoader("")))
+    except yamlfile._Unusual:
+        return ("unusual",)
+
+
+def _pyyaml(text: str):
+    try:
+        return ("value", yaml.safe_load(text))
+    except yaml.YAMLError:
+        return ("error",)
+
+
+BLOCK = [
+    "a: 1\nb:\n  - x\n  - y\nc: null\n", "a:\n- 1\n- 2\nb: 3\n", "- - a\n  - b\n- - c\n",
+    "- a: 1\n  b: [1, 2]\n- {c: d}\n", "# head\na: 1  # one\n\n   \nb: 2\n", "a:\nb:\n", "a:\n  b:\n",
+    "a: 'q q'\nb: \"x y\"\n", "a: [1.0, -2, 0.5, -0.0]\nb: [1.0e+5, 1.0e5, 1e5, .5, 01]\n",
+    "a: [[1, 2], [3, 4]]\n", "1: a\nyes: b\n~: c\n2001-12-14: d\n", "a: 1\na: 2\n", "  a: 1\n  b: 2\n",
+    "a: 1\n  b: 2\n", "a: b\n  c\n", "- a\n  b\n", "- a\n -b\n", "a:\n    b: 1\n  c: 2\n",
+    "a: [1, 2\n", "a: [1, 2],\n", "a: [1], [2]\nb: [3]]\n", "a: [,]\n", "a: [1,]\n", "a: {b: 1, c: [2]}\n",
+    "a: {b: 1,}\n", "a: b: c\n", "a:b\n", "-a: 1\n", "- -1\n- - 1\n", "a: -\n", "-\n- \n-  x\n", "x\n",
+    "x\ny: 1\n", "a: 1\n---\nb: 2\n", "a: x---y\n", "a: ...\n", "%YAML 1.1\n--- a\n", "? a\n: b\n",
+    "a: #c\n  b: 1\n", "a: x#y\n", "a: 'x # y'\n", "a: [on, off, null, ~, True]\n", "a: 0x1F\nb: 012\n",
+    "a: [1.5, [2, 3]]\nb: [4]\n", "a:  \n  - 1\n", "a: b c  d\n", "a: [b c, d]\n", "- [a, 'b', \"c\"]\n",
+    "a: .inf\nb: -.inf\nc: .nan\n", "a: 1_000\nb: 1:30\n", "a:\n- b: 1\n  c: 2\nd: 3\n", "a:\n- b\nc\n",
+    "- a\n-\n  - b\n", "a: [1, 2] # c\n", "[1, 2]\n", "{a: 1}\n", "a: }\n", "a: ]\n", "a: [1 2]\n",
+]
+
+
+@pytest.mark.parametrize("text", BLOCK)
+def test_the_line_reader_reads_as_pyyaml_or_leaves_the_text(text):
+    """Never another value than PyYAML's: the same value, or the text left to the parser
+    (which then gives PyYAML's value or error)."""
+    got, ref = _lines_or_unusual(text), _pyyaml(text)
+    assert got == ("unusual",) or (ref[0] == "value" and _same(got[1], ref[1])), (text, got, ref)
+    try:
+        final = ("value", load(text))
+    except yaml.YAMLError:
+        final = ("error",)
+    assert final[0] == ref[0] and (ref[0] == "error" or _same(final[1], ref[1])), (text, final, ref)
+
+
+def test_the_line_reader_reads_the_common_files_itself():
+    """A scene as a user dumps it, the files offsetik ships: read without the parser."""
+    from pathlib import Path
+
+    scene = {"obstacles": [{"name": f"b{i}", "box": [0.1, 0.2, 0.3], "sphere": -0.0 if i else 1.0e-05,
+                            "pose": {"xyz": [i, 0.5, -1.25], "rpy": [0, 0, 0.5]}} for i in range(30)]}
+    texts = [yaml.safe_dump(scene, default_flow_style=style) for style in (None, False)]
+    root = Path(__file__).resolve().parents[1]
+    texts += [p.read_text() for p in sorted(root.glob("robots/**/*.yaml"))]
+    assert len(texts) > 2
+    for text in texts:
+        got = _lines_or_unusual(text)
+        assert got != ("unusual",), text[:200]
+        assert _same(got[1], yaml.safe_load(text))
+
+
+_EDITS = st.sampled_from([" ", "  ", "-", "- ", ":", ": ", "#", " #", "[", "]", "{", "}", ",", "\n",
+                          "'", '"', "---", "~", "1", ".5", "e+5", "x"])
+
+
+@settings(max_examples=400, deadline=None)
+@given(doc=documents, style=st.sampled_from([None, False]), data=st.data())
+def test_an_edited_document_is_read_as_pyyaml_reads_it_or_left_to_it(doc, style, data):
+    """Random edits of a dumped document (broken indentation, stray indicators, comments):
+    the line reader gives PyYAML's value or leaves the text, never another value."""
+    text = yaml.safe_dump(doc, default_flow_style=style)
+    for _ in range(data.draw(st.integers(1, 3))):
+        at = data.draw(st.integers(0, len(text)))
+        text = text[:at] + data.draw(_EDITS) + text[at:]
+    got, ref = _lines_or_unusual(text), _pyyaml(text)
+    assert got == ("unusual",) or (ref[0] == "value" and _same(got[1], ref[1])), (text, got, ref)

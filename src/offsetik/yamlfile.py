@@ -16,6 +16,14 @@ PyYAML's own constructor, so the values are PyYAML's ``safe_load``'s.  A documen
 what the loop does not handle (explicit tags, merge keys ``<<``, complex keys, several
 documents, a duplicate or undefined anchor) is read by PyYAML's composer and constructor
 instead, with the same bound measured on the node graph first.
+
+Before either, the common file — block mappings and sequences, one line per entry, leaves
+written plain, quoted without escapes or as one-line flow collections, comments — is read
+line by line (:func:`_from_lines`, 2-3× faster than the event loop: the C parser makes a
+Python object per event).  Anything else (anchors and aliases, tags, multi-line scalars,
+block scalars, document markers, tabs, a character it does not know) sends the text to the
+event loop, so the bound on aliases is kept; the scalars are resolved by the same
+PyYAML-table function as in the event loop.
 """
 
 from __future__ import annotations
@@ -66,6 +74,10 @@ def load(text: str, *, max_alias_nodes: int, error,
                      f"than the {max_alias_nodes} a file may ({limit_name}): write the values out")
 
     fast = getattr(yaml, "CSafeLoader", None)
+    try:
+        return _from_lines(text, (fast or yaml.SafeLoader)(""))
+    except _Unusual:
+        pass
     if fast is not None:
         try:
             return _from_events(fast(text), max_alias_nodes, error, too_many)
@@ -213,7 +225,6 @@ def _from_events(loader, limit: int, error, too_many):
 
 _NO_KEY = object()
 
-
 def _from_nodes(loader, limit: int, error, too_many):
     """PyYAML's composer and constructor, the node graph measured before anything is built
     (aliases share their node: the graph is small even when its expansion is not)."""
@@ -261,3 +272,239 @@ def _node_counts(root, error) -> tuple[int, int]:
             if id(c) not in size:
                 stack.append((c, False))
     return size[id(root)], len(size)
+
+
+# ------------------------------------------------------------------------- the line reader
+#: A plain scalar of the line reader: none of YAML's indicators, no ':' or '#', not "- ".
+_PLAIN = r"(?!-(?: |$))[A-Za-z0-9_.+\-/~](?:[A-Za-z0-9_.+\-/~ ]*[A-Za-z0-9_.+\-/~])?"
+#: A line: its indent, its "- " markers, a key (a plain scalar before ": " or a final ":"),
+#: the rest (document markers and directives are refused before).
+_KEY = r"[A-Za-z0-9_.+/~](?:[A-Za-z0-9_.+\-/~ ]*[A-Za-z0-9_.+\-/~])?"
+_LINES = re.compile(rf"^( *)((?:-(?: +|$))*)(?:({_KEY}):(?: +|$))?((?:.*\S)?) *$", re.MULTILINE)
+_PLAIN_RE = re.compile(rf"{_PLAIN}\Z")
+#: One token of a one-line flow collection: an indicator, ": ", a quoted or plain scalar.
+_FLOW = re.compile(r" *(?:([\[\]{},])|(:)(?= )|'([^']*)'|\"([^\"\\]*)\"|"
+                   rf"({_PLAIN}))")
+#: A number that JSON and PyYAML's resolver read as the same int or float.
+_NUMBER = r"-?(?:0|[1-9][0-9]*)(?:\.[0-9]+(?:[eE][-+][0-9]+)?)?"
+_NUMBERS = re.compile(rf"\[(?:{_NUMBER}(?:, {_NUMBER})*)?\]\Z")
+#: A character outside the numbers JSON and PyYAML's resolver read alike without an exponent
+#: (ints and decimal fractions: digits, '.', '-'), besides the flow sequences' own.
+_NOT_JSON_SAFE = re.compile(r"[^0-9.\-, \[\]]")
+_QUOTED = re.compile(r"'([^']*)'\Z|\"([^\"\\]*)\"\Z")
+_MAX_DEPTH = 100
+
+
+def _from_lines(text: str, loader):
+    """The document of ``text`` read line by line, or :class:`_Unusual` for what this reader
+    leaves to the event loop.
+
+    A line is an indent, "- " markers, a key with what follows its colon, or a value alone;
+    each marker and key is an entry at its column.  Entries at one column are the items of
+    one block collection (a sequence's markers, a mapping's keys); an entry deeper than a
+    marker or key without a value opens that value (a mapping's sequence may also stand at
+    the key's own column, as YAML allows); a shallower one closes the collections deeper
+    than it.  One pass, the containers built as the lines come."""
+    try:
+        cache, scalar = _scalars(loader)
+    finally:
+        loader.dispose()
+    if "\t" in text or "\r" in text or "&" in text or "*" in text or "!" in text or "|" in text \
+            or ">" in text or "\\" in text or "---" in text or "..." in text or "%" in text:
+        raise _Unusual("characters the line reader leaves to the parser")
+    from json import loads
+
+    cached = cache.get
+    if "#" in text:
+        lines = [_line(line) for line in text.split("\n")]
+    else:
+        lines = _LINES.findall(text)
+        if len(lines) != text.count("\n") + 1:  # a line it does not match: a marker, a directive
+            raise _Unusual("line")
+
+    def leaf(rest: str):
+        value = cached(rest, _NO_KEY)
+        if value is not _NO_KEY:
+            return value
+        if _PLAIN_RE.match(rest):
+            return scalar(rest)
+        c = rest[0]
+        if c == "[" and _NUMBERS.match(rest):  # numbers JSON and PyYAML read alike: read by C
+            return loads(rest)
+        if c in "[{":
+            return flow(rest)
+        q = _QUOTED.match(rest)
+        if q is None:
+            raise _Unusual("scalar")
+        return q.group(1) if q.group(1) is not None else q.group(2)
+
+    def flow(rest: str):
+        tokens, pos, n = [], 0, len(rest)
+        while pos < n:
+            t = _FLOW.match(rest, pos)
+            if t is None or t.end() == pos:
+                raise _Unusual("flow")
+            pos = t.end()
+            ind, colon, single, double, plain = t.groups()
+            if ind is not None or colon is not None:
+                tokens.append(ind or ":")
+            else:
+                value = (single if single is not None else double if double is not None
+                         else scalar(plain) if cached(plain, _NO_KEY) is _NO_KEY else cache[plain])
+                tokens.append((value,))
+        value, i = flow_node(tokens, 0, 0)
+        if i != len(tokens):
+            raise _Unusual("flow")
+        return value
+
+    def flow_node(tokens, i, depth):
+        if i >= len(tokens) or depth > _MAX_DEPTH:
+            raise _Unusual("flow")
+        t = tokens[i]
+        if type(t) is tuple:
+            return t[0], i + 1
+        if t not in "[{":
+            raise _Unusual("flow")
+        close = "]" if t == "[" else "}"
+        out: list | dict = [] if t == "[" else {}
+        i += 1
+        if i < len(tokens) and tokens[i] == close:
+            return out, i + 1
+        while True:
+            value, i = flow_node(tokens, i, depth + 1)
+            if close == "}":
+                if type(value) in (list, dict) or i >= len(tokens) or tokens[i] != ":":
+                    raise _Unusual("flow mapping")
+                out[value], i = flow_node(tokens, i + 1, depth + 1)
+            else:
+                out.append(value)
+            if i < len(tokens) and tokens[i] == ",":
+                i += 1
+            elif i < len(tokens) and tokens[i] == close:
+                return out, i + 1
+            else:
+                raise _Unusual("flow")
+
+    # frames: [column, container, is a mapping, a sequence at its mapping's column]
+    stack: list = []
+    top: list = [-2, None, None, False]
+    root = _NO_KEY
+    slot = None  # (column, container, index or key) of a marker or key waiting for its value
+    floor = -1  # after a value written on its line: no entry deeper than its key or marker
+    numbers: list = []  # (container, index or key, text): the lists of numbers, read at the end
+    later = numbers.append
+
+    def put(box, k, rest: str) -> None:
+        if rest[0] == "[":  # checked all at once at the end
+            later((box, k, rest))
+            box[k] = None
+        else:
+            box[k] = leaf(rest)
+
+    for indent, dashes, key, rest in lines:
+        if not (dashes or key or rest):
+            if indent:
+                raise _Unusual("line")
+            continue  # a blank line
+        col = len(indent)
+        if key and not dashes and slot is None and top[0] == col and top[2] is True:
+            box = top[1]  # the next key of the innermost mapping: the common line, directly
+            k = cached(key, _NO_KEY)
+            if k is _NO_KEY:
+                k = scalar(key)
+            if not rest:
+                box[k] = None
+                slot = (col, box, k)
+            elif rest[0] == "[":
+                later((box, k, rest))
+                box[k] = None
+            else:
+                box[k] = leaf(rest)
+            floor = col if rest else -1
+            continue
+        if dashes:
+            entries = [(col + i, True) for i, c in enumerate(dashes) if c == "-"]
+            col += len(dashes)
+            entries.append((col, False if key else None if rest else _NO_KEY))
+        else:
+            entries = ((col, False if key else None),)
+        for c, dash in entries:
+            if dash is _NO_KEY:
+                break  # markers alone
+            if slot is not None and (c > slot[0] or (c == slot[0] and dash and type(slot[1]) is dict)):
+                if dash is None:  # the value alone, on the next line
+                    put(slot[1], slot[2], rest)
+                    floor, slot = slot[0], None
+                    continue
+                box: list | dict = [] if dash else {}
+                slot[1][slot[2]] = box
+                top = [c, box, not dash, c == slot[0]]
+                stack.append(top)
+                slot = None
+            elif root is _NO_KEY:
+                if dash is None:
+                    root = leaf(rest)
+                    top = [-1, None, None, False]  # nothing may follow
+                    stack.append(top)
+                    continue
+                root = [] if dash else {}
+                top = [c, root, not dash, False]
+                stack.append(top)
+            elif top[0] == c and top[2] is not dash and dash is not None and not (floor >= 0 and c > floor):
+                slot = None  # the next item of the innermost collection: the common case
+            else:
+                slot = None
+                if c > floor >= 0 or c > top[0] or dash is None:
+                    raise _Unusual("indentation")
+                while stack and (stack[-1][0] > c or (stack[-1][3] and not dash and stack[-1][0] == c)):
+                    stack.pop()
+                if not stack or stack[-1][0] != c or stack[-1][2] is dash:
+                    raise _Unusual("indentation")
+                top = stack[-1]
+            floor = -1
+            box = top[1]
+            if dash:
+                box.append(None)
+                slot = (c, box, len(box) - 1)
+            else:
+                k = cached(key, _NO_KEY)
+                if k is _NO_KEY:
+                    k = scalar(key)
+                if rest:
+                    put(box, k, rest)
+                    floor = c
+                else:
+                    box[k] = None
+                    slot = (c, box, k)
+    if numbers:  # flow sequences: those of numbers JSON reads as PyYAML does, read by C at once
+        joined = ",".join([t for _, _, t in numbers])
+        values = None
+        # flat lists of digits, '.', '-' (JSON numbers are then PyYAML's), one per leaf
+        if not _NOT_JSON_SAFE.search(joined) and joined.count("[") == len(numbers) \
+                and all(t.count("]") == 1 and t[-1] == "]" for _, _, t in numbers):
+            try:
+                values = loads(f"[{joined}]")
+            except ValueError:
+                pass
+        if values is None or len(values) != len(numbers):
+            values = [loads(t) if _NUMBERS.match(t) else flow(t) for _, _, t in numbers]
+        for (box, k, _), value in zip(numbers, values):
+            box[k] = value
+    return None if root is _NO_KEY else root
+
+
+def _line(line: str) -> tuple:
+    """(indent, markers, key, rest) of one line with a comment, as ``_LINES`` finds them."""
+    k = line.find("#")
+    if k >= 0:
+        if not line[:k] or line[:k].isspace():
+            return ("", "", "", "")  # a comment line
+        if "'" in line or '"' in line or line[k - 1] != " ":
+            raise _Unusual("comment")
+        line = line[:k]
+        if not line or line.isspace():
+            return ("", "", "", "")
+    m = _LINES.match(line)
+    if m is None or m.end() != len(line):
+        raise _Unusual("line")
+    return m.groups("")
