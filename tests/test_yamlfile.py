@@ -215,3 +215,20 @@ def test_an_edited_document_is_read_as_pyyaml_reads_it_or_left_to_it(doc, style,
         text = text[:at] + data.draw(_EDITS) + text[at:]
     got, ref = _lines_or_unusual(text), _pyyaml(text)
     assert got == ("unusual",) or (ref[0] == "value" and _same(got[1], ref[1])), (text, got, ref)
+
+
+def test_the_collector_is_paused_only_while_a_file_is_read():
+    """gc_paused restores the collector as it was, after a document and after a refusal."""
+    import gc
+
+    assert gc.isenabled()
+    assert load("a: [1, 2]\n") == {"a": [1, 2]} and gc.isenabled()
+    with pytest.raises(Refused):
+        load(_bomb(12))
+    assert gc.isenabled()
+    gc.disable()
+    try:
+        load("a: 1\n")
+        assert not gc.isenabled()  # left off by whoever turned it off
+    finally:
+        gc.enable()

@@ -116,15 +116,18 @@ class _Obstacles:
         W = np.einsum("ij,njk->nik", world_base, np.stack([o.pose for o in obstacles]))
         R = np.ascontiguousarray(W[:, :3, :3])
         p = np.ascontiguousarray(W[:, :3, 3])
-        for j, o in enumerate(obstacles):
-            obj = coal.CollisionObject(o.geometry())
-            obj.setRotation(R[j])
-            obj.setTranslation(p[j])
-            obj.computeAABB()
-            self.objects.append(obj)
-        self.manager = coal.DynamicAABBTreeCollisionManager()
-        self.manager.registerObjects([self.objects[j] for j in np.random.default_rng(0).permutation(n)])
-        self.manager.setup()
+        from .yamlfile import gc_paused
+
+        with gc_paused():  # one collision object per obstacle, no cycle among them
+            for j, o in enumerate(obstacles):
+                obj = coal.CollisionObject(o.geometry())
+                obj.setRotation(R[j])
+                obj.setTranslation(p[j])
+                obj.computeAABB()
+                self.objects.append(obj)
+            self.manager = coal.DynamicAABBTreeCollisionManager()
+            self.manager.registerObjects([self.objects[j] for j in np.random.default_rng(0).permutation(n)])
+            self.manager.setup()
 
     @property
     def lo(self) -> np.ndarray:

@@ -239,7 +239,13 @@ class Scene:
         items = data["obstacles"] or []
         if not isinstance(items, list):
             raise SceneError("'obstacles' must be a list", key="obstacles", value=items)
-        base = Path(base_dir) if base_dir is not None else Path.cwd()
+        from .yamlfile import gc_paused
+
+        with gc_paused():  # tens of thousands of small objects, no cycle among them
+            return cls._from_items(items, Path(base_dir) if base_dir is not None else Path.cwd())
+
+    @classmethod
+    def _from_items(cls, items: list, base: Path) -> "Scene":
         fields, specs = [], []  # checked item by item; the poses made in one pass after
         for i, item in enumerate(items):
             where = f"obstacles[{i}]"

@@ -28,15 +28,34 @@ PyYAML-table function as in the event loop.
 
 from __future__ import annotations
 
+import gc
 import re
+from contextlib import contextmanager
 
-__all__ = ["load"]
+__all__ = ["gc_paused", "load"]
 
 #: A plain scalar that PyYAML's resolver makes a float and ``float()`` reads the same.
 _PLAIN_FLOAT = re.compile(r"[-+]?[0-9]+\.[0-9]*(?:[eE][-+][0-9]+)?\Z")
 #: ... an int that ``int()`` reads the same (no octal, hex, underscores, sexagesimal).
 _PLAIN_INT = re.compile(r"[-+]?(?:0|[1-9][0-9]*)\Z")
 _TAG = "tag:yaml.org,2002:"
+
+
+@contextmanager
+def gc_paused():
+    """Python's cyclic garbage collector paused for the block (restored as it was).
+
+    Building a scene file's hundreds of thousands of small objects (its lists and dicts, the
+    obstacles, their collision objects) triggers a full collection again and again, each
+    walking every object alive: about a third of the time of a 10,000-obstacle scene.  What is
+    built there holds no reference cycle, so nothing is left for the collector to find."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
 
 
 class _Unusual(Exception):
@@ -74,15 +93,16 @@ def load(text: str, *, max_alias_nodes: int, error,
                      f"than the {max_alias_nodes} a file may ({limit_name}): write the values out")
 
     fast = getattr(yaml, "CSafeLoader", None)
-    try:
-        return _from_lines(text, (fast or yaml.SafeLoader)(""))
-    except _Unusual:
-        pass
-    if fast is not None:
+    with gc_paused():
         try:
-            return _from_events(fast(text), max_alias_nodes, error, too_many)
+            return _from_lines(text, (fast or yaml.SafeLoader)(""))
         except _Unusual:
             pass
+        if fast is not None:
+            try:
+                return _from_events(fast(text), max_alias_nodes, error, too_many)
+            except _Unusual:
+                pass
     return _from_nodes((fast or yaml.SafeLoader)(text), max_alias_nodes, error, too_many)
 
 
