@@ -150,17 +150,14 @@ _TIMED = {
     "dt": 0.01, "velocity_scale": 0.5, "velocity": np.full(6, 1.0), "acceleration": np.full(6, 2.0),
     "jerk": np.full(6, 20.0), "tool_speed": 0.5, "tool_angular_speed": 0.5,
 }
-TIMING_OPEN = ("the time parameterisation (offsetik.trajectory / offsetik.timing, issue 21's files) "
-               "does not pass these through offsetik.checks yet: strings, booleans and objects are "
-               "read as numbers, complex gives NumPy's ComplexWarning")
 for _arg, _good in _TIMED.items():
     ENTRY[f"TrajectoryResult.timed ({_arg})"] = (
         lambda c, g, a=_arg, x=_good: c["track"].timed(c["arm"], **{a: g(x)}))
     ENTRY[f"timing.time_parameterize ({_arg})"] = (
         lambda c, g, a=_arg, x=_good: offsetik.timing.time_parameterize(c["track"], c["arm"], **{a: g(x)}))
 #: the entry points that take a garbage dtype today, each failing the test below (strict):
-#: the mark is to go when they are fixed
-OPEN = {e: TIMING_OPEN for e in ENTRY if e.startswith(("TrajectoryResult.timed", "timing."))}
+#: the mark is to go when they are fixed (none left)
+OPEN: dict = {}
 
 
 def _stl():

@@ -434,6 +434,38 @@ def test_bad_files_are_named(tmp_path):
                         acceleration_limit=np.ones(6)).save(tmp_path / "x.txt")
 
 
+def test_garbage_values_in_a_ros_message_or_the_constructor_are_named_errors():
+    """Strings, bools and objects are not numbers: from_ros refused them with a bare
+    ValueError/TypeError or read "0.1" as 0.1; the constructor took any dtype."""
+    import copy
+
+    from offsetik.errors import PoseFileError
+
+    pt = {"positions": [0.0] * 6, "velocities": [0.0] * 6, "accelerations": [0.0] * 6,
+          "time_from_start": {"sec": 0, "nanosec": 0}}
+    good = {"joint_names": list("abcdef"),
+            "points": [pt, dict(copy.deepcopy(pt), time_from_start={"sec": 0, "nanosec": 8_000_000})]}
+    tt = TimedTrajectory.from_ros(good)
+    np.testing.assert_array_equal(tt.t, [0.0, 0.008])
+    for path, value in [(("positions", 2), "0.1"), (("velocities", 0), True), (("accelerations", 1), None),
+                        (("positions", 3), [0.1]), (("time_from_start", "nanosec"), "5"),
+                        (("time_from_start", "sec"), 0.5), (("time_from_start", "sec"), True)]:
+        doc = copy.deepcopy(good)
+        doc["points"][1][path[0]][path[1]] = value
+        with pytest.raises(PoseFileError) as err:
+            TimedTrajectory.from_ros(doc)
+        assert "\n" not in str(err.value) and len(str(err.value)) < 300, str(err.value)
+    doc = copy.deepcopy(good)
+    del doc["points"][1]["velocities"]
+    with pytest.raises(PoseFileError, match="lacks or misshapes"):
+        TimedTrajectory.from_ros(doc)
+    z = np.zeros((1, 6))
+    for bad in (z + 0j, z.astype(str), z.astype(bool), z.astype(object)):
+        with pytest.raises(InvalidInputError, match="real numbers"):
+            TimedTrajectory(t=np.zeros(1), q=bad, qd=z, qdd=z, joint_names=tuple("abcdef"), dt=0.008,
+                            velocity_limit=np.ones(6), acceleration_limit=np.ones(6))
+
+
 # ----------------------------------------------------------------------------- plots
 def test_plot_draws_q_qd_qdd_with_the_limits(ur5, ur5_line, tmp_path):
     pytest.importorskip("matplotlib")

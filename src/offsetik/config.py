@@ -78,6 +78,9 @@ TIMING_CORNER_ANGLE = 0.35
 #: (m) from the Cartesian path, the midpoint's pose is solved and added (at most
 #: TIMING_REFINE_ROUNDS halvings).
 TIMING_PATH_TOL = 1e-7
+#: After that refinement, a stretch whose joint spline still strays farther than this (m)
+#: from the Cartesian path is refused (its solutions fold near a singularity), naming the point.
+TIMING_REFUSE_TOL = 10 * TIMING_PATH_TOL
 TIMING_REFINE_ROUNDS = 4
 #: Consecutive path points whose joints differ by less than this (rad) are one point.
 TIMING_SAME_POINT = 1e-9
@@ -87,5 +90,5 @@ __all__ = sorted([*KERNEL, "CHECK_CHUNK", "KERNEL", "KERNEL_DOCS", "MAX_ITER", "
                   "SCENE_MAX_ALIAS_NODES", "SCENE_MAX_ANGLE", "SCENE_MAX_BYTES", "SCENE_MAX_LENGTH",
                   "SCENE_ORTHO_TOL", "TIMING_ACCELERATION_TIME",
                   "TIMING_CORNER_ANGLE", "TIMING_DT", "TIMING_GRID_ERROR", "TIMING_GRID_MAX",
-                  "TIMING_GRID_MIN", "TIMING_PATH_TOL", "TIMING_REFINE_ROUNDS",
+                  "TIMING_GRID_MIN", "TIMING_PATH_TOL", "TIMING_REFINE_ROUNDS", "TIMING_REFUSE_TOL",
                   "TIMING_SAME_POINT"])

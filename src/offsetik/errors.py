@@ -193,7 +193,9 @@ class MapStoreError(OffsetIKError, OSError):
 
 class TimingError(InvalidInputError):
     """A path cannot be timed (:meth:`offsetik.TrajectoryResult.timed`): a point was not
-    solved, the path changes branch (restarts) at a point, or a limit is malformed.
+    solved, the path changes branch (restarts) at a point, its solutions fold near a
+    singularity so that no joint spline stays on the Cartesian path (``TIMING_REFUSE_TOL``),
+    or a limit is malformed.
 
     Attributes
     ----------

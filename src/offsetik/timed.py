@@ -88,11 +88,17 @@ class TimedTrajectory:
     robot: str = ""
 
     def __post_init__(self):
+        from .checks import real_array
+
         for name in ("t", "q", "qd", "qdd", "velocity_limit", "acceleration_limit",
                      "jerk_limit", "lower", "upper"):
             arr = getattr(self, name)
-            if isinstance(arr, np.ndarray):
-                arr.setflags(write=False)
+            if arr is None:
+                continue
+            arr = real_array(arr, name, "real numbers")  # InvalidInputError for garbage dtypes
+            if not isinstance(getattr(self, name), np.ndarray) or arr is not getattr(self, name):
+                object.__setattr__(self, name, arr)
+            arr.setflags(write=False)
         object.__setattr__(self, "joint_names", tuple(str(n) for n in self.joint_names))
 
     def __len__(self) -> int:
@@ -373,24 +379,44 @@ class TimedTrajectory:
         pts = doc["points"]
         if not pts:
             raise PoseFileError(f"{source}: the trajectory has no points")
-        ns = np.array([int(pt["time_from_start"]["sec"]) * 10**9
-                       + int(pt["time_from_start"].get("nanosec", pt["time_from_start"].get("nsec", 0)))
-                       for pt in pts], dtype=np.int64)
+        from .checks import real_array
+
+        def num(x, what):  # real numbers only (no strings, bools, objects), as a file error
+            rows = x if isinstance(x, list) else [x]
+            if any(isinstance(v, (bool, np.bool_)) for r in rows for v in (r if isinstance(r, list) else [r])):
+                raise PoseFileError(f"{source}: {what} must be numbers, got a boolean")  # NumPy reads True as 1.0
+            try:
+                return real_array(x, what, "numbers")
+            except InvalidInputError as exc:
+                raise PoseFileError(f"{source}: {exc}") from None
+
+        def count(x, what):  # a whole number of seconds or nanoseconds
+            if isinstance(x, bool) or not isinstance(x, (int, np.integer)):
+                raise PoseFileError(f"{source}: {what} must be a whole number, got {x!r:.60}")
+            return int(x)
+
+        try:
+            ns = np.array([count(pt["time_from_start"]["sec"], "time_from_start.sec") * 10**9
+                           + count(pt["time_from_start"].get("nanosec", pt["time_from_start"].get("nsec", 0)),
+                                   "time_from_start.nanosec")
+                           for pt in pts], dtype=np.int64)
+            rows = {key: num([pt[key] for pt in pts], key) for key in ("positions", "velocities", "accelerations")}
+        except (KeyError, TypeError, AttributeError, OverflowError) as exc:
+            raise PoseFileError(f"{source}: a point lacks or misshapes a JointTrajectory field "
+                                f"({type(exc).__name__}: {str(exc):.80})") from None
         meta = doc.get("offsetik") or {}
         nan6 = np.full(6, np.nan)
 
         def vec(key, default=None):
             v = meta.get(key)
-            return default if v is None else np.array(v, dtype=float)
+            return default if v is None else num(v, key).copy()
 
         dt = meta.get("dt")
         if dt is None:
             dt = float(ns[1] - ns[0]) / 1e9 if len(ns) > 1 else float("nan")
         return cls._checked(
             source, t=ns / 1e9,
-            q=np.array([pt["positions"] for pt in pts], dtype=float),
-            qd=np.array([pt["velocities"] for pt in pts], dtype=float),
-            qdd=np.array([pt["accelerations"] for pt in pts], dtype=float),
+            q=rows["positions"], qd=rows["velocities"], qdd=rows["accelerations"],
             joint_names=tuple(doc["joint_names"]), dt=float(dt),
             velocity_limit=vec("velocity_limit", nan6),
             acceleration_limit=vec("acceleration_limit", nan6), jerk_limit=vec("jerk_limit"),

@@ -67,9 +67,6 @@ _INSTALL = 'pip install "offsetik[timing]"'
 _SLACK = 1e-9
 #: rounds of slowing down before giving up (each one at least reaches the worst sample)
 _MAX_ROUNDS = 60
-#: a stretch whose joint spline still strays from the Cartesian path by more than this many
-#: times TIMING_PATH_TOL after the refinement is refused (10 × 0.1 µm = 1 µm, issue 21's bound)
-_REFUSE = 10
 
 
 # ============================================================================ limits
@@ -78,10 +75,9 @@ def _per_joint(value, name: str, unit: str, allow_none: bool = True):
         if allow_none:
             return None
         raise InvalidInputError(f"{name} is required ({unit})")
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be one number or 6 numbers ({unit}), got {value!r}") from exc
+    from .checks import real_array
+
+    arr = real_array(value, name, f"one number or 6 numbers ({unit})")
     if arr.ndim == 0:
         arr = np.full(6, float(arr))
     if arr.shape != (6,):
@@ -94,10 +90,9 @@ def _per_joint(value, name: str, unit: str, allow_none: bool = True):
 def _positive(value, name: str, unit: str):
     if value is None:
         return None
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be a positive number ({unit}), got {value!r}") from exc
+    from .checks import real_scalar
+
+    v = real_scalar(value, name, f"a positive number ({unit})")
     if not (math.isfinite(v) and v > 0):
         raise InvalidInputError(f"{name} must be a positive number ({unit}), got {value!r}")
     return v
@@ -385,7 +380,7 @@ def _refined(arm, Q, P, first, tol):
     TIMING_PATH_TOL from the Cartesian path (:func:`_reference`), the midpoint's pose (that
     position, the orientation halfway by SLERP) is solved by ``arm.ik`` nearest the spline's
     configuration and added, up to TIMING_REFINE_ROUNDS times.  A stretch whose spline is
-    then still farther than ``_REFUSE`` times TIMING_PATH_TOL from the Cartesian path (at a
+    then still farther than TIMING_REFUSE_TOL from the Cartesian path (at a
     quarter, half or three quarters of an interval) is refused, naming the path point: the
     configurations jump there (the solutions fold near a singularity), so that no smooth
     joint motion between them follows the path."""
@@ -425,14 +420,14 @@ def _refined(arm, Q, P, first, tol):
     if len(Q) < 3 or ref is None:
         return st
     dev = _deviation(arm, st, ref, c, at=(0.25, 0.5, 0.75))
-    if dev.max() > _REFUSE * config.TIMING_PATH_TOL:
+    if dev.max() > config.TIMING_REFUSE_TOL:
         i = int(np.argmax(dev))
         k = first + int(orig[i])
         raise TimingError(
             f"the path cannot be timed near point {k}: the joints move "
             f"{float(np.abs(Q[i + 1] - Q[i]).max()):.3g} rad for {float(c[i + 1] - c[i]):.3g} m of "
             f"tool motion there and no smooth joint motion between the solved points keeps to "
-            f"the path (it strays {float(dev[i]):.2g} m, more than {_REFUSE * config.TIMING_PATH_TOL:.2g} m, "
+            f"the path (it strays {float(dev[i]):.2g} m, more than {config.TIMING_REFUSE_TOL:.2g} m, "
             "even with points added: the solutions fold near a singularity); start the path "
             "away from the singularity, or refine the path there", point=k)
     return st
