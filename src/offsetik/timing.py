@@ -388,13 +388,15 @@ def _refined(arm, Q, P, first, tol):
     from .poses import geodesic
 
     orig = np.arange(len(Q))  # the path point at or before each point of the stretch
+    st = ref = c = mid = None  # the last round's stretch and its midpoint deviations, while Q stands
     for _ in range(config.TIMING_REFINE_ROUNDS):
         st = _Stretch(Q, first)
         ref, c = _reference(P)
         if len(Q) < 3 or ref is None:
             return st
         q_mid = st.spline(0.5 * (st.s_way[:-1] + st.s_way[1:]))
-        bad = np.flatnonzero(_deviation(arm, st, ref, c) > config.TIMING_PATH_TOL)
+        mid = _deviation(arm, st, ref, c)
+        bad = np.flatnonzero(mid > config.TIMING_PATH_TOL)
         if not len(bad):
             break
         newQ, newP, newO, bad_set = [Q[0]], [P[0]], [orig[0]], set(bad.tolist())
@@ -415,11 +417,14 @@ def _refined(arm, Q, P, first, tol):
         if len(newQ) == len(Q):
             break
         Q, P, orig = np.array(newQ), np.array(newP), np.array(newO)
-    st = _Stretch(Q, first)
-    ref, c = _reference(P)
-    if len(Q) < 3 or ref is None:
-        return st
-    dev = _deviation(arm, st, ref, c, at=(0.25, 0.5, 0.75))
+        st = mid = None
+    if st is None:  # the last round added points: a new stretch
+        st = _Stretch(Q, first)
+        ref, c = _reference(P)
+        if len(Q) < 3 or ref is None:
+            return st
+        mid = _deviation(arm, st, ref, c)
+    dev = np.maximum(mid, _deviation(arm, st, ref, c, at=(0.25, 0.75)))
     if dev.max() > config.TIMING_REFUSE_TOL:
         i = int(np.argmax(dev))
         k = first + int(orig[i])
