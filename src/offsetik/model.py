@@ -504,10 +504,6 @@ class Arm:
         from the geometry alone."""
         return self._solver_class
 
-    def _solver(self):
-        """The solver (:attr:`solver`); the name the solver-side modules call."""
-        return self.solver
-
     @keyword_options
     def ik(self, T, q_ref=None, *, tol: float = 1e-10, max_iter: int = 30, seed: str = "exact",
            best_effort: bool = False, nearest: bool = True, scene=None, margin: float = 0.0) -> IKResult:
