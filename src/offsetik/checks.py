@@ -28,7 +28,7 @@ import numpy as np
 
 from .errors import InvalidInputError
 
-__all__ = ["LAST_ROW_TOL", "REAL_KINDS", "RepairPolicy", "check_poses", "check_rotations", "real_array",
+__all__ = ["LAST_ROW_TOL", "REAL_KINDS", "RepairPolicy", "check_poses", "check_rotations", "orthonormality", "real_array",
            "real_scalar"]
 
 #: Largest |entry − (0, 0, 0, 1)| of a pose's last row.
@@ -109,6 +109,22 @@ def _name(subject, i: int) -> str:
     return subject(i) if callable(subject) else str(subject)
 
 
+def orthonormality(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """max |RᵀR − I| and det R of each matrix of a (N, 3, 3) stack, the measure of every
+    rotation check.  Computed in pieces of ``CHECK_CHUNK`` matrices: one NumPy call on a
+    million of them holds the interpreter for seconds (Ctrl-C would wait for it)."""
+    from .config import CHECK_CHUNK
+
+    n = R.shape[0]
+    dev = np.empty(n)
+    det = np.empty(n)
+    for a in range(0, n, CHECK_CHUNK):
+        Ra = R[a:a + CHECK_CHUNK]
+        dev[a:a + CHECK_CHUNK] = np.abs(np.einsum("nki,nkj->nij", Ra, Ra) - np.eye(3)).max(axis=(1, 2))
+        det[a:a + CHECK_CHUNK] = np.linalg.det(Ra)
+    return dev, det
+
+
 def check_rotations(R: np.ndarray, policy: RepairPolicy, subject, *,
                     error=InvalidInputError) -> np.ndarray:
     """The rotations ``R``, checked and repaired by ``policy``.
@@ -134,8 +150,7 @@ def check_rotations(R: np.ndarray, policy: RepairPolicy, subject, *,
     error
         A matrix further than ``policy.repair`` from orthonormal, or with det R ≤ 0.
     """
-    dev = np.abs(np.einsum("nki,nkj->nij", R, R) - np.eye(3)).max(axis=(1, 2))
-    det = np.linalg.det(R)
+    dev, det = orthonormality(R)
     bad = (dev > policy.repair) | ~(det > 0)
     if bad.any():
         i = int(np.argmax(bad))

@@ -43,7 +43,7 @@ from . import _core
 from .caller import warn
 from .errors import InvalidInputError
 from . import results as _results
-from .checks import real_array
+from .checks import orthonormality, real_array
 from .results import IKResult, Reason
 
 __all__ = [
@@ -60,7 +60,6 @@ __all__ = [
 
 # the tuning constants live in offsetik.config (the kernel's are defined in config.hpp)
 from .config import (  # noqa: E402
-    CHECK_CHUNK,
     MAX_ITER,
     MAX_TOL,
     MAX_TRANSLATION,
@@ -203,15 +202,7 @@ def check_poses(T: np.ndarray, name: str = "poses", offset: int = 0) -> tuple[np
     if (last > 1e-9).any():
         i = int(np.argmax(last > 1e-9))
         raise InvalidInputError(f"{at(i)}: last row must be (0, 0, 0, 1), got {T[i, 3].tolist()}")
-    R = T[:, :3, :3]
-    # in pieces of CHECK_CHUNK poses: one NumPy call on a million rotations holds the
-    # interpreter for seconds (Ctrl-C waits for it); a piece takes milliseconds
-    dev = np.empty(n)
-    det = np.empty(n)
-    for a in range(0, n, CHECK_CHUNK):
-        Ra = R[a:a + CHECK_CHUNK]
-        dev[a:a + CHECK_CHUNK] = np.abs(np.einsum("nki,nkj->nij", Ra, Ra) - np.eye(3)).max(axis=(1, 2))
-        det[a:a + CHECK_CHUNK] = np.linalg.det(Ra)
+    dev, det = orthonormality(T[:, :3, :3])
     if (det < 0).any():
         i = int(np.argmax(det < 0))
         raise InvalidInputError(
