@@ -265,7 +265,7 @@ def test_quintic_boundary_conditions_by_finite_differences():
     np.testing.assert_allclose(Q[np.round(t * (n - 1)).astype(int)], a + s[:, None] * (b - a), atol=1e-15)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True, database=None)
 @given(
     st.lists(st.floats(-3, 3), min_size=1, max_size=7),
     st.integers(2, 50),

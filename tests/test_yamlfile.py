@@ -49,7 +49,7 @@ documents = st.recursive(scalars, lambda inner: st.one_of(
     st.lists(inner, max_size=5), st.dictionaries(st.text(max_size=6), inner, max_size=5)), max_leaves=40)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300, deadline=None, derandomize=True, database=None)
 @given(doc=documents, style=st.sampled_from([None, True, False]))
 def test_any_dumped_document_loads_as_pyyaml_loads_it(doc, style):
     text = yaml.safe_dump(doc, default_flow_style=style)
@@ -149,9 +149,12 @@ def _lines_or_unusual(text: str):
 
 
 def _pyyaml(text: str):
+    """PyYAML's pure-Python ``safe_load``: ("value", v) or ("error",).  Its scanner raises a
+    bare ValueError (``chr()`` out of range) on a quoted ``\\U`` escape above U+10FFFF, where
+    libyaml raises a ScannerError: both are a refusal of the text."""
     try:
         return ("value", yaml.safe_load(text))
-    except yaml.YAMLError:
+    except (yaml.YAMLError, ValueError):
         return ("error",)
 
 
@@ -204,7 +207,7 @@ _EDITS = st.sampled_from([" ", "  ", "-", "- ", ":", ": ", "#", " #", "[", "]", 
                           "'", '"', "---", "~", "1", ".5", "e+5", "x"])
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=400, deadline=None, derandomize=True, database=None)
 @given(doc=documents, style=st.sampled_from([None, False]), data=st.data())
 def test_an_edited_document_is_read_as_pyyaml_reads_it_or_left_to_it(doc, style, data):
     """Random edits of a dumped document (broken indentation, stray indicators, comments):
@@ -232,3 +235,22 @@ def test_the_collector_is_paused_only_while_a_file_is_read():
         assert not gc.isenabled()  # left off by whoever turned it off
     finally:
         gc.enable()
+
+
+@pytest.mark.parametrize("pure", [False, True])
+def test_an_escape_beyond_unicode_is_a_yaml_error_with_either_loader(monkeypatch, tmp_path, pure):
+    """``"\\U00110000"`` is not a character: libyaml says so with a ScannerError, PyYAML's
+    pure-Python scanner with a bare ValueError from ``chr()``; load raises a YAMLError for
+    both, and a scene file with it is a SceneError."""
+    from offsetik.errors import SceneError
+    from offsetik.scene import Scene
+
+    if pure:
+        monkeypatch.delattr(yaml, "CSafeLoader", raising=False)
+    text = 'obstacles:\n  - {box: [1, 1, 1], name: "\\U00110000"}\n'
+    with pytest.raises(yaml.YAMLError, match="[Uu]nicode"):
+        load(text)
+    with pytest.raises(SceneError, match="cannot parse"):
+        path = tmp_path / "scene.yaml"
+        path.write_text(text)
+        Scene.load(path)

@@ -248,8 +248,13 @@ _NO_KEY = object()
 def _from_nodes(loader, limit: int, error, too_many):
     """PyYAML's composer and constructor, the node graph measured before anything is built
     (aliases share their node: the graph is small even when its expansion is not)."""
+    import yaml
+
     try:
-        node = loader.get_single_node()
+        try:
+            node = loader.get_single_node()
+        except ValueError as exc:  # the pure-Python scanner's chr() of a \U escape > U+10FFFF
+            raise yaml.YAMLError(f"found an invalid Unicode character escape ({exc})") from None
         if node is None:
             return None
         expanded, distinct = _node_counts(node, error)
