@@ -22,7 +22,8 @@ Bands: configurations at a distance 10^u (u uniform in [-10, -7]) from a singula
 the wrist (q5 → its singular value), the elbow (q3) and the shoulder (q2): each singular
 value is found by minimising σ_min of the Jacobian over that joint; the generating
 configuration must be found within 1e-3 rad (two solutions closer than the tolerance tells
-apart are one; docs/general_6r.md).
+apart are one; docs/general_6r.md), and on the first ``--band-oracle`` poses every in-limit
+solution of the oracle's (the regular ones too: a singular solution can spoil the others').
 
 Usage::
 
@@ -187,10 +188,11 @@ def check_arm(name, n, n_oracle, seed):
             "ik_all_median_us": 1e6 * float(np.median(t_all)), "cases": cases}
 
 
-def check_band(name, joint, n, seed):
+def check_band(name, joint, n, seed, n_oracle=0):
     arm, chain = load(name)
     rng = np.random.default_rng(seed)
     far, empty, done, smins = 0, 0, 0, []
+    oracle_solutions = oracle_missed = 0  # the other solutions of the pose, on the first n_oracle
     tries = 0
     while done < n and tries < 20 * n:
         tries += 1
@@ -207,8 +209,16 @@ def check_band(name, joint, n, seed):
         empty += not res
         if not any(O.angle_diff(r.q, q).max() < 1e-3 for r in res):
             far += 1
+        if done < n_oracle:
+            # every in-limit solution, not only the generating one: at a pose one of whose
+            # solutions is singular, a method can lose the regular ones too
+            for o in O.in_limit_solutions(chain, t, n_starts=300, rng=rng, extra_starts=q):
+                oracle_solutions += 1
+                oracle_missed += not any(O.angle_diff(o, r.q).max() < 1e-3 for r in res)
         done += 1
     return {"arm": name, "joint": joint + 1, "poses": done, "far": far, "empty": empty,
+            "oracle_poses": min(done, n_oracle), "oracle_solutions": oracle_solutions,
+            "oracle_missed": oracle_missed,
             "sigma_min": (float(np.min(smins)), float(np.max(smins))) if smins else (math.nan, math.nan)}
 
 
@@ -217,6 +227,8 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, default=10_000, help="random poses per arm")
     ap.add_argument("--oracle", type=int, default=1_000, help="of them, compared with the brute-force oracle")
     ap.add_argument("--band", type=int, default=2_000, help="poses per near-singular band")
+    ap.add_argument("--band-oracle", type=int, default=50,
+                    help="of them, every in-limit solution compared with the brute-force oracle's")
     ap.add_argument("--arms", nargs="*", default=list(ARMS), help=f"of {sorted(ARMS)}")
     ap.add_argument("--seed", type=int, default=20261219)
     ap.add_argument("--out", type=Path, help="also write the Markdown here")
@@ -240,12 +252,14 @@ def main(argv=None) -> int:
     if args.band:
         lines += ["", "## Near-singular bands (distance 1e-10 … 1e-7 from a singular configuration)", "",
                   "| arm | joint moved to its singular value | poses | none within 1e-3 rad | empty "
-                  "| σ_min range |", "|---|---|---|---|---|---|"]
+                  "| σ_min range | oracle poses (solutions) | oracle solutions missed |",
+                  "|---" * 8 + "|"]
         for name in args.arms:
             for joint, what in ((4, "q5 (wrist)"), (2, "q3 (elbow)"), (1, "q2 (shoulder)")):
-                b = check_band(name, joint, args.band, args.seed + joint)
+                b = check_band(name, joint, args.band, args.seed + joint, args.band_oracle)
                 lines.append(f"| {name} | {what} | {b['poses']} | {b['far']} | {b['empty']} | "
-                             f"{b['sigma_min'][0]:.1e} … {b['sigma_min'][1]:.1e} |")
+                             f"{b['sigma_min'][0]:.1e} … {b['sigma_min'][1]:.1e} | "
+                             f"{b['oracle_poses']} ({b['oracle_solutions']}) | {b['oracle_missed']} |")
                 print(lines[-1], flush=True)
     lines += ["", f"(wall time {time.perf_counter() - t0:.0f} s)"]
     if args.out:

@@ -214,3 +214,38 @@ def test_near_singular_bands_keep_the_generating_configuration(band):
     out = cc.check_band(name, joint, 12, seed=31 + joint)
     assert out["poses"] == 12 and out["far"] == 0 and out["empty"] == 0, out
     assert out["sigma_min"][0] < 1e-8
+
+
+# A configuration 1e-8 rad or so from the xArm-like arm's wrist singularity (q5 moved onto
+# the value where σ_min of the oracle's Jacobian is least).  Its pose has 11 in-limit
+# solutions, all but one regular; the arrangement of the elimination chosen for random poses
+# alone lost one of the regular ones there (every eigenvalue of that pose came out
+# inaccurate: its eigen variable was caught in the singular solution's degeneracy).
+WRIST_BAND_XARM = [-3.0344511759556574, 0.7346171266634243, -3.616652154616708, -3.180935436313622,
+                   -0.08036583508084154, -4.121082188965345]
+
+
+def test_a_pose_with_a_singular_solution_keeps_its_regular_ones():
+    """ik_all at a pose one of whose solutions is nearly singular is the oracle's whole
+    in-limit set (within 1e-3 rad: two solutions closer than that are one), the regular
+    solutions included: the arrangement is chosen at load time on near-singular poses too
+    (solver_info's band_* figures)."""
+    path, tip, _, _ = ARMS["xarm_like"]
+    arm = offsetik.Arm.from_urdf(path, tip=tip)
+    chain = O.Chain.from_urdf(path, tip=tip)
+    q = np.array(WRIST_BAND_XARM)
+    J, _ = chain.jacobian(q)
+    assert np.linalg.svd(J[0], compute_uv=False)[-1] < 1e-6  # the premise: nearly singular
+    T = chain.fk(q)
+    sols = arm.ik_all(T)
+    oracle = O.in_limit_solutions(chain, T, n_starts=300, rng=np.random.default_rng(1), extra_starts=q)
+    assert len(oracle) >= 8
+    missed = [o for o in oracle if not any(O.angle_diff(o, s.q).max() < 1e-3 for s in sols)]
+    assert not missed, missed
+    for s in sols:
+        pe, oe = chain.errors(s.q, T)
+        assert pe < 1e-10 and oe < 1e-10 and arm.within_limits(s.q)
+    from offsetik import _core
+
+    info = _core.solver_info(arm.kernel)
+    assert info["band_poses"] > 0 and info["band_reached"] == info["band_union"]

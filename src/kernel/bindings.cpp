@@ -5,10 +5,14 @@
 // and call of the kernel (about sixty, each a short shim) is here, grouped by subject.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/array.h>
+#include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
 #include <algorithm>
+#include <array>
+#include <optional>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -153,6 +157,10 @@ nb::dict solver_info(const Kernel& k) {
     d["tested"] = g.tested();
     d["recovered"] = g.recovered();
     d["score"] = g.score();
+    d["band_poses"] = g.band_poses();
+    d["band_reached"] = g.band_reached();
+    d["band_union"] = g.band_union();
+    d["waste"] = g.waste();
     return d;
 }
 
@@ -356,7 +364,8 @@ nb::dict three_parallel_candidates(const Kernel& k, In T) {
 }
 
 // The general elimination's candidates for one pose (n < 0: it failed numerically).
-nb::dict general_candidates(const Kernel& k, In T) {
+// arrangement (shift 0-5, rev 0/1, eig 0-2, mult 0/1): another than the arm's own.
+nb::dict general_candidates(const Kernel& k, In T, std::optional<std::array<int, 4>> arrangement) {
     check_shape(T, {4, 4}, "pose");
     Mat3 R;
     Vec3 p;
@@ -364,9 +373,17 @@ nb::dict general_candidates(const Kernel& k, In T) {
     GeneralWork w;
     GeneralCandidate c[24];
     int n;
+    const General& g = k.require_general();
+    Arrangement a = g.arrangement();
+    if (arrangement) {
+        const auto& x = *arrangement;
+        if (x[0] < 0 || x[0] > 5 || x[1] < 0 || x[1] > 1 || x[2] < 0 || x[2] > 2 || x[3] < 0 || x[3] > 1)
+            throw std::invalid_argument("kernel: arrangement must be (shift 0-5, rev 0-1, eig 0-2, mult 0-1)");
+        a = Arrangement{x[0], x[1] != 0, x[2], x[3]};
+    }
     {
         nb::gil_scoped_release release;
-        n = k.require_general().candidates(R, p, c, w);
+        n = g.candidates_with(a, R, p, c, w);
     }
     const size_t m = n < 0 ? 0 : static_cast<size_t>(n);
     auto q = empty<double>({m, 6});
@@ -968,7 +985,7 @@ NB_MODULE(_core, m) {
     m.def("solver_info", &solver_info, "kernel"_a);
     m.def("branch_labels", &branch_labels);
     m.def("pieper_candidates", &pieper_candidates, "kernel"_a, "pose"_a);
-    m.def("general_candidates", &general_candidates, "kernel"_a, "pose"_a);
+    m.def("general_candidates", &general_candidates, "kernel"_a, "pose"_a, "arrangement"_a.none() = nb::none());
     m.def("three_parallel_candidates", &three_parallel_candidates, "kernel"_a, "pose"_a);
     m.def("constants", &constants);
     m.def("constant_docs", &constant_docs);

@@ -1,8 +1,11 @@
 #include "offsetik/general.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <utility>
+#include <vector>
 
 #include "offsetik/config.hpp"
 #include "offsetik/dense.hpp"
@@ -342,6 +345,72 @@ double General::margin_at(const Arrangement& a, const double* q, GeneralWork& w)
     return second;
 }
 
+namespace {
+// The value of joint j (others as in q) where σ_min of the Jacobian is least: the best of
+// 90 samples refined by golden section.
+double singular_value(const ArmConstants& arm, double* q, int j, double& smin) {
+    const double keep = q[j];
+    auto s_at = [&](double t) {
+        q[j] = t;
+        return jacobian_sigma_min(arm, q);
+    };
+    constexpr int kSamples = 90;
+    const double h = kTwoPi / kSamples;
+    int ib = 0;
+    double fb = 1e300;
+    for (int i = 0; i < kSamples; ++i) {
+        const double f = s_at(-kPi + h * i);
+        if (f < fb) {
+            fb = f;
+            ib = i;
+        }
+    }
+    double a = -kPi + h * (ib - 1), b = -kPi + h * (ib + 1);
+    const double g = 0.6180339887498949;
+    double x1 = b - g * (b - a), x2 = a + g * (b - a), f1 = s_at(x1), f2 = s_at(x2);
+    for (int it = 0; it < 60; ++it) {
+        if (f1 < f2) {
+            b = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = b - g * (b - a);
+            f1 = s_at(x1);
+        } else {
+            a = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = a + g * (b - a);
+            f2 = s_at(x2);
+        }
+    }
+    q[j] = keep;
+    smin = std::min(f1, f2);
+    return f1 < f2 ? x1 : x2;
+}
+}  // namespace
+
+// Poses GENERAL_BAND_STEP from a singularity of joint 2, 3 or 5 (GENERAL_BAND_TESTS
+// configurations each, from a fixed stream; a joint whose least σ_min is not singular gives
+// none).
+std::vector<std::pair<Mat3, Vec3>> General::band_poses(const ArmConstants& arm) {
+    std::vector<std::pair<Mat3, Vec3>> out;
+    AngleStream gen{0x62616e64ull};
+    for (int j : {1, 2, 4})
+        for (int t = 0; t < config::GENERAL_BAND_TESTS; ++t) {
+            double q[6];
+            for (double& x : q) x = gen.next();
+            double smin;
+            const double ts = singular_value(arm, q, j, smin);
+            if (!(smin < config::GENERAL_BAND_SINGULAR)) continue;
+            q[j] = ts + config::GENERAL_BAND_STEP;
+            Mat3 R;
+            Vec3 p;
+            fk(arm, q, R, p);
+            out.emplace_back(R, p);
+        }
+    return out;
+}
+
 double General::root_margin(const double* q, GeneralWork& w) const { return margin_at(arr_, q, w); }
 
 General::General(const ArmConstants& arm) : arm_(arm) {
@@ -359,6 +428,7 @@ General::General(const ArmConstants& arm) : arm_(arm) {
     struct Scored {
         Arrangement a;
         double score;
+        int waste = 0;
     };
     Scored all[72];
     int na = 0;
@@ -371,10 +441,50 @@ General::General(const ArmConstants& arm) : arm_(arm) {
                     for (int t = 0; t < kScore && s > 0.0; ++t) s = std::min(s, margin_at(a, Q[t], w));
                     all[na++] = {a, s};
                 }
-    std::stable_sort(all, all + na, [](const Scored& x, const Scored& y) { return x.score > y.score; });
+    // Waste: of the candidates at the poses of the first GENERAL_WASTE_TESTS score
+    // configurations, those Newton does not bring to a solution in GENERAL_BAND_ITERS steps
+    // (spurious eigenvalues, or roots the arrangement computes poorly: each costs a full
+    // Newton run per pose).  Arrangements are tried by least waste, then best pivot score.
+    {
+        Mat3 Rw[kScore];
+        Vec3 pw[kScore];
+        const int nw = std::min(kScore, config::GENERAL_WASTE_TESTS);
+        for (int t = 0; t < nw; ++t) fk(arm_, Q[t], Rw[t], pw[t]);
+        GeneralCandidate c[24];
+        for (int i = 0; i < na; ++i) {
+            if (!(all[i].score > config::GENERAL_SCORE_MIN)) continue;
+            for (int t = 0; t < nw; ++t) {
+                const int n = solve(all[i].a, Rw[t], pw[t], c, w);
+                if (n < 0) all[i].waste += 24;
+                for (int j = 0; j < n; ++j)
+                    all[i].waste += !(newton(arm_, c[j].q, Rw[t], pw[t], 1e-10, config::GENERAL_BAND_ITERS).err() < 1e-10);
+            }
+        }
+    }
+    std::stable_sort(all, all + na, [](const Scored& x, const Scored& y) {
+        const bool gx = x.score > config::GENERAL_SCORE_MIN, gy = y.score > config::GENERAL_SCORE_MIN;
+        if (gx != gy) return gx;
+        if (gx && x.waste != y.waste) return x.waste < y.waste;
+        return x.score > y.score;
+    });
+    // Near-singular poses: at a pose one of whose solutions is singular, an arrangement can
+    // lose the accuracy of every root (its eigen variable caught in the singular solution's
+    // degeneracy), not only the singular one's.  Poses a distance GENERAL_BAND_STEP from the
+    // singularities of joints 2, 3 and 5; for each arrangement that passes the self-test, the
+    // solutions its candidates reach in GENERAL_BAND_ITERS Newton steps; the arrangement kept
+    // is the one reaching the most of the union over the arrangements tried.
+    std::vector<std::pair<Mat3, Vec3>> band = band_poses(arm_);
+    const size_t nb = band.size();
+    struct Tried {
+        Arrangement a;
+        double score;
+        int waste;
+        std::vector<std::vector<std::array<double, 6>>> reached;  // per band pose
+    };
+    std::vector<Tried> passed;
     GeneralCandidate cand[24];
     for (int k = 0; k < config::GENERAL_TRIALS && k < na; ++k) {
-        if (!(all[k].score > config::GENERAL_SCORE_MIN)) break;
+        if (!(all[k].score > config::GENERAL_SCORE_MIN)) break;  // (sorted last)
         const Arrangement arr = all[k].a;
         const int found = self_test_recovered(
             arm_, kTest, 0x6f666673657469ull, [&](const Mat3& R, const Vec3& p) { return solve(arr, R, p, cand, w); },
@@ -384,7 +494,57 @@ General::General(const ArmConstants& arm) : arm_(arm) {
             recovered_ = found;
             score_ = all[k].score;
         }
-        if (found == kTest) break;
+        if (found < kTest) continue;
+        Tried t{arr, all[k].score, all[k].waste, {}};
+        t.reached.resize(nb);
+        for (size_t b = 0; b < nb; ++b) {
+            const int n = std::max(0, solve(arr, band[b].first, band[b].second, cand, w));
+            for (int i = 0; i < n; ++i) {
+                const NewtonResult r = newton(arm_, cand[i].q, band[b].first, band[b].second, 1e-10,
+                                              config::GENERAL_BAND_ITERS);
+                if (!(r.err() < 1e-10)) continue;
+                bool dup = false;
+                for (const auto& x : t.reached[b]) dup = dup || max_angle_diff(x.data(), r.q) < 1e-3;
+                if (!dup) t.reached[b].push_back({r.q[0], r.q[1], r.q[2], r.q[3], r.q[4], r.q[5]});
+            }
+        }
+        passed.push_back(std::move(t));
+        if (nb == 0) break;  // no singular band to tell them apart: the first that passes
+    }
+    if (!passed.empty()) {
+        // the union of what the passing arrangements reached, per band pose
+        std::vector<std::vector<std::array<double, 6>>> uni(nb);
+        for (const Tried& t : passed)
+            for (size_t b = 0; b < nb; ++b)
+                for (const auto& x : t.reached[b]) {
+                    bool dup = false;
+                    for (const auto& y : uni[b]) dup = dup || max_angle_diff(x.data(), y.data()) < 1e-3;
+                    if (!dup) uni[b].push_back(x);
+                }
+        int best = -1;
+        size_t best_cov = 0;
+        for (size_t i = 0; i < passed.size(); ++i) {
+            size_t cov = 0;
+            for (size_t b = 0; b < nb; ++b)
+                for (const auto& y : uni[b]) {
+                    bool hit = false;
+                    for (const auto& x : passed[i].reached[b]) hit = hit || max_angle_diff(x.data(), y.data()) < 1e-3;
+                    cov += hit;
+                }
+            if (best < 0 || cov > best_cov) {  // ties: the better pivot score (earlier)
+                best = static_cast<int>(i);
+                best_cov = cov;
+            }
+        }
+        size_t total = 0;
+        for (const auto& u : uni) total += u.size();
+        arr_ = passed[best].a;
+        score_ = passed[best].score;
+        waste_ = passed[best].waste;
+        recovered_ = kTest;
+        band_reached_ = static_cast<int>(best_cov);
+        band_union_ = static_cast<int>(total);
+        band_poses_ = static_cast<int>(nb);
     }
     tested_ = kTest;
     ok_ = recovered_ == tested_;

@@ -98,6 +98,11 @@
     X(int, GENERAL_SELF_TEST, 24, "configurations of the load-time self-test") \
     X(int, GENERAL_TRIALS, 12, "arrangements self-tested at most (best scores first)") \
     X(double, GENERAL_SCORE_MIN, 1e-8, "pivot ratio at true roots below which an arrangement is degenerate") \
+    X(int, GENERAL_BAND_TESTS, 3, "load-time near-singular poses per joint (2, 3, 5) that choose the arrangement") \
+    X(double, GENERAL_BAND_STEP, 1e-8, "rad, their distance from the singular value of the joint") \
+    X(double, GENERAL_BAND_SINGULAR, 1e-6, "least sigma_min below which a joint has a singular value") \
+    X(int, GENERAL_BAND_ITERS, 3, "Newton steps from a candidate that count as reaching a solution there") \
+    X(int, GENERAL_WASTE_TESTS, 4, "load-time poses that count each arrangement's candidates reaching no solution") \
     X(double, PIEPER_MEET_TOL, 1e-9, "m per m of reach, three axes this close to one point meet (Pieper)") \
     X(double, THREE_PARALLEL_EDGE, 1e-4, "rad (or rad²), a closed-form subproblem this near its edge hands the pose to the θ6 search") \
     X(double, PIEPER_NEAR_WRIST, 1e-3, "|w6 turned by the wrist, across w4| below which the wrist is near singular (Pieper)") \

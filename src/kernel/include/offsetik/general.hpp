@@ -25,6 +25,9 @@
 // self-test; `ok()` is false when none does.
 #pragma once
 
+#include <utility>
+#include <vector>
+
 #include "offsetik/arm.hpp"
 #include "offsetik/dense.hpp"
 
@@ -67,11 +70,25 @@ public:
     int tested() const { return tested_; }
     int recovered() const { return recovered_; }
     double score() const { return score_; }
+    // The band test (constructor): near-singular poses tried, and of the solutions the
+    // passing arrangements reached there together, how many the kept one reached.
+    int band_poses() const { return band_poses_; }
+    int band_reached() const { return band_reached_; }
+    int band_union() const { return band_union_; }
+    // Of the kept arrangement's candidates at GENERAL_WASTE_TESTS poses, how many reach no
+    // solution (each costs a Newton run).
+    int waste() const { return waste_; }
 
     // Candidate configurations (at most 24) for the pose (R, p): one per real or nearly
     // real eigenvalue; Newton on the real arm polishes them.  Returns how many, or -1 when
     // the elimination failed numerically for this pose (no eigenvalues).
     int candidates(const Mat3& R, const Vec3& p, GeneralCandidate* out, GeneralWork& w) const;
+    // The same with another arrangement than the one chosen at load time (diagnostics and
+    // tests: which arrangements stay accurate at a pose).
+    int candidates_with(const Arrangement& a, const Mat3& R, const Vec3& p, GeneralCandidate* out,
+                        GeneralWork& w) const {
+        return solve(a, R, p, out, w);
+    }
 
     // For tests and the self-test: the smallest pivot ratio of Σ(x) at the configuration
     // q's own root (0 when the arrangement is degenerate there).
@@ -83,12 +100,14 @@ private:
     int solve(const Arrangement& a, const Mat3& R, const Vec3& p, GeneralCandidate* out, GeneralWork& w) const;
     double margin_at(const Arrangement& a, const double* q, GeneralWork& w) const;
     void joint_order(const Arrangement& a, int* orig) const;
+    static std::vector<std::pair<Mat3, Vec3>> band_poses(const ArmConstants& arm);
 
     const ArmConstants& arm_;
     Arrangement arr_;
     bool ok_ = false;
     int tested_ = 0, recovered_ = 0;
     double score_ = 0.0;
+    int band_poses_ = 0, band_reached_ = 0, band_union_ = 0, waste_ = 0;
     double scale_ = 1.0;   // m, lengths are divided by it
     double offset_[3];     // rad, the half-angle substitution θ = offset + 2 atan x per dialytic-side joint
 };
