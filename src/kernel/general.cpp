@@ -365,27 +365,9 @@ double singular_value(const ArmConstants& arm, double* q, int j, double& smin) {
             ib = i;
         }
     }
-    double a = -kPi + h * (ib - 1), b = -kPi + h * (ib + 1);
-    const double g = 0.6180339887498949;
-    double x1 = b - g * (b - a), x2 = a + g * (b - a), f1 = s_at(x1), f2 = s_at(x2);
-    for (int it = 0; it < 60; ++it) {
-        if (f1 < f2) {
-            b = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = b - g * (b - a);
-            f1 = s_at(x1);
-        } else {
-            a = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = a + g * (b - a);
-            f2 = s_at(x2);
-        }
-    }
+    const double t = golden_section(-kPi + h * (ib - 1), -kPi + h * (ib + 1), 60, s_at, smin);
     q[j] = keep;
-    smin = std::min(f1, f2);
-    return f1 < f2 ? x1 : x2;
+    return t;
 }
 }  // namespace
 
