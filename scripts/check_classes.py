@@ -9,7 +9,10 @@ joints folded in — nothing of offsetik), then
   1e-6 rad).  Over many poses this samples every solution of the workspace alike, so a
   method that missed a fraction p of the solutions would fail here about p of the time;
 * **verified**: every solution returned reproduces the pose by the oracle's FK (1e-10)
-  and lies within the limits, and says ``complete=True``;
+  and lies within the limits, says ``complete=True``, and is no duplicate of another
+  (1e-6 rad mod 2π); ``ik(T, q_ref)`` with q_ref near (0.02 rad) and far (0.6 rad) from the
+  generating configuration is no farther from q_ref than that configuration's nearest
+  whole-turn copy in the limits (every pose: this needs no oracle);
 * **oracle** (on the first ``--oracle`` poses): ``ik_all`` equals the oracle's brute-force
   in-limit set (damped Newton from 300 random starts): misses and spurious solutions
   (not a solution by the oracle's FK, or a duplicate); a verified solution the oracle's
@@ -52,6 +55,8 @@ import offsetik  # noqa: E402
 from offsetik.bundled import example_robot_data_dir  # noqa: E402
 
 MODELS = REPO / "tests" / "models"
+#: rad: two answers closer than this are one solution (ik_all's duplicate tolerance, 1e-6)
+SAME_SOLUTION = 1e-6
 ERD = example_robot_data_dir() / "robots"
 
 # name: (URDF or bundled name, tip, (locked name, index in the file's chain, value))
@@ -131,6 +136,8 @@ def check_arm(name, n, n_oracle, seed):
     T = chain.fk(Q)
     gen_miss, bad, incomplete, t_all = 0, 0, 0, []
     miss = spurious = nearest_bad = total_oracle = oracle_missed = 0
+    twins = beyond_generating = 0  # at every pose: duplicate answers; ik(T, q_ref) farther than q
+    rng_ref = np.random.default_rng(seed + 1)  # (the oracle's stream stays as it was)
     cases = []  # (pose index, what, detail) of every miss, spurious solution and nearest violation
     for k, (q, t) in enumerate(zip(Q, T)):
         t0 = time.perf_counter()
@@ -138,11 +145,30 @@ def check_arm(name, n, n_oracle, seed):
         t_all.append(time.perf_counter() - t0)
         if not any(O.same_mod_2pi(r.q, q, 1e-6) for r in res):
             gen_miss += 1
-        for r in res:
+        for j, r in enumerate(res):
             pe, oe = O.pose_errors(chain.fk(r.q), t)
             if not (pe < 1e-10 and oe < 1e-10 and arm.within_limits(r.q)):
                 bad += 1
             incomplete += not r.complete
+            if any(O.same_mod_2pi(x.q, r.q, 1e-6) for x in res[:j]):
+                twins += 1
+                cases.append((k, "duplicate", r.q.round(6).tolist()))
+        # nearest, at every pose: no farther from q_ref than the generating configuration's
+        # nearest whole-turn copy (an answer the oracle needs no search for)
+        copies = _turns(O.wrap(q), arm.lower, arm.upper)
+        for scale in (0.02, 0.6):
+            ref = q + rng_ref.normal(0.0, scale, 6)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                r = arm.ik(t, q_ref=ref)
+            g = min(copies, key=lambda x: float(np.linalg.norm(x - ref)))
+            gen = float(np.linalg.norm(g - ref))
+            same = float(np.abs(r.q - g).max()) < SAME_SOLUTION  # the generating one itself
+            if not (r.success and r.complete and (same or np.linalg.norm(r.q - ref) <= gen + 1e-9)):
+                beyond_generating += 1
+                cases.append((k, "nearest (generating)", f"ref {ref.round(6).tolist()}: got {r.q.round(6).tolist()} "
+                              f"at {np.linalg.norm(r.q - ref):.9g}, the generating configuration at {gen:.9g}, "
+                              f"{float(np.abs(r.q - g).max()):.1e} rad from it"))
         if k < n_oracle:
             oracle = O.in_limit_solutions(chain, t, n_starts=300, rng=rng, extra_starts=q)
             total_oracle += len(oracle)
@@ -175,7 +201,10 @@ def check_arm(name, n, n_oracle, seed):
                     r = arm.ik(t, q_ref=ref)
                 best_x = min(reps, key=lambda x: float(np.linalg.norm(x - ref)), default=None)
                 best = math.inf if best_x is None else float(np.linalg.norm(best_x - ref))
-                if not (r.success and r.complete and np.linalg.norm(r.q - ref) <= best + 1e-9):
+                # the oracle's nearest itself, to the solutions' accuracy (a root known to
+                # 1e-10 m + rad is known to ~1e-9 rad where σ_min is ~0.1): not a violation
+                same = best_x is not None and float(np.abs(r.q - best_x).max()) < SAME_SOLUTION
+                if not (r.success and r.complete and (same or np.linalg.norm(r.q - ref) <= best + 1e-9)):
                     nearest_bad += 1
                     same = "" if best_x is None else f", {float(np.abs(r.q - best_x).max()):.1e} rad from it"
                     cases.append((k, "nearest", f"ref {ref.round(6).tolist()}: got {r.q.round(6).tolist()} at "
@@ -185,6 +214,7 @@ def check_arm(name, n, n_oracle, seed):
             "n": n, "generating_missed": gen_miss, "bad": bad, "incomplete": incomplete,
             "oracle_poses": min(n, n_oracle), "oracle_solutions": total_oracle, "missed": miss,
             "spurious": spurious, "oracle_missed": oracle_missed, "nearest_violations": nearest_bad,
+            "duplicates": twins, "beyond_generating": beyond_generating,
             "ik_all_median_us": 1e6 * float(np.median(t_all)), "cases": cases}
 
 
@@ -236,14 +266,16 @@ def main(argv=None) -> int:
     lines = ["# offsetik: completeness per geometry class", "",
              f"offsetik {offsetik.__version__}; `python scripts/check_classes.py --n {args.n} "
              f"--oracle {args.oracle} --band {args.band}`", "",
-             "| arm | class | poses | generating missed | bad | incomplete | oracle poses (solutions) "
+             "| arm | class | poses | generating missed | bad | duplicates | incomplete "
+             "| ik(T, q_ref) farther than the generating q | oracle poses (solutions) "
              "| missed | spurious | verified, the oracle missed | nearest violations | ik_all median |",
-             "|---" * 12 + "|"]
+             "|---" * 14 + "|"]
     t0 = time.perf_counter()
     for name in args.arms:
         r = check_arm(name, args.n, args.oracle, args.seed)
         lines.append(f"| {name} | {r['label']} ({r['method']}) | {r['n']} | {r['generating_missed']} | "
-                     f"{r['bad']} | {r['incomplete']} | {r['oracle_poses']} ({r['oracle_solutions']}) | "
+                     f"{r['bad']} | {r['duplicates']} | {r['incomplete']} | {r['beyond_generating']} | "
+                     f"{r['oracle_poses']} ({r['oracle_solutions']}) | "
                      f"{r['missed']} | {r['spurious']} | {r['oracle_missed']} | {r['nearest_violations']} | "
                      f"{r['ik_all_median_us']:.0f} µs |")
         print(lines[-1], flush=True)
