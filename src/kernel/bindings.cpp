@@ -619,6 +619,119 @@ AllAnswer solve_all_one(const Kernel& k, In T, nb::object q_ref, double tol, int
     return a;
 }
 
+// ---- ik_all's results, built here (offsetik.results.IKResult, registered by solver.py) ----
+//
+// Building a frozen dataclass per solution in Python (object.__new__, a 12-entry dict) was
+// most of ik_all's time on closed-form arms (UR5: 3.5 µs a solution, 7 solutions a pose,
+// beside a 20 µs solve).  The type stays Python's: solver.py registers the class, its field
+// names (checked against the ones set here), the CONVERGED reason and the branch labels once,
+// and each result is object.__new__(IKResult) with its __dict__ filled, as results.new_solved
+// does in Python.  The references are kept for the interpreter's life (never released).
+struct ResultType {
+    PyObject* cls = nullptr;
+    PyObject* converged = nullptr;
+    PyObject* empty_str = nullptr;
+    PyObject* empty_tuple = nullptr;
+    std::vector<PyObject*> labels;  // by branch code
+    PyObject* keys[12] = {};
+};
+const char* const kResultFields[12] = {"q",      "success",  "iterations", "position_error", "orientation_error",
+                                       "branch", "reason",   "detail",     "singular",       "complete",
+                                       "collision", "extra"};
+ResultType* g_result = nullptr;
+
+void register_result_type(nb::handle cls, nb::handle converged, const std::vector<std::string>& fields) {
+    if (fields.size() != 12) throw std::invalid_argument("kernel: IKResult must have the 12 fields solve_all_results sets");
+    for (size_t i = 0; i < 12; ++i)
+        if (fields[i] != kResultFields[i])
+            throw std::invalid_argument("kernel: IKResult's field " + std::to_string(i) + " is '" + fields[i] +
+                                        "', solve_all_results sets '" + kResultFields[i] + "'");
+    if (!PyType_Check(cls.ptr())) throw std::invalid_argument("kernel: the result type must be a class");
+    auto* r = new ResultType;  // kept for the interpreter's life
+    r->cls = Py_NewRef(cls.ptr());
+    r->converged = Py_NewRef(converged.ptr());
+    r->empty_str = PyUnicode_FromString("");
+    r->empty_tuple = PyTuple_New(0);
+    char buf[24];
+    for (int c = 0; c < kBranchCodes; ++c) {
+        branch_label(c, buf);
+        r->labels.push_back(PyUnicode_FromString(buf));
+    }
+    for (int i = 0; i < 12; ++i) r->keys[i] = PyUnicode_InternFromString(kResultFields[i]);
+    g_result = r;  // (a second registration replaces the first; the old one stays alive)
+}
+
+// dict[key] = value, stealing the reference to value
+bool put(PyObject* d, PyObject* key, PyObject* value) {
+    if (!value) return false;
+    const int rc = PyDict_SetItem(d, key, value);
+    Py_DECREF(value);
+    return rc == 0;
+}
+
+// One IKResult for solution s, its angles the row view of Q; nullptr with a Python error set.
+// object.__new__(IKResult), then its own __dict__ filled (as results.new_solved does: the
+// instance dict fetched, not replaced, so the interpreter's inline-values layout of 3.11+
+// stays consistent).
+PyObject* new_result(const ResultType& rt, PyObject* row, const Solution& s, double tol, bool complete) {
+    auto* type = reinterpret_cast<PyTypeObject*>(rt.cls);
+    PyObject* o = type->tp_new(type, rt.empty_tuple, nullptr);
+    if (!o) return nullptr;
+    PyObject* d = PyObject_GenericGetDict(o, nullptr);
+    if (!d) {
+        Py_DECREF(o);
+        return nullptr;
+    }
+    const int code = branch_code(s.origin, s.branch);
+    PyObject* label = code >= 0 && code < static_cast<int>(rt.labels.size()) ? rt.labels[code] : rt.empty_str;
+    const bool ok = put(d, rt.keys[0], Py_NewRef(row)) && put(d, rt.keys[1], PyBool_FromLong(s.pe + s.oe < tol)) &&
+                    put(d, rt.keys[2], PyLong_FromLong(s.iterations)) && put(d, rt.keys[3], PyFloat_FromDouble(s.pe)) &&
+                    put(d, rt.keys[4], PyFloat_FromDouble(s.oe)) && put(d, rt.keys[5], Py_NewRef(label)) &&
+                    put(d, rt.keys[6], Py_NewRef(rt.converged)) && put(d, rt.keys[7], Py_NewRef(rt.empty_str)) &&
+                    put(d, rt.keys[8], PyBool_FromLong(s.singular)) && put(d, rt.keys[9], PyBool_FromLong(complete)) &&
+                    put(d, rt.keys[10], Py_NewRef(rt.empty_tuple)) && put(d, rt.keys[11], PyDict_New());
+    Py_DECREF(d);
+    if (!ok) {
+        Py_DECREF(o);
+        return nullptr;
+    }
+    return o;
+}
+
+// ik_all of one pose as a list of IKResult (registered type), their angles rows of one
+// read-only (n, 6) array.
+nb::list solve_all_results(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed,
+                           bool extra_seeds) {
+    if (!g_result) throw std::invalid_argument("kernel: no result type registered (offsetik.solver does it on import)");
+    check_shape(T, {4, 4}, "pose");
+    Mat3 R;
+    Vec3 p;
+    to_pose(T.data(), R, p);
+    double qr[6];
+    const double* qp = read_vec6(q_ref, qr, "q_ref");
+    thread_local AllWork w;
+    {
+        nb::gil_scoped_release release;
+        solve_all(k.model(), R, p, qp, all_options(tol, max_iter, seed, extra_seeds), nullptr, nullptr, w);
+    }
+    const size_t n = w.found.size();
+    const bool complete = !w.incomplete;
+    double* data = new double[n == 0 ? 1 : 6 * n];
+    for (size_t i = 0; i < n; ++i) std::memcpy(data + 6 * i, w.found[i].q, sizeof(double) * 6);
+    nb::capsule owner(data, [](void* ptr) noexcept { delete[] static_cast<double*>(ptr); });
+    nb::object Q = nb::cast(nb::ndarray<nb::numpy, const double>(data, {n, 6}, owner));  // read-only
+    nb::list out;
+    for (size_t i = 0; i < n; ++i) {
+        PyObject* row = PySequence_GetItem(Q.ptr(), static_cast<Py_ssize_t>(i));
+        if (!row) throw nb::python_error();
+        PyObject* r = new_result(*g_result, row, w.found[i], tol, complete);
+        Py_DECREF(row);
+        if (!r) throw nb::python_error();
+        out.append(nb::steal(r));
+    }
+    return out;
+}
+
 // Every in-limit solution of many poses, flat: counts (N,) and complete (N,), and per
 // solution q, iterations, position_error, orientation_error, branch (code), singular.
 nb::dict ik_all_many(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool extra_seeds,
@@ -977,6 +1090,10 @@ NB_MODULE(_core, m) {
     m.def("sigma_min", &sigma_min, "kernel"_a, "q"_a);
     m.def("solve_all", &solve_all_one, "kernel"_a, "pose"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a,
           "extra_seeds"_a);
+    m.def("register_result_type", &register_result_type, "cls"_a, "converged"_a, "fields"_a,
+          "ik_all's result class (offsetik.results.IKResult), its CONVERGED reason and field names.");
+    m.def("solve_all_results", &solve_all_results, "kernel"_a, "pose"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a,
+          "seed"_a, "extra_seeds"_a);
     m.def("ik_all_many", &ik_all_many, "kernel"_a, "poses"_a, "q_ref"_a.none(), "tol"_a, "max_iter"_a, "seed"_a,
           "extra_seeds"_a, "stop"_a.none() = nb::none());
     m.def("wrap_limits", &wrap_limits, "kernel"_a, "q"_a, "ref"_a.none() = nb::none());

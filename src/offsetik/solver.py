@@ -436,17 +436,10 @@ class Solver:
         if not (type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4)
                 and _core.pose_is_clean(T)):
             T = _pose44(*parse_pose(T))  # names what is wrong, or repairs and warns
-        a = _core.solve_all(self._k, T, qr, float(tol), int(max_iter), SEED_CODE[seed], bool(extra_seeds))
-        # the results built directly, their angles rows of one read-only array (building
-        # them one by one was most of ik_all's time)
-        complete = a.complete
-        Q = a.q
-        Q.setflags(write=False)
-        out = []
-        for i, s in enumerate(a.found):
-            pe, oe = s.position_error, s.orientation_error
-            out.append(_results.new_solved(Q[i], pe + oe < tol, s.iterations, pe, oe, BRANCH_LABELS[s.branch],
-                                           Reason.CONVERGED, s.singular, complete))
+        # the kernel builds the IKResults (the type registered below), their angles rows of
+        # one read-only array: building them here, one by one, was most of ik_all's time
+        out = _core.solve_all_results(self._k, T, qr, float(tol), int(max_iter), SEED_CODE[seed],
+                                      bool(extra_seeds))
         return self._expand(out) if expand_turns else out
 
     def _expand(self, results: list[IKResult]) -> list[IKResult]:
@@ -488,6 +481,7 @@ def _reach_detail(excess: float, pe: float, oe: float) -> str:
 #: Branch labels by the kernel's code (its one table: "q_ref", "virtual:0-7", "scan:0-3",
 #: "general:0-23", "pieper:0-15", "numeric:0-255").
 BRANCH_LABELS: tuple = tuple(_core.branch_labels())
+_core.register_result_type(IKResult, Reason.CONVERGED, [f.name for f in dataclasses.fields(IKResult)])
 
 _SOLVED, _NOT_CLEAN = _core.Status.SOLVED, _core.Status.NOT_CLEAN
 _ANALYTIC = _core.ReasonCode.ANALYTIC
