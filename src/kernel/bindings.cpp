@@ -599,23 +599,29 @@ struct AllAnswer {
     bool complete = true;
 };
 
-AllAnswer solve_all_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool extra_seeds) {
+// solve_all of one pose (the GIL released) into this thread's workspace, reused from call
+// to call; read it before the thread's next call.
+const AllWork& solve_all_pose(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed,
+                              bool extra_seeds) {
     check_shape(T, {4, 4}, "pose");
     Mat3 R;
     Vec3 p;
     to_pose(T.data(), R, p);
     double qr[6];
     const double* qp = read_vec6(q_ref, qr, "q_ref");
-    thread_local AllWork w;  // one workspace per thread, reused from call to call
+    thread_local AllWork w;
+    nb::gil_scoped_release release;
+    solve_all(k.model(), R, p, qp, all_options(tol, max_iter, seed, extra_seeds), nullptr, nullptr, w);
+    return w;
+}
+
+AllAnswer solve_all_one(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed, bool extra_seeds) {
+    const AllWork& w = solve_all_pose(k, T, q_ref, tol, max_iter, seed, extra_seeds);
     AllAnswer a;
-    {
-        nb::gil_scoped_release release;
-        solve_all(k.model(), R, p, qp, all_options(tol, max_iter, seed, extra_seeds), nullptr, nullptr, w);
-        a.found = w.found;
-        a.outside = w.outside;
-        a.min_excess = k.scan() ? w.scan.min_excess : 0.0;
-        a.complete = !w.incomplete;
-    }
+    a.found = w.found;
+    a.outside = w.outside;
+    a.min_excess = k.scan() ? w.scan.min_excess : 0.0;
+    a.complete = !w.incomplete;
     return a;
 }
 
@@ -703,17 +709,7 @@ PyObject* new_result(const ResultType& rt, PyObject* row, const Solution& s, dou
 nb::list solve_all_results(const Kernel& k, In T, nb::object q_ref, double tol, int max_iter, int seed,
                            bool extra_seeds) {
     if (!g_result) throw std::invalid_argument("kernel: no result type registered (offsetik.solver does it on import)");
-    check_shape(T, {4, 4}, "pose");
-    Mat3 R;
-    Vec3 p;
-    to_pose(T.data(), R, p);
-    double qr[6];
-    const double* qp = read_vec6(q_ref, qr, "q_ref");
-    thread_local AllWork w;
-    {
-        nb::gil_scoped_release release;
-        solve_all(k.model(), R, p, qp, all_options(tol, max_iter, seed, extra_seeds), nullptr, nullptr, w);
-    }
+    const AllWork& w = solve_all_pose(k, T, q_ref, tol, max_iter, seed, extra_seeds);
     const size_t n = w.found.size();
     const bool complete = !w.incomplete;
     double* data = new double[n == 0 ? 1 : 6 * n];
