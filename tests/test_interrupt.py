@@ -23,10 +23,18 @@ from offsetik.config import INTERRUPT_SECONDS
 DELAY = 0.6  # s before the SIGINT
 
 
-def _interrupt_after(delay: float) -> threading.Timer:
-    timer = threading.Timer(delay, signal.raise_signal, (signal.SIGINT,))
+def _interrupt_after(delay: float) -> tuple[threading.Timer, list]:
+    """A SIGINT `delay` s from now; the list gets the time it was raised (a loaded machine
+    runs the timer's thread late: the response is measured from the signal itself)."""
+    raised: list = []
+
+    def fire():
+        raised.append(time.perf_counter())
+        signal.raise_signal(signal.SIGINT)
+
+    timer = threading.Timer(delay, fire)
     timer.start()
-    return timer
+    return timer, raised
 
 
 @pytest.mark.skipif(threading.current_thread() is not threading.main_thread(),
@@ -41,8 +49,7 @@ def test_ctrl_c_ends_a_long_call_within_a_second(hsr, call):
     # held Ctrl-C back until it ended when it was one call (now in pieces of CHECK_CHUNK)
     n = 1_000_000
     T = np.ascontiguousarray(np.resize(small, (n, 4, 4)))
-    t0 = time.perf_counter()
-    timer = _interrupt_after(DELAY)
+    timer, raised = _interrupt_after(DELAY)
     try:
         with pytest.raises(KeyboardInterrupt):
             if call == "ik_batch":
@@ -56,8 +63,8 @@ def test_ctrl_c_ends_a_long_call_within_a_second(hsr, call):
                 hsr.track(path, q_start=Q[0])
     finally:
         timer.cancel()
-    ended = time.perf_counter() - t0
-    assert ended < DELAY + 1.0, f"{call} ended {ended - DELAY:.2f} s after the SIGINT"
+    after_signal = time.perf_counter() - raised[0]
+    assert after_signal < 1.0, f"{call} ended {after_signal:.2f} s after the SIGINT"
     assert INTERRUPT_SECONDS <= 0.1
     # the arm is as it was: the same answers, bit for bit
     after = (hsr.ik_batch(small), hsr.ik_all_batch(small))
