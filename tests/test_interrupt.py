@@ -23,6 +23,21 @@ from offsetik.config import INTERRUPT_SECONDS
 DELAY = 0.6  # s before the SIGINT
 
 
+@pytest.fixture(autouse=True)
+def _python_handles_sigint():
+    """Python's own SIGINT handler for the test.  A process started in the background by a
+    non-interactive shell inherits SIGINT ignored, and Python then installs no handler: no
+    Ctrl-C could reach it (the case of a detached `.ci/run`)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def _interrupt_after(delay: float) -> tuple[threading.Timer, list]:
     """A SIGINT `delay` s from now; the list gets the time it was raised (a loaded machine
     runs the timer's thread late: the response is measured from the signal itself)."""
