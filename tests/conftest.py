@@ -274,3 +274,22 @@ def offset_hsr_urdf(directory) -> Path:
     path = Path(directory) / "hsr_offset_root.urdf"
     path.write_text(text.replace(head, head + extra, 1))
     return path
+
+
+@pytest.fixture
+def python_handles_sigint():
+    """Python's own SIGINT handler for the test, the old one restored after.  A process
+    started in the background by a non-interactive shell inherits SIGINT ignored, and Python
+    then installs no handler, so no Ctrl-C could reach it (a detached ``.ci/run``): the tests
+    that send one need the handler whatever the process was started with."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -208,6 +208,7 @@ def test_batch_killed_while_removing_its_parts_resumes(tmp_path, hsr, monkeypatc
     assert not (tmp_path / "out.npz.parts").exists()
 
 
+@pytest.mark.usefixtures("python_handles_sigint")
 @pytest.mark.parametrize("how", ["raised", "signal"])
 def test_batch_interrupted_after_its_output_is_renamed_finishes_cleanly(tmp_path, hsr, monkeypatch,
                                                                         capsys, how):

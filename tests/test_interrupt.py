@@ -23,19 +23,7 @@ from offsetik.config import INTERRUPT_SECONDS
 DELAY = 0.6  # s before the SIGINT
 
 
-@pytest.fixture(autouse=True)
-def _python_handles_sigint():
-    """Python's own SIGINT handler for the test.  A process started in the background by a
-    non-interactive shell inherits SIGINT ignored, and Python then installs no handler: no
-    Ctrl-C could reach it (the case of a detached `.ci/run`)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
+pytestmark = pytest.mark.usefixtures("python_handles_sigint")  # (conftest)
 
 
 def _interrupt_after(delay: float) -> tuple[threading.Timer, list]:
