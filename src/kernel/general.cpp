@@ -464,6 +464,12 @@ General::General(const ArmConstants& arm) : arm_(arm) {
         std::vector<std::vector<std::array<double, 6>>> reached;  // per band pose
     };
     std::vector<Tried> passed;
+    // one solution is another when every angle is within 1e-3 rad (NEAR_TOL's scale)
+    auto near_any = [](const std::vector<std::array<double, 6>>& list, const double* q) {
+        for (const auto& x : list)
+            if (max_angle_diff(x.data(), q) < 1e-3) return true;
+        return false;
+    };
     GeneralCandidate cand[24];
     for (int k = 0; k < config::GENERAL_TRIALS && k < na; ++k) {
         if (!(all[k].score > config::GENERAL_SCORE_MIN)) break;  // (sorted last)
@@ -485,9 +491,7 @@ General::General(const ArmConstants& arm) : arm_(arm) {
                 const NewtonResult r = newton(arm_, cand[i].q, band[b].first, band[b].second, 1e-10,
                                               config::GENERAL_BAND_ITERS);
                 if (!(r.err() < 1e-10)) continue;
-                bool dup = false;
-                for (const auto& x : t.reached[b]) dup = dup || max_angle_diff(x.data(), r.q) < 1e-3;
-                if (!dup) t.reached[b].push_back({r.q[0], r.q[1], r.q[2], r.q[3], r.q[4], r.q[5]});
+                if (!near_any(t.reached[b], r.q)) t.reached[b].push_back({r.q[0], r.q[1], r.q[2], r.q[3], r.q[4], r.q[5]});
             }
         }
         passed.push_back(std::move(t));
@@ -498,22 +502,15 @@ General::General(const ArmConstants& arm) : arm_(arm) {
         std::vector<std::vector<std::array<double, 6>>> uni(nb);
         for (const Tried& t : passed)
             for (size_t b = 0; b < nb; ++b)
-                for (const auto& x : t.reached[b]) {
-                    bool dup = false;
-                    for (const auto& y : uni[b]) dup = dup || max_angle_diff(x.data(), y.data()) < 1e-3;
-                    if (!dup) uni[b].push_back(x);
-                }
+                for (const auto& x : t.reached[b])
+                    if (!near_any(uni[b], x.data())) uni[b].push_back(x);
         int best = -1;
         size_t best_cov = 0;
         for (size_t i = 0; i < passed.size(); ++i) {
             size_t cov = 0;
             for (size_t b = 0; b < nb; ++b)
-                for (const auto& y : uni[b]) {
-                    bool hit = false;
-                    for (const auto& x : passed[i].reached[b]) hit = hit || max_angle_diff(x.data(), y.data()) < 1e-3;
-                    cov += hit;
-                }
-            if (best < 0 || cov > best_cov) {  // ties: the better pivot score (earlier)
+                for (const auto& y : uni[b]) cov += near_any(passed[i].reached[b], y.data());
+            if (best < 0 || cov > best_cov) {  // ties: the earlier (less waste, then better score)
                 best = static_cast<int>(i);
                 best_cov = cov;
             }
